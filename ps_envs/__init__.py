@@ -1,0 +1,87 @@
+"""Classic control tasks for policy search, registered as Gymnasium environments.
+
+Importing ``ps_envs`` registers the IDs in :data:`TASKS` (plus the configurable ``ps_envs/LQR-v0``);
+each has a native batched version for ``gymnasium.make_vec``::
+
+    import gymnasium as gym
+    import ps_envs
+
+    env = gym.make("ps_envs/Pendulum-v0")
+    envs = gym.make_vec("ps_envs/Pendulum-v0", num_envs=1000)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from gymnasium.envs.registration import register, registry
+
+__version__ = "0.1.0"
+
+
+@dataclass(frozen=True)
+class TaskInfo:
+    """One benchmark task of the policy-search protocol."""
+
+    id: str
+    """Gymnasium ID."""
+    horizon: int
+    """``max_episode_steps`` of the ID (episodes are truncated there)."""
+    discount: float
+    """Discount factor the solver protocol optimizes with."""
+    summary: str
+    """One-line description."""
+
+
+TASKS: dict[str, TaskInfo] = {
+    t.id: t
+    for t in (
+        TaskInfo("ps_envs/Pendulum-v0", 200, 1.0, "pendulum swing-up, random start"),
+        TaskInfo("ps_envs/PendulumFixed-v0", 200, 1.0, "pendulum swing-up, hanging start"),
+        TaskInfo("ps_envs/CartPole-v0", 300, 0.95, "three-action pole balancing (pole only)"),
+        TaskInfo("ps_envs/ShipSteering-v0", 400, 0.99, "ship through a gate (small field)"),
+        TaskInfo("ps_envs/Segway-v0", 300, 0.97, "segway balancing"),
+        TaskInfo("ps_envs/LQR3-v0", 50, 0.9, "3-d LQR, random initial state"),
+        TaskInfo("ps_envs/LQR5-v0", 50, 0.9, "5-d LQR, random initial state"),
+        TaskInfo("ps_envs/LQR7-v0", 50, 0.9, "7-d LQR, random initial state"),
+    )
+}
+"""The benchmark tasks: ID -> :class:`TaskInfo` (horizon, discount, summary)."""
+
+LQR_DISCOUNT = 0.9
+"""Discount of the configurable ``ps_envs/LQR-v0`` (same as the fixed-dimension LQR IDs)."""
+
+_ENTRY = {
+    "Pendulum": ("pendulum:PendulumEnv", "pendulum:PendulumVectorEnv", {}),
+    "PendulumFixed": (
+        "pendulum:PendulumEnv",
+        "pendulum:PendulumVectorEnv",
+        {"fixed_start": True},
+    ),
+    "CartPole": ("cartpole:CartPoleEnv", "cartpole:CartPoleVectorEnv", {}),
+    "ShipSteering": ("ship_steering:ShipSteeringEnv", "ship_steering:ShipSteeringVectorEnv", {}),
+    "Segway": ("segway:SegwayEnv", "segway:SegwayVectorEnv", {}),
+    "LQR3": ("lqr:LQREnv", "lqr:LQRVectorEnv", {"dim": 3, "random_init": True}),
+    "LQR5": ("lqr:LQREnv", "lqr:LQRVectorEnv", {"dim": 5, "random_init": True}),
+    "LQR7": ("lqr:LQREnv", "lqr:LQRVectorEnv", {"dim": 7, "random_init": True}),
+}
+
+
+def _register(name: str, entry: str, vector_entry: str, kwargs: dict, steps: int) -> None:
+    env_id = f"ps_envs/{name}-v0"
+    if env_id in registry:
+        return
+    register(
+        id=env_id,
+        entry_point=f"ps_envs.{entry}",
+        vector_entry_point=f"ps_envs.{vector_entry}",
+        max_episode_steps=steps,
+        kwargs=kwargs,
+    )
+
+
+for _name, (_entry, _vector_entry, _kwargs) in _ENTRY.items():
+    _register(_name, _entry, _vector_entry, _kwargs, TASKS[f"ps_envs/{_name}-v0"].horizon)
+_register("LQR", "lqr:LQREnv", "lqr:LQRVectorEnv", {}, 50)
+
+__all__ = ["LQR_DISCOUNT", "TASKS", "TaskInfo"]

@@ -1,0 +1,397 @@
+"""Shared machinery: a task is one batched dynamics function, wrapped as a single and a vector env.
+
+Every task in ``ps_envs`` is a :class:`Task`: its spaces, its start distribution and ONE batched,
+pure-numpy ``step(state, action, rng)`` over arrays of shape ``(n, state_dim)``. :class:`ControlEnv`
+calls it with ``n = 1`` and :class:`ControlVectorEnv` with ``n = num_envs``, so the single and the
+vector env cannot drift apart (unlike Gymnasium's ``CartPoleEnv`` / ``CartPoleVectorEnv``).
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.error import DependencyNotInstalled
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+__all__ = ["ControlEnv", "ControlVectorEnv", "Task", "wrap_angle"]
+
+
+def wrap_angle(x: np.ndarray) -> np.ndarray:
+    """Wraps angles to (-pi, pi].
+
+    Args:
+        x: angles in radians, any shape.
+
+    Returns:
+        The angles shifted by multiples of 2 pi into (-pi, pi].
+    """
+    y = np.mod(x + np.pi, 2.0 * np.pi) - np.pi  # in [-pi, pi)
+    return np.where(y == -np.pi, np.pi, y)
+
+
+class Task(abc.ABC):
+    """A control task as batched pure functions; subclasses fill in the physics.
+
+    Attributes:
+        state_dim: length of the internal float64 state vector.
+        angle_indices: state components that are angles (wrapped when a state is set by reset).
+        observation_space: the single-env observation space.
+        action_space: the single-env action space.
+        render_fps: frames per second for rendering.
+    """
+
+    state_dim: int
+    angle_indices: tuple[int, ...] = ()
+    observation_space: spaces.Box
+    action_space: spaces.Space
+    render_fps: int = 30
+
+    @abc.abstractmethod
+    def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """Draws ``n`` start states, shape ``(n, state_dim)``, float64."""
+
+    @abc.abstractmethod
+    def step(
+        self, state: np.ndarray, action: np.ndarray, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One transition of a batch.
+
+        Args:
+            state: ``(n, state_dim)`` float64 states (not modified).
+            action: validated actions, ``(n, *action_shape)`` (float32 for boxes, int64 indices
+                for discrete spaces), already clipped to the action bounds.
+            rng: the env's generator (for tasks with noise).
+
+        Returns:
+            ``(next_state (n, state_dim) float64, reward (n,) float64, terminated (n,) bool)``.
+        """
+
+    @abc.abstractmethod
+    def observe(self, state: np.ndarray) -> np.ndarray:
+        """Observations of a batch of states, ``(n, obs_dim)`` float32 (a fresh array)."""
+
+    def draw(self, state: np.ndarray, size: int) -> np.ndarray:
+        """Renders one state as an ``(size, size, 3)`` uint8 RGB frame (needs pygame-ce)."""
+        raise NotImplementedError(f"{type(self).__name__} has no rendering")
+
+    # ----------------------------------------------------------------------------------------
+    def validate_action(self, action: Any, batch: int | None) -> np.ndarray:
+        """Checks an action (or a batch of ``batch`` actions) and returns it as an array.
+
+        Box actions are cast to the space's dtype and clipped to its bounds; discrete actions
+        must be integers in range.
+
+        Raises:
+            ValueError: wrong shape, non-numeric or non-finite values, or an invalid discrete action.
+        """
+        space = self.action_space
+        lead = () if batch is None else (batch,)
+        a = np.asarray(action)
+        if isinstance(space, spaces.Discrete):
+            if a.shape != lead:
+                raise ValueError(
+                    f"action must have shape {lead} for {space} "
+                    f"(one integer per env), got shape {a.shape}"
+                )
+            if a.dtype.kind not in "iu":
+                raise ValueError(
+                    f"action must be an integer in 0..{space.n - 1}, got dtype {a.dtype}: {action!r}"
+                )
+            if np.any(a < space.start) or np.any(a >= space.start + space.n):
+                raise ValueError(
+                    f"invalid discrete action {action!r}: allowed are "
+                    f"{space.start}..{space.start + space.n - 1}"
+                )
+            return a.astype(np.int64)
+        assert isinstance(space, spaces.Box)
+        shape = lead + space.shape
+        if a.shape != shape:
+            raise ValueError(f"action must have shape {shape}, got shape {a.shape}")
+        if a.dtype.kind not in "fiu":
+            raise ValueError(f"action must be real numbers, got dtype {a.dtype}")
+        a = a.astype(space.dtype)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {action!r}")
+        return np.clip(a, space.low, space.high)
+
+    def parse_state(self, value: Any, n: int) -> np.ndarray:
+        """Validates ``options["state"]``: ``(state_dim,)`` (broadcast) or ``(n, state_dim)``.
+
+        Returns:
+            A float64 copy of shape ``(n, state_dim)`` with angle components wrapped.
+
+        Raises:
+            ValueError: wrong shape or non-finite entries.
+        """
+        s = np.array(value, dtype=np.float64)
+        d = self.state_dim
+        if s.shape == (d,):
+            s = np.tile(s, (n, 1))
+        elif s.shape != (n, d):
+            allowed = f"({d},)" if n == 1 else f"({d},) or ({n}, {d})"
+            raise ValueError(f"options['state'] must have shape {allowed}, got {s.shape}")
+        if not np.all(np.isfinite(s)):
+            raise ValueError(f"options['state'] must be finite, got {value!r}")
+        for i in self.angle_indices:
+            s[:, i] = wrap_angle(s[:, i])
+        return self.check_state(s)
+
+    def check_state(self, state: np.ndarray) -> np.ndarray:
+        """Hook for task-specific checks of a state set by reset; returns the state."""
+        return state
+
+
+_ALLOWED_OPTIONS = ("state",)
+
+
+def _check_options(options: dict[str, Any] | None, allowed: tuple[str, ...]) -> dict[str, Any]:
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise ValueError(f"options must be a dict, got {type(options).__name__}")
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {unknown}; allowed: {list(allowed)}")
+    return options
+
+
+class _Renderer:
+    """Shows frames from :meth:`Task.draw` in a pygame window ("human" mode)."""
+
+    def __init__(self, fps: int):
+        self.fps = fps
+        self.window = None
+        self.clock = None
+
+    def show(self, frame: np.ndarray) -> None:
+        try:
+            import pygame
+        except ImportError as e:  # pragma: no cover - exercised without the extra
+            raise DependencyNotInstalled(
+                'pygame-ce is not installed, run `pip install "policy-search-gym[render]"`'
+            ) from e
+        if self.window is None:
+            pygame.init()
+            pygame.display.init()
+            self.window = pygame.display.set_mode(frame.shape[1::-1])
+            self.clock = pygame.time.Clock()
+        surf = pygame.surfarray.make_surface(np.transpose(frame, (1, 0, 2)))
+        self.window.blit(surf, (0, 0))
+        pygame.event.pump()
+        pygame.display.flip()
+        self.clock.tick(self.fps)
+
+    def close(self) -> None:
+        if self.window is not None:
+            import pygame
+
+            pygame.display.quit()
+            pygame.quit()
+            self.window = None
+
+
+RENDER_SIZE = 500  # px, square frames
+
+
+class ControlEnv(gym.Env):
+    """A single Gymnasium env over a :class:`Task` (the batched step with ``n = 1``).
+
+    ``self.state`` is the float64 internal state; observations are fresh float32 arrays.
+    Time limits come from the registry's ``TimeLimit`` wrapper, so ``truncated`` is always False.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
+
+    def __init__(self, task: Task, render_mode: str | None = None):
+        self.task = task
+        self.observation_space = task.observation_space
+        self.action_space = task.action_space
+        self.metadata = {**self.metadata, "render_fps": task.render_fps}
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        self.state: np.ndarray | None = None
+        self._renderer = _Renderer(task.render_fps)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Starts an episode; ``options={"state": s}`` sets the exact start state."""
+        super().reset(seed=seed)
+        options = _check_options(options, _ALLOWED_OPTIONS)
+        if "state" in options:
+            s = self.task.parse_state(options["state"], 1)
+        else:
+            s = self.task.initial_state(self.np_random, 1)
+        self.state = s[0]
+        if self.render_mode == "human":
+            self.render()
+        return self.task.observe(s)[0], {}
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Applies one action; see the task's docstring for the dynamics and reward."""
+        if self.state is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        a = self.task.validate_action(action, None)
+        s, r, term = self.task.step(self.state[None, :], a[None], self.np_random)
+        self.state = s[0]
+        if self.render_mode == "human":
+            self.render()
+        return self.task.observe(s)[0], float(r[0]), bool(term[0]), False, {}
+
+    def render(self) -> np.ndarray | None:
+        """Returns an RGB frame (``"rgb_array"``) or shows it in a window (``"human"``)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode to make()")
+            return None
+        if self.state is None:
+            raise gym.error.ResetNeeded("call reset() before render()")
+        frame = self.task.draw(self.state, RENDER_SIZE)
+        if self.render_mode == "human":
+            self._renderer.show(frame)
+            return None
+        return frame
+
+    def close(self) -> None:
+        """Closes the render window, if any."""
+        self._renderer.close()
+
+
+class ControlVectorEnv(VectorEnv):
+    """A native batched env over a :class:`Task` (the batched step with ``n = num_envs``).
+
+    It truncates episodes itself at ``max_episode_steps`` (``make_vec`` applies no wrappers) and
+    autoresets finished sub-envs as Gymnasium's vector envs do, in ``autoreset_mode`` ``NEXT_STEP``
+    (default: the step after an episode ends resets that sub-env, ignoring its action and
+    returning reward 0), ``SAME_STEP`` (the reset observation is returned at once and the last
+    one is in ``info["final_obs"]``, masked by ``info["_final_obs"]``) or ``DISABLED`` (reset
+    finished sub-envs yourself with ``reset(options={"reset_mask": mask})``).
+    """
+
+    metadata: dict[str, Any] = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 30,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        task: Task,
+        num_envs: int = 1,
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+    ):
+        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if max_episode_steps is not None and (
+            not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1
+        ):
+            raise ValueError(
+                f"max_episode_steps must be a positive integer or None, got {max_episode_steps!r}"
+            )
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            allowed = [m.value for m in AutoresetMode]
+            raise ValueError(
+                f"autoreset_mode must be one of {allowed}, got {autoreset_mode!r}"
+            ) from None
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
+        self.task = task
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = max_episode_steps
+        self.render_mode = render_mode
+        self.autoreset_mode = mode
+        self.metadata = {**self.metadata, "autoreset_mode": mode, "render_fps": task.render_fps}
+        self.single_observation_space = task.observation_space
+        self.single_action_space = task.action_space
+        self.observation_space = batch_space(task.observation_space, self.num_envs)
+        self.action_space = batch_space(task.action_space, self.num_envs)
+        self.state: np.ndarray | None = None
+        self.steps = np.zeros(self.num_envs, dtype=np.int64)
+        self.prev_done = np.zeros(self.num_envs, dtype=bool)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Resets all sub-envs, or those in ``options["reset_mask"]``.
+
+        Options: ``"state"`` (shape ``(state_dim,)`` or ``(num_envs, state_dim)``) sets exact
+        start states; ``"reset_mask"`` (bool array of shape ``(num_envs,)``) limits the reset.
+        """
+        super().reset(seed=seed)
+        options = _check_options(options, ("state", "reset_mask"))
+        mask = options.get("reset_mask")
+        if mask is None or self.state is None:
+            mask = np.ones(self.num_envs, dtype=bool)
+        else:
+            mask = np.asarray(mask)
+            if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
+                raise ValueError(
+                    f"options['reset_mask'] must be a bool array of shape ({self.num_envs},), "
+                    f"got dtype {mask.dtype} and shape {mask.shape}"
+                )
+        n = int(mask.sum())
+        if "state" in options:
+            new = self.task.parse_state(options["state"], self.num_envs)[mask]
+        else:
+            new = self.task.initial_state(self.np_random, n)
+        if self.state is None:
+            self.state = new
+        else:
+            self.state[mask] = new
+        self.steps[mask] = 0
+        self.prev_done[mask] = False
+        return self.task.observe(self.state), {}
+
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Steps every sub-env; finished ones are autoreset per ``autoreset_mode``."""
+        if self.state is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        a = self.task.validate_action(actions, self.num_envs)
+        with np.errstate(over="ignore", invalid="ignore"):
+            state, reward, terminated = self.task.step(self.state, a, self.np_random)
+        self.steps += 1
+        if self.max_episode_steps is None:
+            truncated = np.zeros(self.num_envs, dtype=bool)
+        else:
+            truncated = self.steps >= self.max_episode_steps
+        info: dict[str, Any] = {}
+        mode = self.autoreset_mode
+        if mode is AutoresetMode.NEXT_STEP and self.prev_done.any():
+            d = self.prev_done
+            state[d] = self.task.initial_state(self.np_random, int(d.sum()))
+            self.steps[d] = 0
+            reward[d] = 0.0
+            terminated[d] = False
+            truncated[d] = False
+        self.state = state
+        done = terminated | truncated
+        obs = self.task.observe(state)
+        if mode is AutoresetMode.SAME_STEP and done.any():
+            final = np.empty(self.num_envs, dtype=object)
+            final[done] = list(obs[done])
+            info = {"final_obs": final, "_final_obs": done.copy()}
+            state[done] = self.task.initial_state(self.np_random, int(done.sum()))
+            self.steps[done] = 0
+            obs[done] = self.task.observe(state[done])
+        self.prev_done = done
+        return obs, reward, terminated, truncated, info
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """Returns one RGB frame per sub-env (``render_mode="rgb_array"``)."""
+        if self.render_mode is None or self.state is None:
+            return None
+        return tuple(self.task.draw(s, RENDER_SIZE) for s in self.state)

@@ -1,0 +1,1 @@
+"""Black-box policy search over Gaussian search distributions (all solvers maximize returns)."""
