@@ -382,7 +382,8 @@ class ControlVectorEnv(VectorEnv):
         obs = self.task.observe(state)
         if mode is AutoresetMode.SAME_STEP and done.any():
             final = np.empty(self.num_envs, dtype=object)
-            final[done] = list(obs[done])
+            for i in np.flatnonzero(done):
+                final[i] = obs[i].copy()
             info = {"final_obs": final, "_final_obs": done.copy()}
             state[done] = self.task.initial_state(self.np_random, int(done.sum()))
             self.steps[done] = 0

@@ -1,0 +1,98 @@
+"""Run exactly one episode per parameter vector, all in one Gymnasium vector env."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+__all__ = ["EpisodeReturns", "evaluate", "make_batch_env"]
+
+
+@dataclass(frozen=True)
+class EpisodeReturns:
+    """Outcome of one episode per parameter vector (arrays of shape ``(M,)``)."""
+
+    discounted: np.ndarray
+    """``sum_t gamma^t r_t`` (float64)."""
+    undiscounted: np.ndarray
+    """``sum_t r_t`` (float64)."""
+    lengths: np.ndarray
+    """Number of steps until termination or truncation (int64)."""
+
+
+def make_batch_env(env_id: str, num_envs: int, **kwargs: Any) -> gym.vector.VectorEnv:
+    """A vector env of ``num_envs`` copies of ``env_id``.
+
+    The ID's native batched env when it registers a ``vector_entry_point``, otherwise a
+    ``SyncVectorEnv`` of ``gymnasium.make`` (e.g. Gymnasium's own ``Pendulum-v1``).
+
+    Raises:
+        gymnasium.error.Error: if ``env_id`` is not registered.
+    """
+    spec = gym.spec(env_id)
+    mode = "vector_entry_point" if spec.vector_entry_point is not None else "sync"
+    return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode=mode, **kwargs)
+
+
+def evaluate(
+    env: str | gym.vector.VectorEnv,
+    policy: Any,
+    thetas: np.ndarray,
+    *,
+    gamma: float = 1.0,
+    seed: int | None = None,
+    max_steps: int | None = None,
+) -> EpisodeReturns:
+    """Runs one episode per row of ``thetas`` in a single batch and returns the returns.
+
+    Episodes end at termination or truncation; steps after a sub-env's episode ended (autoresets)
+    are ignored. Works with any autoreset mode.
+
+    Args:
+        env: a Gymnasium ID (a batch env is made and closed here) or a vector env with
+            ``num_envs == len(thetas)`` (reused; it is reset here).
+        policy: an object with ``weights(thetas)`` and ``act(weights, obs)``
+            (see :mod:`ps_solvers.policies`).
+        thetas: ``(M, n_params)`` parameter vectors.
+        gamma: discount factor in ``[0, 1]``.
+        seed: seed for the batch reset (sub-env ``i`` of a ``SyncVectorEnv`` gets ``seed + i``).
+        max_steps: optional safety cap on the number of batch steps (for envs with no time limit).
+
+    Returns:
+        Discounted and undiscounted returns and lengths, each of shape ``(M,)``.
+
+    Raises:
+        ValueError: if the batch size does not match or ``gamma`` is outside ``[0, 1]``.
+    """
+    if not 0.0 <= gamma <= 1.0:
+        raise ValueError(f"gamma must be in [0, 1], got {gamma}")
+    weights = policy.weights(thetas)
+    m = len(weights)
+    own = isinstance(env, str)
+    venv = make_batch_env(env, m) if own else env
+    try:
+        if venv.num_envs != m:
+            raise ValueError(f"the vector env has {venv.num_envs} sub-envs but got {m} parameters")
+        obs, _ = venv.reset(seed=seed)
+        disc = np.zeros(m)
+        undisc = np.zeros(m)
+        lengths = np.zeros(m, dtype=np.int64)
+        active = np.ones(m, dtype=bool)
+        scale = 1.0
+        t = 0
+        while active.any() and (max_steps is None or t < max_steps):
+            obs, reward, terminated, truncated, _ = venv.step(policy.act(weights, obs))
+            r = np.where(active, reward, 0.0)
+            undisc += r
+            disc += scale * r
+            lengths += active
+            active &= ~(np.asarray(terminated) | np.asarray(truncated))
+            scale *= gamma
+            t += 1
+    finally:
+        if own:
+            venv.close()
+    return EpisodeReturns(disc, undisc, lengths)

@@ -1,0 +1,125 @@
+"""Features and batched linear policies: M parameter vectors act on M observations at once.
+
+A policy maps flat parameter vectors ``theta`` (rows of an ``(M, n_params)`` array) to actions.
+``W = theta.reshape(n_out, n_features)``; a :class:`LinearPolicy` outputs ``W phi(s)`` and a
+:class:`DiscretePolicy` outputs ``argmax_j (W phi(s))_j``. There is no bias beyond whatever
+constant the features contain (Fourier features include the constant ``c = 0`` term).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["DiscretePolicy", "FourierFeatures", "IdentityFeatures", "LinearPolicy"]
+
+
+@dataclass(frozen=True)
+class IdentityFeatures:
+    """``phi(s) = s`` for an observation of length ``dim``."""
+
+    dim: int
+
+    @property
+    def n_features(self) -> int:
+        """Number of features (= ``dim``)."""
+        return self.dim
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        """Features of a batch of observations ``(M, dim)`` -> ``(M, dim)`` float64."""
+        return np.asarray(obs, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class FourierFeatures:
+    """Coupled Fourier basis (Konidaris et al. 2011) over a box ``[low, high]``.
+
+    All ``(order + 1)^k`` frequency vectors ``c in {0..order}^k``; feature
+    ``cos(pi c . (s - low) / (high - low))``; ``c = 0`` gives the constant feature.
+
+    Args:
+        low: lower corner of the box, length k.
+        high: upper corner, length k, ``high > low`` componentwise.
+        order: highest frequency per dimension, >= 0.
+    """
+
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    order: int
+    _scaled: np.ndarray = field(init=False, repr=False, compare=False)
+    _offset: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        low = np.asarray(self.low, dtype=np.float64)
+        high = np.asarray(self.high, dtype=np.float64)
+        if low.ndim != 1 or low.shape != high.shape:
+            raise ValueError(f"low and high must be 1-d of equal length, got {low} and {high}")
+        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(high > low)):
+            raise ValueError(f"need finite bounds with high > low, got low={low}, high={high}")
+        if not isinstance(self.order, (int, np.integer)) or self.order < 0:
+            raise ValueError(f"order must be a non-negative integer, got {self.order!r}")
+        freqs = np.array(list(itertools.product(range(self.order + 1), repeat=len(low))), float)
+        # pi c . (s - low) / (high - low) = s @ (pi c / span).T - pi c . (low / span)
+        span = high - low
+        scaled = np.pi * freqs / span  # (F, k)
+        object.__setattr__(self, "_scaled", scaled)
+        object.__setattr__(self, "_offset", scaled @ low)
+
+    @property
+    def n_features(self) -> int:
+        """Number of features, ``(order + 1)^k``."""
+        return self._scaled.shape[0]
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        """Features of a batch of observations ``(M, k)`` -> ``(M, n_features)`` float64."""
+        return np.cos(np.asarray(obs, dtype=np.float64) @ self._scaled.T - self._offset)
+
+
+Features = IdentityFeatures | FourierFeatures
+
+
+@dataclass(frozen=True)
+class LinearPolicy:
+    """Continuous policy ``a = W phi(s)`` with ``W = theta.reshape(n_out, n_features)``."""
+
+    features: Features
+    n_out: int = 1
+
+    @property
+    def n_params(self) -> int:
+        """Length of a parameter vector, ``n_out * n_features``."""
+        return self.n_out * self.features.n_features
+
+    def weights(self, thetas: np.ndarray) -> np.ndarray:
+        """Reshapes ``(M, n_params)`` parameter vectors into ``(M, n_out, n_features)`` matrices.
+
+        Raises:
+            ValueError: if ``thetas`` is not ``(M, n_params)``.
+        """
+        thetas = np.asarray(thetas, dtype=np.float64)
+        if thetas.ndim != 2 or thetas.shape[1] != self.n_params:
+            raise ValueError(
+                f"parameters must have shape (M, {self.n_params}) for this policy, "
+                f"got {thetas.shape}"
+            )
+        return thetas.reshape(len(thetas), self.n_out, self.features.n_features)
+
+    def scores(self, weights: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """``W phi(s)`` for each of the M rows: ``(M, n_out)``."""
+        phi = self.features(obs)
+        return np.einsum("mof,mf->mo", weights, phi)
+
+    def act(self, weights: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """Actions ``(M, n_out)`` float32 for observations ``(M, k)``."""
+        return self.scores(weights, obs).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class DiscretePolicy(LinearPolicy):
+    """Discrete policy ``a = argmax_j (W phi(s))_j`` over ``n_out`` actions (ties: lowest j)."""
+
+    def act(self, weights: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """Action indices ``(M,)`` int64."""
+        return np.argmax(self.scores(weights, obs), axis=1)

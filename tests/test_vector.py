@@ -1,0 +1,98 @@
+"""Native vector envs: reset masks, truncation at max_episode_steps and the autoreset modes."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import ps_envs
+
+ALL = sorted(ps_envs.TASKS) + ["ps_envs/LQR-v0"]
+
+
+def zeros(venv):
+    return np.stack([np.zeros_like(venv.single_action_space.sample())] * venv.num_envs)
+
+
+@pytest.mark.parametrize("env_id", ALL)
+def test_make_vec_is_native_and_truncates(env_id):
+    venv = gym.make_vec(env_id, num_envs=3, max_episode_steps=4)
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert type(venv).__module__.startswith("ps_envs.")
+    venv.reset(seed=0)
+    for t in range(4):
+        obs, rew, term, trunc, _ = venv.step(zeros(venv))
+        assert obs.shape == (3, *venv.single_observation_space.shape)
+        assert obs.dtype == np.float32 and rew.shape == (3,)
+        assert (
+            venv.observation_space.contains(obs)
+            or np.isinf(venv.single_observation_space.high).any()
+        )
+    assert np.all(trunc | term)
+    assert np.all(trunc[~term])
+
+
+def test_default_horizon_from_registry():
+    venv = gym.make_vec("ps_envs/PendulumFixed-v0", num_envs=2)
+    assert venv.unwrapped.max_episode_steps == 200
+
+
+def test_next_step_autoreset():
+    venv = gym.make_vec("ps_envs/PendulumFixed-v0", num_envs=2, max_episode_steps=2)
+    venv.reset(seed=0)
+    a = np.ones((2, 1), np.float32)
+    venv.step(a)
+    _, _, _, trunc, _ = venv.step(a)
+    assert trunc.all()
+    obs, rew, term, trunc, _ = venv.step(a)  # the reset step: action ignored, reward 0
+    np.testing.assert_array_equal(rew, 0.0)
+    assert not trunc.any() and not term.any()
+    np.testing.assert_array_equal(venv.unwrapped.state, [[np.pi, 0.0]] * 2)
+    np.testing.assert_allclose(obs[:, 0], -1.0)
+
+
+def test_same_step_autoreset():
+    venv = gym.make_vec(
+        "ps_envs/PendulumFixed-v0", num_envs=2, max_episode_steps=1, autoreset_mode="SameStep"
+    )
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+    venv.reset(seed=0)
+    obs, rew, term, trunc, info = venv.step(np.ones((2, 1), np.float32))
+    assert trunc.all() and info["_final_obs"].all()
+    assert info["final_obs"][0][2] == pytest.approx(3.0 * 0.05)  # theta_dot after one step
+    np.testing.assert_array_equal(venv.unwrapped.state, [[np.pi, 0.0]] * 2)
+    assert obs[0][2] == 0.0
+
+
+def test_disabled_autoreset_and_reset_mask():
+    venv = gym.make_vec(
+        "ps_envs/PendulumFixed-v0",
+        num_envs=3,
+        max_episode_steps=1,
+        autoreset_mode=AutoresetMode.DISABLED,
+    )
+    venv.reset(seed=0)
+    venv.step(np.ones((3, 1), np.float32))
+    moved = venv.unwrapped.state.copy()
+    mask = np.array([True, False, True])
+    obs, _ = venv.reset(options={"reset_mask": mask})
+    np.testing.assert_array_equal(venv.unwrapped.state[mask], [[np.pi, 0.0]] * 2)
+    np.testing.assert_array_equal(venv.unwrapped.state[1], moved[1])
+    np.testing.assert_array_equal(venv.unwrapped.steps, [0, 1, 0])
+    assert obs.shape == (3, 3)
+
+
+def test_reset_state_option_and_errors():
+    venv = gym.make_vec("ps_envs/Pendulum-v0", num_envs=2)
+    venv.reset(options={"state": [[0.1, 0.2], [7.0, -0.5]]})
+    np.testing.assert_allclose(venv.unwrapped.state, [[0.1, 0.2], [7.0 - 2 * np.pi, -0.5]])
+    with pytest.raises(ValueError, match="reset_mask"):
+        venv.reset(options={"reset_mask": np.array([1, 0])})
+    with pytest.raises(ValueError, match="unknown reset option"):
+        venv.reset(options={"bogus": 1})
+    with pytest.raises(ValueError, match="shape"):
+        venv.step(np.zeros((3, 1), np.float32))
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        gym.make_vec("ps_envs/Pendulum-v0", num_envs=2, autoreset_mode="sometimes")
+    with pytest.raises(ValueError, match="num_envs"):
+        gym.make_vec("ps_envs/Pendulum-v0", num_envs=0)
