@@ -1,0 +1,272 @@
+"""Ship steering (Ghavamzadeh & Mahadevan 2003): steer a ship at constant speed through a gate."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode
+
+from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
+
+Point = tuple  # (x, y): floats or broadcastable arrays
+
+
+def segments_intersect(p1: Point, p2: Point, q1: Point, q2: Point) -> np.ndarray:
+    """Whether segments ``p1-p2`` and ``q1-q2`` share a point (inclusive), vectorized.
+
+    Touching (an endpoint on the other segment) counts, collinear overlapping segments
+    intersect, collinear disjoint or parallel ones do not; a zero-length segment is a point.
+    The test is orientation signs plus a bounding-box overlap check, which settles the
+    collinear cases.
+
+    Args:
+        p1: ``(x, y)`` start of the first segments; each coordinate a float or an array.
+        p2: ``(x, y)`` end of the first segments.
+        q1: ``(x, y)`` start of the second segments.
+        q2: ``(x, y)`` end of the second segments.
+
+    Returns:
+        A bool array of the broadcast shape of all coordinates.
+    """
+    (ax, ay), (bx, by), (cx, cy), (dx, dy) = p1, p2, q1, q2
+    gx, gy, sx, sy = dx - cx, dy - cy, bx - ax, by - ay
+    o1 = np.sign(gx * (ay - cy) - gy * (ax - cx))  # side of p1 w.r.t. line q
+    o2 = np.sign(gx * (by - cy) - gy * (bx - cx))  # side of p2 w.r.t. line q
+    o3 = np.sign(sx * (cy - ay) - sy * (cx - ax))  # side of q1 w.r.t. line p
+    o4 = np.sign(sx * (dy - ay) - sy * (dx - ax))  # side of q2 w.r.t. line p
+    return (o1 * o2 <= 0) & (o3 * o4 <= 0) & _overlap(ax, bx, cx, dx) & _overlap(ay, by, cy, dy)
+
+
+def _overlap(a, b, c, d):
+    """Whether the intervals spanned by ``a, b`` and by ``c, d`` overlap (inclusive)."""
+    return np.maximum(np.minimum(a, b), np.minimum(c, d)) <= np.minimum(
+        np.maximum(a, b), np.maximum(c, d)
+    )
+
+
+def _wrap_small(theta: np.ndarray) -> np.ndarray:
+    """:func:`wrap_angle`, skipped when every angle is already in (-pi, pi] (the usual case)."""
+    if np.all((theta > -np.pi) & (theta <= np.pi)):
+        return theta
+    return wrap_angle(theta)
+
+
+@dataclass(frozen=True)
+class ShipSteeringParams:
+    """Constants of the ship steering task; the defaults are the small field."""
+
+    field: float = 150.0  # m, the field is the square [0, field]^2
+    gate: tuple[tuple[float, float], tuple[float, float]] = ((100.0, 120.0), (120.0, 100.0))  # m
+    speed: float = 3.0  # m/s, constant forward speed v
+    time_constant: float = 5.0  # s, T of the turning-rate response
+    dt: float = 0.2  # s, one explicit Euler sub-step
+    n_substeps: int = 3  # Euler sub-steps per env step
+    max_turn_rate: float = np.pi / 12  # rad/s, bound of the desired turning rate r
+    random_start: bool = False  # start uniformly over the field instead of [0, 0, pi/2, 0]
+    reward_step: float = -1.0  # per step inside the field
+    reward_exit: float = -100.0  # when the ship leaves the field
+    reward_gate: float = 0.0  # when the ship passes the gate
+
+    def __post_init__(self):
+        if not 0.0 < self.dt < self.time_constant:
+            # dt / T < 1 keeps theta_dot a convex combination of itself and r (bounded by r's bound)
+            raise ValueError(
+                f"need 0 < dt < time_constant, got dt={self.dt}, T={self.time_constant}"
+            )
+
+
+LARGE_FIELD = ShipSteeringParams(
+    field=1000.0, gate=((350.0, 400.0), (450.0, 400.0)), random_start=True
+)
+"""The large variant (``small=False``): field 1000, gate (350, 400)-(450, 400), random start."""
+
+_NAMES = ("x", "y", "theta", "theta_dot")
+
+
+class ShipSteeringTask(Task):
+    """Batched ship steering; state ``[x, y, theta, theta_dot]`` (m, m, rad, rad/s)."""
+
+    state_dim = 4
+    angle_indices = (2,)
+    render_fps = 30
+
+    def __init__(self, small: bool = True, params: ShipSteeringParams | None = None):
+        if params is None:
+            params = ShipSteeringParams() if small else LARGE_FIELD
+        self.params = params
+        p = self.params
+        self.action_space = spaces.Box(
+            -p.max_turn_rate, p.max_turn_rate, shape=(1,), dtype=np.float32
+        )
+        w = float(self.action_space.high[0])  # float32 bound: |theta_dot| <= |r| <= w
+        self._low = np.array([0.0, 0.0, -np.pi, -w])
+        self._high = np.array([p.field, p.field, np.pi, w])
+        # float32(pi) > pi and float32(w) == w, so the float32 box holds every observation
+        self.observation_space = spaces.Box(
+            self._low.astype(np.float32), self._high.astype(np.float32), dtype=np.float32
+        )
+
+    def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``[0, 0, pi/2, 0]``; random start: x, y ~ U(0, F), theta ~ U(-pi, pi), theta_dot 0."""
+        p = self.params
+        if not p.random_start:
+            return np.tile([0.0, 0.0, np.pi / 2, 0.0], (n, 1))
+        s = np.zeros((n, 4))
+        s[:, :3] = rng.uniform([0.0, 0.0, -np.pi], [p.field, p.field, np.pi], size=(n, 3))
+        s[:, 2] = wrap_angle(s[:, 2])
+        return s
+
+    def step(self, state, action, rng):
+        """Three Euler sub-steps; sub-envs that end in a sub-step stay frozen for the rest."""
+        p = self.params
+        f, dt, vdt, k = p.field, p.dt, p.speed * p.dt, p.dt / p.time_constant
+        x, y, th, w = state.T
+        r = action[:, 0].astype(np.float64)
+        reward = np.full(len(state), p.reward_step)
+        done = np.zeros(len(state), dtype=bool)
+        for _ in range(p.n_substeps):
+            nx, ny = x + vdt * np.cos(th), y + vdt * np.sin(th)
+            nth, nw = _wrap_small(th + w * dt), w + (r - w) * k
+            if done.any():  # freeze sub-envs that ended in an earlier sub-step
+                nx, ny = np.where(done, x, nx), np.where(done, y, ny)
+                nth, nw = np.where(done, th, nth), np.where(done, w, nw)
+            out = (np.minimum(nx, ny) < 0.0) | (np.maximum(nx, ny) > f)
+            hit = self._gate_hits(x, y, nx, ny, vdt)
+            if done.any():
+                out &= ~done
+                hit &= ~done
+            if out.any():
+                hit &= ~out
+                nx, ny = np.clip(nx, 0.0, f), np.clip(ny, 0.0, f)
+                reward[out] = p.reward_exit
+            reward[hit] = p.reward_gate
+            done |= out | hit
+            x, y, th, w = nx, ny, nth, nw
+        return np.stack((x, y, th, w), axis=1), reward, done
+
+    def _gate_hits(self, x, y, nx, ny, vdt):
+        """Gate test of the moves ``(x, y) -> (nx, ny)`` of length at most ``vdt``.
+
+        Only moves ending within ``2 vdt`` of the gate's bounding box can touch it; the exact
+        test runs on those alone (usually none), which keeps the batched step fast.
+        """
+        (cx, cy), (dx, dy) = self.params.gate
+        m = 2.0 * vdt  # > the move length, a margin for rounding
+        near = (nx >= min(cx, dx) - m) & (nx <= max(cx, dx) + m)
+        near &= (ny >= min(cy, dy) - m) & (ny <= max(cy, dy) + m)
+        hit = np.zeros(len(x), dtype=bool)
+        if near.any():
+            i = np.flatnonzero(near)
+            hit[i] = segments_intersect((x[i], y[i]), (nx[i], ny[i]), (cx, cy), (dx, dy))
+        return hit
+
+    def observe(self, state):
+        """The state itself, as float32."""
+        return state.astype(np.float32)
+
+    def check_state(self, state):
+        """Rejects states outside the declared bounds (x, y in the field, |theta_dot| <= r max)."""
+        bad = (state < self._low) | (state > self._high)
+        if bad.any():
+            row, col = np.argwhere(bad)[0]
+            raise ValueError(
+                f"options['state'] component {_NAMES[col]} = {state[row, col]!r} is outside "
+                f"the allowed range [{self._low[col]!r}, {self._high[col]!r}]"
+            )
+        return state
+
+    def draw(self, state, size):
+        """The field, the gate and the ship's position and heading."""
+        from ps_envs.rendering import draw_ship
+
+        return draw_ship(state, size, self.params.field, self.params.gate)
+
+
+class ShipSteeringEnv(ControlEnv):
+    """Ship steering through a gate (``ps_envs/ShipSteering-v0``, small field).
+
+    ## Description
+    A ship moves at constant speed v = 3 m/s; the action sets its desired turning rate, to which
+    the actual rate responds with time constant T = 5 s. The ship must pass through a gate
+    without leaving the square field. One env step is 3 explicit Euler sub-steps of dt = 0.2 s,
+    each from the sub-step's start values: ``x += v cos(theta) dt``, ``y += v sin(theta) dt``,
+    ``theta = wrap(theta + theta_dot dt)``, ``theta_dot += (r - theta_dot) dt / T``.
+
+    ## Action Space
+    | Num | Action | Min | Max |
+    |-----|--------|-----|-----|
+    | 0   | desired turning rate r (rad/s), clipped to the bounds | -pi/12 | pi/12 |
+
+    ## Observation Space
+    The state itself, as float32 (F = 150 m, or 1000 m with ``small=False``).
+
+    | Num | Observation | Min | Max | Unit |
+    |-----|-------------|-----|-----|------|
+    | 0   | x           | 0   | F   | m    |
+    | 1   | y           | 0   | F   | m    |
+    | 2   | theta (heading, from the x axis) | -pi | pi | rad |
+    | 3   | theta_dot   | -pi/12 | pi/12 | rad/s |
+
+    The theta_dot bound holds because ``theta_dot' = (1 - dt/T) theta_dot + (dt/T) r`` is a
+    convex combination of theta_dot and r when dt/T = 0.04 < 1 (also in floating point: the
+    rounded result lies between the two).
+
+    ## Rewards
+    After each sub-step: if the ship is strictly outside ``[0, F]^2``, x and y are clipped into
+    the field, the reward is -100 and the episode terminates; else if the segment from the old
+    to the new position touches the gate (inclusive test), the reward is 0 and the episode
+    terminates; else the reward is -1 and the next sub-step follows. An env step returns the
+    reward of its last sub-step (-1 for an ordinary step), so rewards are in {-100, -1, 0}.
+    A ship that ends its episode in sub-step 1 or 2 does not move in the remaining ones.
+
+    ## Starting State
+    ``[0, 0, pi/2, 0]`` (on the field's corner, heading along +y; the boundary is inside).
+    ``small=False``: x, y ~ U(0, 1000), theta ~ U(-pi, pi), theta_dot = 0 (a choice: the paper
+    gives no start distribution for the heading and rate). ``reset(options={"state": s})`` sets
+    an exact state (theta wrapped); states outside the observation bounds raise ``ValueError``.
+
+    ## Episode End
+    Terminates on leaving the field or passing the gate; truncated after 400 steps by the
+    registry's time limit.
+
+    ## Arguments
+    | Argument | Default | Meaning |
+    |---|---|---|
+    | ``render_mode`` | None | ``"human"`` or ``"rgb_array"`` (needs pygame-ce) |
+    | ``small`` | True | False: field 1000, gate (350, 400)-(450, 400), random start |
+
+    ## Source
+    M. Ghavamzadeh and S. Mahadevan, "Hierarchical policy gradient algorithms", ICML 2003
+    (after Miller et al., "Neural Networks for Control", 1990). Deviation: the observation is
+    the raw state (no scaling).
+
+    ## Version History
+    * v0: initial version.
+
+    Example:
+        >>> import gymnasium as gym, ps_envs
+        >>> env = gym.make("ps_envs/ShipSteering-v0")
+        >>> env.reset(seed=0)[0]
+        array([0.       , 0.       , 1.5707964, 0.       ], dtype=float32)
+    """
+
+    def __init__(self, render_mode: str | None = None, small: bool = True):
+        super().__init__(ShipSteeringTask(small=small), render_mode)
+
+
+class ShipSteeringVectorEnv(ControlVectorEnv):
+    """Native batched :class:`ShipSteeringEnv` (``small=False`` for the large field)."""
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = 400,
+        render_mode: str | None = None,
+        small: bool = True,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+    ):
+        super().__init__(
+            ShipSteeringTask(small=small), num_envs, max_episode_steps, render_mode, autoreset_mode
+        )
