@@ -47,10 +47,15 @@ def _overlap(a, b, c, d):
 
 
 def _wrap_small(theta: np.ndarray) -> np.ndarray:
-    """:func:`wrap_angle`, skipped when every angle is already in (-pi, pi] (the usual case)."""
-    if np.all((theta > -np.pi) & (theta <= np.pi)):
-        return theta
-    return wrap_angle(theta)
+    """Wraps (in place) only the angles outside (-pi, pi], leaving the others bit-identical.
+
+    The result of a sub-env then does not depend on the rest of the batch, and the usual case
+    (no angle to wrap) costs two comparisons.
+    """
+    out = (theta <= -np.pi) | (theta > np.pi)
+    if out.any():
+        theta[out] = wrap_angle(theta[out])
+    return theta
 
 
 @dataclass(frozen=True)
