@@ -1,0 +1,327 @@
+"""Discounted linear-quadratic regulator (LQR); its exact optimum is in :mod:`ps_envs.lqr_math`."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode
+
+from ps_envs import LQR_DISCOUNT, lqr_math
+from ps_envs.core import ControlEnv, ControlVectorEnv, Task
+
+LQR_HORIZON = 50  # steps; the registered max_episode_steps of every LQR ID
+
+
+@dataclass(frozen=True)
+class LQRParams:
+    """Constants of the LQR task (all dimensionless)."""
+
+    default_dim: int = 3  # state dimension when neither dim nor matrices are given
+    eps: float = 0.1  # default costs: Q = diag(1 - eps, eps, ...), R = diag(eps, 1 - eps, ...)
+    init_half_width: float = 3.0  # random_init: x0 ~ U(-3, 3)^d
+    init_value: float = 10.0  # fixed start x0 = 10 * ones(d) when max_pos is infinite
+    init_fraction: float = 0.9  # fixed start x0 = 0.9 * max_pos * ones(d) when max_pos is finite
+    out_penalty: float = 10.0  # episodic: leaving +-max_pos gives reward -10 * max_pos^2
+
+
+def default_system(dim: int, params: LQRParams = LQRParams()) -> tuple[np.ndarray, ...]:
+    """The default ``(A, B, Q, R)`` of dimension ``dim`` (A = B = I, diagonal Q, R; see LQREnv)."""
+    if not isinstance(dim, (int, np.integer)) or isinstance(dim, bool) or dim < 1:
+        raise ValueError(f"dim must be a positive integer, got {dim!r}")
+    q, r = np.full(dim, params.eps), np.full(dim, 1.0 - params.eps)
+    q[0], r[0] = 1.0 - params.eps, params.eps
+    return np.eye(dim), np.eye(dim), np.diag(q), np.diag(r)
+
+
+def _positive(name: str, value: Any) -> float:
+    if not isinstance(value, (int, float, np.number)) or not float(value) > 0.0:
+        raise ValueError(f"{name} must be a positive number or inf, got {value!r}")
+    return float(value)
+
+
+class LQRTask(Task):
+    """Batched LQR dynamics ``x' = A x + B u``; the state is x, the action u (float64)."""
+
+    render_fps = 30
+
+    def __init__(
+        self,
+        dim: int | None = None,
+        A: Any = None,
+        B: Any = None,
+        Q: Any = None,
+        R: Any = None,
+        max_pos: float = math.inf,
+        max_action: float = math.inf,
+        episodic: bool = False,
+        random_init: bool = False,
+        params: LQRParams = LQRParams(),
+    ):
+        given = {k: v for k, v in {"A": A, "B": B, "Q": Q, "R": R}.items() if v is not None}
+        if given and len(given) < 4:
+            missing = sorted({"A", "B", "Q", "R"} - set(given))
+            raise ValueError(f"give all of A, B, Q, R or none of them; missing {missing}")
+        if given:
+            A, B, Q, R = lqr_math.check_system(A, B, Q, R)
+            if dim is not None and dim != A.shape[0]:
+                raise ValueError(f"dim={dim!r} does not match A of shape {A.shape}")
+        else:
+            A, B, Q, R = default_system(params.default_dim if dim is None else dim, params)
+        for m in (A, B, Q, R):
+            m.flags.writeable = False
+        self.A, self.B, self.Q, self.R = A, B, Q, R
+        self.state_dim, self.action_dim = B.shape
+        self.max_pos = _positive("max_pos", max_pos)
+        self.max_action = _positive("max_action", max_action)
+        self.episodic, self.random_init, self.params = bool(episodic), bool(random_init), params
+        if self.random_init and self.max_pos < params.init_half_width:
+            raise ValueError(
+                f"random_init draws x0 ~ U(-{params.init_half_width}, {params.init_half_width})^d, "
+                f"so max_pos must be >= {params.init_half_width}, got {max_pos!r}"
+            )
+        d = self.state_dim
+        start = params.init_value if math.isinf(self.max_pos) else params.init_fraction * max_pos
+        self.x0 = np.full(d, start)  # the fixed start state (used unless random_init)
+        self.x0.flags.writeable = False
+        # Terminal observations of the episodic task lie outside +-max_pos: declare inf there.
+        high = self.max_pos if not self.episodic else math.inf
+        self.observation_space = spaces.Box(-high, high, shape=(d,), dtype=np.float32)
+        self.action_space = spaces.Box(
+            -self.max_action, self.max_action, shape=(self.action_dim,), dtype=np.float64
+        )
+        # Fast path: A = B = I and diagonal Q, R avoid the matrix products.
+        self._identity = (
+            A.shape == B.shape and np.array_equal(A, B) and np.array_equal(A, np.eye(d))
+        )
+        self._q = np.diag(Q).copy() if np.array_equal(Q, np.diag(np.diag(Q))) else None
+        self._r = np.diag(R).copy() if np.array_equal(R, np.diag(np.diag(R))) else None
+
+    def start_moment(self) -> np.ndarray:
+        """``E[x0 x0']`` of the start distribution: ``w^2 / 3 I`` (random) or ``x0 x0'``."""
+        if self.random_init:
+            return self.params.init_half_width**2 / 3.0 * np.eye(self.state_dim)
+        return np.outer(self.x0, self.x0)
+
+    def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``U(-3, 3)^d`` draws (``random_init``) or copies of the fixed start :attr:`x0`."""
+        if self.random_init:
+            w = self.params.init_half_width
+            return rng.uniform(-w, w, size=(n, self.state_dim))
+        return np.tile(self.x0, (n, 1))
+
+    def check_state(self, state: np.ndarray) -> np.ndarray:
+        """Rejects start states outside ``+-max_pos``."""
+        if np.any(np.abs(state) > self.max_pos):
+            raise ValueError(f"options['state'] must lie within +-max_pos={self.max_pos}")
+        return state
+
+    def step(self, state, action, rng):
+        """``x' = A x + B u``, reward ``-(x'Qx + u'Ru)`` on ``x``; then the max_pos rule."""
+        with np.errstate(over="ignore", invalid="ignore"):  # unstable policies may overflow
+            if self._q is not None:
+                cost = (state * state) @ self._q
+            else:
+                cost = ((state @ self.Q) * state).sum(axis=1)
+            if self._r is not None:
+                cost += (action * action) @ self._r
+            else:
+                cost += ((action @ self.R) * action).sum(axis=1)
+            nxt = state + action if self._identity else state @ self.A.T + action @ self.B.T
+        reward = np.negative(cost, out=cost)
+        terminated = np.zeros(len(state), dtype=bool)
+        if not math.isinf(self.max_pos):
+            if self.episodic:
+                terminated = np.any(np.abs(nxt) > self.max_pos, axis=1)
+                reward[terminated] = -self.params.out_penalty * self.max_pos**2
+            else:
+                np.clip(nxt, -self.max_pos, self.max_pos, out=nxt)
+        return nxt, reward, terminated
+
+    def observe(self, state):
+        """The state as float32 (``inf`` beyond the float32 range)."""
+        with np.errstate(over="ignore"):
+            return state.astype(np.float32)
+
+
+class _LQROptimality:
+    """The env's own system and its exact optimum (shared by LQREnv and LQRVectorEnv)."""
+
+    task: LQRTask
+    discount: float = LQR_DISCOUNT
+    """Discount of the optimality methods (the benchmark's 0.9)."""
+    horizon: int
+
+    @property
+    def A(self) -> np.ndarray:  # noqa: N802
+        """``(d, d)`` dynamics matrix (read-only)."""
+        return self.task.A
+
+    @property
+    def B(self) -> np.ndarray:  # noqa: N802
+        """``(d, m)`` input matrix (read-only)."""
+        return self.task.B
+
+    @property
+    def Q(self) -> np.ndarray:  # noqa: N802
+        """``(d, d)`` state cost (read-only)."""
+        return self.task.Q
+
+    @property
+    def R(self) -> np.ndarray:  # noqa: N802
+        """``(m, m)`` action cost (read-only)."""
+        return self.task.R
+
+    def optimal_gain(self, discount: float | None = None) -> np.ndarray:
+        """The optimal gain ``K*`` (``u = -K* x``, ``(m, d)``) of :func:`lqr_math.optimal_gain`."""
+        t = self.task
+        return lqr_math.optimal_gain(t.A, t.B, t.Q, t.R, self._discount(discount))
+
+    def expected_return(
+        self, K: np.ndarray, horizon: int | None = None, discount: float | None = None
+    ) -> float:
+        """Exact expected discounted return of ``u = -K x`` from the env's start distribution.
+
+        Uses the env's A, B, Q, R, :attr:`horizon`, :attr:`discount` (overridable here) and
+        start distribution (fixed x0, or ``Sigma0 = 3 I`` for ``random_init``); exact only where
+        ``max_pos`` / ``max_action`` never act, see :func:`lqr_math.expected_return`.
+        """
+        t = self.task
+        start = {"Sigma0": t.start_moment()} if t.random_init else {"x0": t.x0}
+        h = self.horizon if horizon is None else horizon
+        return lqr_math.expected_return(K, t.A, t.B, t.Q, t.R, self._discount(discount), h, **start)
+
+    def optimal_return(self, horizon: int | None = None, discount: float | None = None) -> float:
+        """:meth:`expected_return` of :meth:`optimal_gain` (the reference J*)."""
+        return self.expected_return(self.optimal_gain(discount), horizon, discount)
+
+    def _discount(self, discount: float | None) -> float:
+        return self.discount if discount is None else discount
+
+
+class LQREnv(_LQROptimality, ControlEnv):
+    """Discounted LQR (``ps_envs/LQR-v0``; ``ps_envs/LQR3-v0``, ``LQR5-v0``, ``LQR7-v0``).
+
+    ## Description
+    The linear system ``x' = A x + B u`` must be driven to the origin at a quadratic cost, the
+    LQR benchmark of the policy-search literature (MushroomRL's ``LQR``). Its optimum is known
+    exactly: :meth:`optimal_gain`, :meth:`expected_return` and :meth:`optimal_return` compute it
+    for the env's own matrices, horizon, discount (0.9) and start distribution (on a
+    ``gym.make`` env call them via ``env.unwrapped``). Reference values, gamma = 0.9, horizon 50:
+    J* = -162.2364 (d = 3) and -225.4819 (d = 5) from x0 = 10 ones (``LQR-v0`` with ``dim``);
+    -4.8671 (``LQR3-v0``), -6.7645 (``LQR5-v0``), -8.6618 (``LQR7-v0``) over x0 ~ U(-3, 3)^d.
+
+    ## Action Space
+    | Num | Action | Min | Max |
+    |-----|--------|-----|-----|
+    | 0..m-1 | u (float64), clipped to the bounds | -max_action | max_action |
+
+    ## Observation Space
+    | Num | Observation | Min | Max | Unit |
+    |-----|-------------|-----|-----|------|
+    | 0..d-1 | state x | -max_pos or -inf | max_pos or inf | - |
+
+    The bounds are ``+-max_pos`` only for the non-episodic task (its state is clipped there); the
+    episodic task declares ``+-inf`` since its terminal observation lies outside ``+-max_pos``.
+    Actions are float64 so that rollouts match :meth:`expected_return` to 1e-12.
+
+    ## Rewards
+    ``-(x'Qx + u'Ru)`` on the state before the transition, in ``(-inf, 0]``. Episodic task: the
+    transition that takes a component of x beyond ``+-max_pos`` instead gives ``-10 max_pos^2``.
+    Defaults for dimension d: A = B = I, Q = diag(0.9, 0.1, ..., 0.1), R = diag(0.1, 0.9, ..., 0.9).
+
+    ## Starting State
+    ``random_init=True`` (``LQR3/5/7-v0``): x0 ~ U(-3, 3)^d (needs max_pos >= 3); else
+    x0 = 10 ones(d), or 0.9 max_pos ones(d) when max_pos is finite.
+    ``reset(options={"state": x})`` sets an exact state (within ``+-max_pos``).
+
+    ## Episode End
+    Termination: only when ``episodic`` and a state component leaves ``+-max_pos`` (the
+    non-episodic task clips the state to ``+-max_pos`` instead). Truncation: after 50 steps
+    (the registry's time limit; the optimality methods use :attr:`horizon`, default 50 — set
+    ``env.unwrapped.horizon`` if you change ``max_episode_steps``).
+
+    ## Arguments
+    | Argument | Default | Meaning |
+    |---|---|---|
+    | ``render_mode`` | None | no render modes (``metadata["render_modes"] == []``) |
+    | ``dim`` | 3 | state = action dimension of the default system |
+    | ``A, B, Q, R`` | None | a custom system (all four; Q PSD, R PD, symmetric, finite) |
+    | ``max_pos`` | inf | state bound of the clipping / termination rule |
+    | ``max_action`` | inf | action bound (actions are clipped) |
+    | ``episodic`` | False | terminate instead of clipping at ``max_pos`` |
+    | ``random_init`` | False | x0 ~ U(-3, 3)^d instead of the fixed start |
+
+    ``check_env`` warns about the infinite default bounds; that is accepted.
+
+    ## Source
+    MushroomRL ``LQR`` (Tosatto et al.), as used in accelerated mirror descent policy search.
+
+    ## Version History
+    * v0: initial version.
+
+    Example:
+        >>> import gymnasium as gym, ps_envs
+        >>> env = gym.make("ps_envs/LQR-v0", dim=2)
+        >>> env.reset(seed=0)[0]
+        array([10., 10.], dtype=float32)
+        >>> round(env.unwrapped.optimal_return(), 4)
+        -130.6136
+    """
+
+    metadata: dict[str, Any] = {"render_modes": [], "render_fps": 30}
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        dim: int | None = None,
+        A: Any = None,
+        B: Any = None,
+        Q: Any = None,
+        R: Any = None,
+        max_pos: float = math.inf,
+        max_action: float = math.inf,
+        episodic: bool = False,
+        random_init: bool = False,
+    ):
+        task = LQRTask(dim, A, B, Q, R, max_pos, max_action, episodic, random_init)
+        super().__init__(task, render_mode)
+        self.horizon = LQR_HORIZON
+        """Horizon of the optimality methods (the registered max_episode_steps)."""
+
+
+class LQRVectorEnv(_LQROptimality, ControlVectorEnv):
+    """Native batched :class:`LQREnv`; its optimality methods use ``max_episode_steps``."""
+
+    metadata: dict[str, Any] = {
+        "render_modes": [],
+        "render_fps": 30,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = LQR_HORIZON,
+        render_mode: str | None = None,
+        dim: int | None = None,
+        A: Any = None,
+        B: Any = None,
+        Q: Any = None,
+        R: Any = None,
+        max_pos: float = math.inf,
+        max_action: float = math.inf,
+        episodic: bool = False,
+        random_init: bool = False,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+    ):
+        task = LQRTask(dim, A, B, Q, R, max_pos, max_action, episodic, random_init)
+        super().__init__(task, num_envs, max_episode_steps, render_mode, autoreset_mode)
+
+    @property
+    def horizon(self) -> int:
+        """``max_episode_steps``, or 50 when the env does not truncate."""
+        return LQR_HORIZON if self.max_episode_steps is None else self.max_episode_steps

@@ -1,0 +1,272 @@
+"""Exact optimality maths of the discounted linear-quadratic regulator (no sampling).
+
+System ``x' = A x + B u`` with the linear policy ``u = -K x`` and reward
+``r_t = -(x_t' Q x_t + u_t' R u_t)`` on the state before the transition; the return is
+``sum_{t < horizon} gamma^t r_t``. Discounting by ``gamma`` is the undiscounted problem for
+``(sqrt(gamma) A, sqrt(gamma) B)``, so the infinite-horizon optimum comes from the discrete
+algebraic Riccati equation (DARE) of the scaled system.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+__all__ = ["check_system", "expected_return", "optimal_gain", "optimal_return", "riccati"]
+
+_LOG_MAX = math.log(np.finfo(np.float64).max)  # largest finite exponent of float64
+
+
+def _matrix(name: str, value: object, shape: tuple[int, int]) -> np.ndarray:
+    m = np.array(value, dtype=np.float64)
+    if m.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {m.shape}")
+    if not np.all(np.isfinite(m)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return m
+
+
+def _symmetric(name: str, m: np.ndarray, positive: bool) -> np.ndarray:
+    scale = max(1.0, float(np.max(np.abs(m))))
+    if not np.allclose(m, m.T, rtol=0.0, atol=1e-12 * scale):
+        raise ValueError(f"{name} must be symmetric, got {m.tolist()}")
+    m = 0.5 * (m + m.T)
+    low = float(np.linalg.eigvalsh(m)[0])
+    if positive and low <= 0.0:
+        raise ValueError(f"{name} must be positive definite, its smallest eigenvalue is {low:g}")
+    if not positive and low < -1e-12 * scale:
+        raise ValueError(f"{name} must be positive semidefinite, smallest eigenvalue {low:g}")
+    return m
+
+
+def check_system(
+    A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Validates an LQR system and returns float64 copies (Q and R exactly symmetrized).
+
+    Args:
+        A: ``(d, d)`` dynamics matrix.
+        B: ``(d, m)`` input matrix.
+        Q: ``(d, d)`` symmetric positive semidefinite state cost.
+        R: ``(m, m)`` symmetric positive definite action cost.
+
+    Returns:
+        ``(A, B, Q, R)`` as float64 arrays.
+
+    Raises:
+        ValueError: wrong shapes, non-finite entries, asymmetric or indefinite Q or R.
+    """
+    a = np.asarray(A)
+    if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] < 1:
+        raise ValueError(f"A must be a square (d, d) matrix with d >= 1, got shape {a.shape}")
+    d = a.shape[0]
+    b = np.asarray(B)
+    if b.ndim != 2 or b.shape[0] != d or b.shape[1] < 1:
+        raise ValueError(f"B must have shape ({d}, m) with m >= 1 to match A, got {b.shape}")
+    m = b.shape[1]
+    A, B = _matrix("A", A, (d, d)), _matrix("B", B, (d, m))
+    Q = _symmetric("Q", _matrix("Q", Q, (d, d)), positive=False)
+    R = _symmetric("R", _matrix("R", R, (m, m)), positive=True)
+    return A, B, Q, R
+
+
+def _check_gamma(gamma: float) -> float:
+    if not (isinstance(gamma, (int, float, np.number)) and 0.0 < gamma <= 1.0):
+        raise ValueError(f"gamma (the discount) must be a number in (0, 1], got {gamma!r}")
+    return float(gamma)
+
+
+def riccati(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, gamma: float) -> np.ndarray:
+    """Solves the discounted DARE ``P = Q + g A'PA - g^2 A'PB (R + g B'PB)^-1 B'PA``, g = gamma.
+
+    This is the standard DARE of ``(sqrt(gamma) A, sqrt(gamma) B, Q, R)``, solved with
+    :func:`scipy.linalg.solve_discrete_are`. ``-x' P x`` is the optimal infinite-horizon
+    discounted return from ``x``.
+
+    Args:
+        A: ``(d, d)`` dynamics matrix.
+        B: ``(d, m)`` input matrix.
+        Q: ``(d, d)`` symmetric positive semidefinite state cost.
+        R: ``(m, m)`` symmetric positive definite action cost.
+        gamma: discount in (0, 1].
+
+    Returns:
+        The stabilizing solution ``P``, ``(d, d)`` symmetric positive semidefinite.
+
+    Raises:
+        ValueError: invalid inputs, or no stabilizing solution exists (the scaled system must
+            be stabilizable and have no unobservable modes on the unit circle).
+    """
+    A, B, Q, R = check_system(A, B, Q, R)
+    s = math.sqrt(_check_gamma(gamma))
+    try:
+        P = scipy.linalg.solve_discrete_are(s * A, s * B, Q, R)
+    except (np.linalg.LinAlgError, ValueError) as e:
+        raise ValueError(
+            f"the discounted Riccati equation has no stabilizing solution for gamma={gamma}: "
+            f"(sqrt(gamma) A, sqrt(gamma) B) must be stabilizable ({e})"
+        ) from None
+    return 0.5 * (P + P.T)
+
+
+def optimal_gain(
+    A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, gamma: float
+) -> np.ndarray:
+    """The optimal infinite-horizon discounted gain ``K* = (R + g B'PB)^-1 g B'PA``, u = -K* x.
+
+    Equal to ``control.dlqr(sqrt(gamma) A, sqrt(gamma) B, Q, R)[0]``.
+
+    Args:
+        A: ``(d, d)`` dynamics matrix.
+        B: ``(d, m)`` input matrix.
+        Q: ``(d, d)`` symmetric positive semidefinite state cost.
+        R: ``(m, m)`` symmetric positive definite action cost.
+        gamma: discount in (0, 1].
+
+    Returns:
+        ``K*`` of shape ``(m, d)``.
+
+    Raises:
+        ValueError: as :func:`riccati`.
+    """
+    P = riccati(A, B, Q, R, gamma)
+    A, B, Q, R = check_system(A, B, Q, R)
+    g = float(gamma)
+    return np.linalg.solve(R + g * B.T @ P @ B, g * B.T @ P @ A)
+
+
+def _normalized(m: np.ndarray) -> tuple[np.ndarray, float]:
+    """Splits ``m = exp(log_scale) * n`` with ``max |n| = 1`` (``log_scale = -inf`` for 0)."""
+    peak = float(np.max(np.abs(m)))
+    if peak == 0.0:
+        return m, -math.inf
+    return m / peak, math.log(peak)
+
+
+def _start_moment(d: int, x0: object, Sigma0: object) -> np.ndarray:
+    if (x0 is None) == (Sigma0 is None):
+        raise ValueError("give exactly one of x0 (a fixed start state) or Sigma0 (= E[x0 x0'])")
+    if x0 is not None:
+        x = np.array(x0, dtype=np.float64)
+        if x.shape != (d,) or not np.all(np.isfinite(x)):
+            raise ValueError(f"x0 must be a finite vector of shape ({d},), got {x0!r}")
+        return np.outer(x, x)
+    return _symmetric("Sigma0", _matrix("Sigma0", Sigma0, (d, d)), positive=False)
+
+
+def expected_return(
+    K: np.ndarray,
+    A: np.ndarray,
+    B: np.ndarray,
+    Q: np.ndarray,
+    R: np.ndarray,
+    gamma: float,
+    horizon: int,
+    x0: np.ndarray | None = None,
+    Sigma0: np.ndarray | None = None,
+) -> float:
+    """Exact expected discounted return ``E[sum_{t < horizon} gamma^t r_t]`` of ``u = -K x``.
+
+    With ``M = Q + K'RK`` and ``F = A - BK`` the return from ``x0`` is ``-x0' P_0 x0`` where
+    ``P_horizon = 0`` and ``P_t = M + gamma F' P_{t+1} F`` (a finite-horizon Lyapunov
+    recursion), so the expectation over start states only needs ``Sigma0 = E[x0 x0']``:
+    ``-trace(P_0 Sigma0)`` (``x0 ~ U(-3, 3)^d`` gives ``Sigma0 = 3 I``). No sampling.
+
+    The value is exact for the unconstrained system. It is NOT the env's return where the env
+    clips actions (finite ``max_action``), clips states or terminates (finite ``max_pos``) on
+    the trajectories; there it is only the return of the linear system without those rules.
+
+    Unstable gains are fine: the recursion is carried in log scale, so returns like ``-1e24``
+    come out without overflow warnings; ``-inf`` is returned only when the return itself
+    exceeds the float64 range (about ``-1.8e308``).
+
+    Args:
+        K: ``(m, d)`` gain of the policy ``u = -K x``.
+        A: ``(d, d)`` dynamics matrix.
+        B: ``(d, m)`` input matrix.
+        Q: ``(d, d)`` symmetric positive semidefinite state cost.
+        R: ``(m, m)`` symmetric positive definite action cost.
+        gamma: discount in (0, 1].
+        horizon: number of rewards summed, a positive integer.
+        x0: fixed start state ``(d,)``; give this or ``Sigma0``.
+        Sigma0: ``(d, d)`` second moment ``E[x0 x0']`` of a random start state.
+
+    Returns:
+        The expected return (``<= 0``), a float.
+
+    Raises:
+        ValueError: invalid system, gain shape, gamma, horizon, or start distribution.
+    """
+    A, B, Q, R = check_system(A, B, Q, R)
+    d, m = B.shape
+    K = _matrix("K", K, (m, d))
+    gamma = _check_gamma(gamma)
+    if not isinstance(horizon, (int, np.integer)) or isinstance(horizon, bool) or horizon < 1:
+        raise ValueError(f"horizon must be a positive integer, got {horizon!r}")
+    S = _start_moment(d, x0, Sigma0)
+    Kn, log_k = _normalized(K)  # K'RK = exp(2 log_k) Kn'R Kn cannot overflow
+    Mk, log_mk = _normalized(Kn.T @ R @ Kn)
+    Mq, log_q = _normalized(Q)
+    with np.errstate(over="ignore", invalid="ignore"):  # A - BK overflows only for |K| ~ 1e308
+        F = A - B @ K
+    if not np.all(np.isfinite(F)):
+        return -math.inf
+    Fn, log_f = _normalized(F)
+    log_mk += 2.0 * log_k
+    terms = [(Mq, log_q), (Mk, log_mk)]
+    Pn, log_p = np.zeros((d, d)), -math.inf  # P_horizon = 0
+    for _ in range(int(horizon)):
+        # P_t = exp(log_q) Mq + exp(log_mk) Mk + exp(log_g) Fn' Pn Fn, in a common scale.
+        G, log_g = _normalized(Fn.T @ Pn @ Fn)
+        log_g += math.log(gamma) + 2.0 * log_f + log_p
+        parts = [*terms, (G, log_g)]
+        top = max(s for _, s in parts)
+        if top == -math.inf:  # everything is zero
+            continue
+        Pn = sum(mat * math.exp(s - top) for mat, s in parts if s > -math.inf)
+        Pn, log_p = _normalized(Pn)
+        log_p += top
+    value = float(np.sum(Pn * S))  # trace(Pn S) >= 0 as both are PSD and symmetric
+    if log_p == -math.inf or value <= 0.0:  # a zero return (value < 0 only by roundoff)
+        return 0.0
+    log_value = log_p + math.log(value)
+    return -math.inf if log_value > _LOG_MAX else -math.exp(log_value)
+
+
+def optimal_return(
+    A: np.ndarray,
+    B: np.ndarray,
+    Q: np.ndarray,
+    R: np.ndarray,
+    gamma: float,
+    horizon: int,
+    x0: np.ndarray | None = None,
+    Sigma0: np.ndarray | None = None,
+) -> float:
+    """:func:`expected_return` of the optimal gain ``K* = optimal_gain(A, B, Q, R, gamma)``.
+
+    ``K*`` is optimal for the infinite horizon; over a finite horizon the optimal policy is
+    time-varying, so this is the best stationary linear return up to a term of order
+    ``gamma^horizon`` (it matches the infinite-horizon ``-x0' P x0`` to about 1e-12 for the
+    default LQRs at gamma = 0.9, horizon = 50).
+
+    Args:
+        A: ``(d, d)`` dynamics matrix.
+        B: ``(d, m)`` input matrix.
+        Q: ``(d, d)`` symmetric positive semidefinite state cost.
+        R: ``(m, m)`` symmetric positive definite action cost.
+        gamma: discount in (0, 1].
+        horizon: number of rewards summed, a positive integer.
+        x0: fixed start state ``(d,)``; give this or ``Sigma0``.
+        Sigma0: ``(d, d)`` second moment ``E[x0 x0']`` of a random start state.
+
+    Returns:
+        The expected return of ``u = -K* x``.
+
+    Raises:
+        ValueError: as :func:`riccati` and :func:`expected_return`.
+    """
+    K = optimal_gain(A, B, Q, R, gamma)
+    return expected_return(K, A, B, Q, R, gamma, horizon, x0=x0, Sigma0=Sigma0)

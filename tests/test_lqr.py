@@ -1,0 +1,334 @@
+"""LQR env and its exact optimality maths (ps_envs.lqr, ps_envs.lqr_math)."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import control
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import ps_envs
+from ps_envs import lqr_math
+from ps_envs.lqr import LQREnv, LQRTask, LQRVectorEnv, default_system
+
+GAMMA = ps_envs.LQR_DISCOUNT
+SEED = 20240611
+
+
+def random_system(rng: np.random.Generator, d: int, m: int):
+    """A random (a.s. controllable) system with full-rank PSD Q and PD R."""
+    A = rng.normal(size=(d, d))
+    B = rng.normal(size=(d, m))
+    C = rng.normal(size=(d, d))
+    D = rng.normal(size=(m, m))
+    return A, B, C @ C.T + 0.1 * np.eye(d), D @ D.T + 0.5 * np.eye(m)
+
+
+def dlqr_gain(A, B, Q, R, gamma):
+    s = math.sqrt(gamma)
+    return np.asarray(control.dlqr(s * A, s * B, Q, R)[0])
+
+
+# ---------------------------------------------------------------------------- optimality maths
+@pytest.mark.parametrize("d", range(1, 8))
+def test_gain_matches_dlqr_default_systems(d):
+    A, B, Q, R = default_system(d)
+    K = lqr_math.optimal_gain(A, B, Q, R, GAMMA)
+    assert K.shape == (d, d)
+    assert np.max(np.abs(K - dlqr_gain(A, B, Q, R, GAMMA))) < 1e-10
+
+
+@pytest.mark.parametrize("case", range(6))
+def test_gain_and_riccati_residual_random_systems(case):
+    rng = np.random.default_rng(SEED + case)
+    d, m = int(rng.integers(2, 7)), int(rng.integers(1, 4))
+    gamma = float(rng.uniform(0.5, 1.0))
+    A, B, Q, R = random_system(rng, d, m)
+    K = lqr_math.optimal_gain(A, B, Q, R, gamma)
+    K_ref = dlqr_gain(A, B, Q, R, gamma)
+    assert K.shape == (m, d)
+    assert np.max(np.abs(K - K_ref)) < 1e-10 * max(1.0, np.max(np.abs(K_ref)))
+    P = lqr_math.riccati(A, B, Q, R, gamma)
+    g = gamma
+    rhs = (
+        Q + g * A.T @ P @ A - g**2 * A.T @ P @ B @ np.linalg.solve(R + g * B.T @ P @ B, B.T @ P @ A)
+    )
+    assert np.max(np.abs(P - rhs)) < 1e-9 * np.max(np.abs(P))
+    assert np.allclose(P, P.T) and np.linalg.eigvalsh(P)[0] > 0
+    # The optimal closed loop of the scaled system is stable.
+    assert np.max(np.abs(np.linalg.eigvals(math.sqrt(g) * (A - B @ K)))) < 1.0
+
+
+def test_scalar_case_is_the_golden_ratio():
+    one = np.ones((1, 1))
+    P = lqr_math.riccati(one, one, one, one, 1.0)
+    K = lqr_math.optimal_gain(one, one, one, one, 1.0)
+    phi = (1 + math.sqrt(5)) / 2
+    assert P[0, 0] == pytest.approx(phi, abs=1e-12)
+    assert K[0, 0] == pytest.approx(phi / (1 + phi), abs=1e-12)
+
+
+@pytest.mark.parametrize(("d", "ref"), [(3, -162.2364), (5, -225.4819)])
+def test_reference_optimal_returns(d, ref):
+    A, B, Q, R = default_system(d)
+    x0 = 10 * np.ones(d)
+    assert lqr_math.optimal_return(A, B, Q, R, GAMMA, 50, x0=x0) == pytest.approx(ref, abs=1e-4)
+    env = gym.make("ps_envs/LQR-v0", dim=d)
+    assert env.unwrapped.optimal_return() == pytest.approx(ref, abs=1e-4)
+    # Over 50 steps the value equals the infinite-horizon -x0' P x0 up to O(gamma^50) terms.
+    P = lqr_math.riccati(A, B, Q, R, GAMMA)
+    assert env.unwrapped.optimal_return() == pytest.approx(-x0 @ P @ x0, rel=1e-10)
+
+
+def test_expected_return_closed_form_for_unstable_gains():
+    # A = B = I, K = k I: x_t = (1 - k)^t x0, so the return is a geometric sum.
+    d, x0 = 3, np.array([1.0, -2.0, 0.5])
+    A, B, Q, R = default_system(d)
+    for k, horizon in [(3.0, 50), (1.0 + 1e6, 20)]:
+        c = x0 @ (Q + k**2 * R) @ x0
+        ratio = GAMMA * (1 - k) ** 2
+        ref = -c * (ratio**horizon - 1) / (ratio - 1)
+        got = lqr_math.expected_return(k * np.eye(d), A, B, Q, R, GAMMA, horizon, x0=x0)
+        assert got == pytest.approx(ref, rel=1e-12)
+    assert abs(ref) > 1e230  # no overflow warning (warnings are errors) and still finite
+    huge = lqr_math.expected_return(1e200 * np.eye(d), A, B, Q, R, GAMMA, 50, x0=x0)
+    assert huge == -math.inf
+    assert lqr_math.expected_return(np.eye(d), A, B, Q, R, GAMMA, 50, x0=np.zeros(d)) == 0.0
+
+
+def test_optimal_gain_beats_perturbations():
+    rng = np.random.default_rng(SEED)
+    systems = [default_system(3), random_system(rng, 4, 2)]
+    for A, B, Q, R in systems:
+        d, m = B.shape
+        K = lqr_math.optimal_gain(A, B, Q, R, GAMMA)
+        best = lqr_math.expected_return(K, A, B, Q, R, GAMMA, 50, Sigma0=3 * np.eye(d))
+        assert best == pytest.approx(
+            lqr_math.optimal_return(A, B, Q, R, GAMMA, 50, Sigma0=3 * np.eye(d))
+        )
+        for _ in range(20):
+            noisy = K + 1e-2 * rng.normal(size=(m, d))
+            assert (
+                lqr_math.expected_return(noisy, A, B, Q, R, GAMMA, 50, Sigma0=3 * np.eye(d)) < best
+            )
+
+
+def test_math_validation_errors():
+    A, B, Q, R = default_system(2)
+    K = np.eye(2)
+    x0 = np.ones(2)
+    bad = [
+        (lambda: lqr_math.check_system(np.ones((2, 3)), B, Q, R), "A must be a square"),
+        (lambda: lqr_math.check_system(A, np.ones((3, 2)), Q, R), "B must have shape"),
+        (lambda: lqr_math.check_system(A, B, np.ones((3, 3)), R), "Q must have shape"),
+        (lambda: lqr_math.check_system(A, B, [[1, 1], [0, 1]], R), "Q must be symmetric"),
+        (lambda: lqr_math.check_system(A, B, -np.eye(2), R), "Q must be positive semidefinite"),
+        (lambda: lqr_math.check_system(A, B, Q, np.diag([1, 0])), "R must be positive definite"),
+        (lambda: lqr_math.check_system([[np.nan, 0], [0, 1]], B, Q, R), "A must be finite"),
+        (lambda: lqr_math.riccati(A, B, Q, R, 0.0), "gamma"),
+        (lambda: lqr_math.riccati(A, B, Q, R, 1.5), "gamma"),
+        (lambda: lqr_math.riccati(2 * A, 0 * B, Q, R, 1.0), "stabilizable"),
+        (lambda: lqr_math.expected_return(np.eye(3), A, B, Q, R, 0.9, 5, x0=x0), "K must have"),
+        (lambda: lqr_math.expected_return(K, A, B, Q, R, 0.9, 0, x0=x0), "horizon"),
+        (lambda: lqr_math.expected_return(K, A, B, Q, R, 0.9, 5), "exactly one of x0"),
+        (lambda: lqr_math.expected_return(K, A, B, Q, R, 0.9, 5, x0, np.eye(2)), "exactly one"),
+        (lambda: lqr_math.expected_return(K, A, B, Q, R, 0.9, 5, x0=np.ones(3)), "x0 must"),
+        (lambda: lqr_math.expected_return(K, A, B, Q, R, 0.9, 5, Sigma0=-A), "Sigma0 must"),
+    ]
+    for call, match in bad:
+        with pytest.raises(ValueError, match=match):
+            call()
+
+
+# ---------------------------------------------------------------------------- env vs maths
+def discounted_rollout(env, K, gamma):
+    """Plays u = -K x on the float64 state until the episode ends; returns (return, steps)."""
+    env.reset(seed=0)
+    total, t, done = 0.0, 0, False
+    while not done:
+        x = env.unwrapped.state
+        _, r, term, trunc, _ = env.step(-K @ x)
+        total += gamma**t * r
+        t += 1
+        done = term or trunc
+    return total, t
+
+
+def test_deterministic_rollout_equals_expected_return():
+    rng = np.random.default_rng(SEED)
+    A, B, Q, R = random_system(rng, 3, 2)
+    A = 0.6 * A / np.max(np.abs(np.linalg.eigvals(A)))  # stable, so any small K is fine
+    envs = [gym.make("ps_envs/LQR-v0", dim=3), gym.make("ps_envs/LQR-v0", A=A, B=B, Q=Q, R=R)]
+    for env in envs:
+        K_star = env.unwrapped.optimal_gain()
+        for K in (K_star, 0.5 * K_star, K_star + 0.1):
+            total, steps = discounted_rollout(env, K, GAMMA)
+            assert steps == 50 == env.unwrapped.horizon
+            assert total == pytest.approx(env.unwrapped.expected_return(K), rel=1e-9)
+
+
+def test_monte_carlo_matches_expected_return():
+    n, gamma = 2000, ps_envs.TASKS["ps_envs/LQR3-v0"].discount
+    envs = gym.make_vec("ps_envs/LQR3-v0", num_envs=n)
+    K_star = envs.optimal_gain()
+    for K in (K_star, 0.3 * np.eye(3)):
+        obs, _ = envs.reset(seed=SEED)
+        total = np.zeros(n)
+        for t in range(envs.horizon):
+            obs, r, term, trunc, _ = envs.step(-obs @ K.T)
+            total += gamma**t * r
+        assert trunc.all() and not term.any()
+        se = total.std(ddof=1) / math.sqrt(n)
+        assert abs(total.mean() - envs.expected_return(K)) < 4 * se
+    # The single env through gym.make, fewer episodes.
+    env = gym.make("ps_envs/LQR3-v0")
+    env.reset(seed=SEED)
+    totals = []
+    for _ in range(200):
+        obs, _ = env.reset()
+        total, done, t = 0.0, False, 0
+        while not done:
+            obs, r, term, trunc, _ = env.step(-K_star @ obs)
+            total, t, done = total + gamma**t * r, t + 1, term or trunc
+        totals.append(total)
+    se = np.std(totals, ddof=1) / math.sqrt(len(totals))
+    assert abs(np.mean(totals) - env.unwrapped.optimal_return()) < 4 * se
+
+
+def test_env_methods_agree_between_single_and_vector():
+    single = gym.make("ps_envs/LQR5-v0").unwrapped
+    vector = gym.make_vec("ps_envs/LQR5-v0", num_envs=3)
+    for name in "ABQR":
+        assert np.array_equal(getattr(single, name), getattr(vector, name))
+        assert np.array_equal(getattr(single, name), getattr(single.task, name))
+    assert np.array_equal(single.optimal_gain(), vector.optimal_gain())
+    assert single.optimal_return() == vector.optimal_return()
+    ref = lqr_math.optimal_return(*default_system(5), GAMMA, 50, Sigma0=3 * np.eye(5))
+    assert single.optimal_return() == ref
+    assert single.discount == vector.discount == GAMMA
+    assert single.horizon == vector.horizon == gym.spec("ps_envs/LQR5-v0").max_episode_steps
+    assert LQRVectorEnv(max_episode_steps=20).horizon == 20
+    K = single.optimal_gain()
+    one_step = -3 * np.trace(single.Q + K.T @ single.R @ K)  # E[x0'Mx0] with E[x0 x0'] = 3 I
+    assert single.optimal_return(horizon=1) == pytest.approx(one_step, rel=1e-14)
+
+
+# ---------------------------------------------------------------------------- env rules
+def test_step_matches_matrix_formula():
+    rng = np.random.default_rng(SEED)
+    A, B, Q, R = random_system(rng, 3, 2)
+    for task in (LQRTask(dim=4), LQRTask(A=A, B=B, Q=Q, R=R)):
+        d, m = task.B.shape
+        x, u = rng.normal(size=(7, d)), rng.normal(size=(7, m))
+        nxt, reward, term = task.step(x, u, rng)
+        assert np.allclose(nxt, x @ task.A.T + u @ task.B.T, rtol=1e-14, atol=1e-14)
+        cost = np.einsum("ni,ij,nj->n", x, task.Q, x) + np.einsum("ni,ij,nj->n", u, task.R, u)
+        assert np.allclose(reward, -cost, rtol=1e-14, atol=0)
+        assert reward.dtype == np.float64 and not term.any()
+
+
+def test_default_system_and_start():
+    env = gym.make("ps_envs/LQR-v0")
+    obs, _ = env.reset(seed=0)
+    assert obs.dtype == np.float32 and np.array_equal(obs, 10 * np.ones(3))
+    assert np.array_equal(env.unwrapped.Q, np.diag([0.9, 0.1, 0.1]))
+    assert np.array_equal(env.unwrapped.R, np.diag([0.1, 0.9, 0.9]))
+    assert np.array_equal(env.unwrapped.A, np.eye(3)) and np.array_equal(env.unwrapped.B, np.eye(3))
+    _, r, *_ = env.step(np.array([1.0, 0.0, -1.0]))
+    assert r == pytest.approx(-(100 * 1.1 + 0.1 + 0.9))  # x'Qx + u'Ru on the state before
+    assert np.array_equal(env.unwrapped.state, [11.0, 10.0, 9.0])
+    fixed = gym.make("ps_envs/LQR-v0", dim=2, max_pos=5.0)
+    assert np.array_equal(fixed.reset(seed=0)[0], [4.5, 4.5])
+    random = gym.make("ps_envs/LQR7-v0")
+    starts = np.array([random.reset(seed=s)[0] for s in range(200)])
+    assert starts.shape == (200, 7) and np.all(np.abs(starts) < 3) and starts.std() > 1.5
+
+
+@pytest.mark.parametrize("episodic", [False, True])
+def test_max_pos_rule(episodic):
+    env = gym.make("ps_envs/LQR-v0", dim=2, max_pos=5.0, episodic=episodic)
+    env.reset(seed=0)  # x0 = [4.5, 4.5]
+    obs, r, term, _, _ = env.step(np.array([0.2, 0.0]))  # stays inside
+    assert not term and r == pytest.approx(-(4.5**2 + 0.1 * 0.2**2))
+    assert np.allclose(obs, [4.7, 4.5])
+    obs, r, term, _, _ = env.step(np.array([1.0, -0.5]))  # first component leaves to 5.7
+    assert env.observation_space.contains(obs)
+    if episodic:
+        assert term and r == -10 * 5.0**2
+        assert np.allclose(obs, [5.7, 4.0]) and env.observation_space.high[0] == np.inf
+    else:
+        assert not term and r == pytest.approx(-(0.9 * 4.7**2 + 0.1 * 4.5**2 + 0.1 + 0.225))
+        assert np.array_equal(obs, np.float32([5.0, 4.0]))
+        assert env.observation_space.high[0] == np.float32(5.0)
+
+
+def test_actions_are_clipped_to_max_action():
+    env = gym.make("ps_envs/LQR-v0", dim=2, max_action=0.5)
+    env.reset(seed=0)
+    _, r, *_ = env.step(np.array([2.0, -3.0]))
+    assert np.array_equal(env.unwrapped.state, [10.5, 9.5])
+    assert r == pytest.approx(-(100.0 + 0.1 * 0.25 + 0.9 * 0.25))
+    vec = gym.make_vec("ps_envs/LQR-v0", num_envs=2, dim=2, max_action=0.5)
+    vec.reset(seed=0)
+    vec.step(np.array([[2.0, -3.0], [0.1, 0.2]]))
+    assert np.array_equal(vec.state, [[10.5, 9.5], [10.1, 10.2]])
+
+
+def test_custom_system_via_make():
+    A = np.array([[1.0, 0.1, 0.0], [0.0, 1.0, 0.1], [0.0, 0.0, 0.9]])
+    B = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    Q, R = np.diag([1.0, 0.5, 0.0]), np.array([[1.0, 0.2], [0.2, 2.0]])
+    env = gym.make("ps_envs/LQR-v0", A=A, B=B, Q=Q, R=R)
+    assert env.action_space.shape == (2,) and env.observation_space.shape == (3,)
+    x, _ = env.reset(seed=0, options={"state": [1.0, -1.0, 2.0]})
+    u = np.array([0.5, -1.0])
+    _, r, *_ = env.step(u)
+    assert np.allclose(env.unwrapped.state, A @ [1.0, -1.0, 2.0] + B @ u, rtol=1e-15)
+    assert r == pytest.approx(-(1.0 + 0.5 + u @ R @ u), rel=1e-15)
+    assert np.array_equal(env.unwrapped.optimal_gain(), lqr_math.optimal_gain(A, B, Q, R, GAMMA))
+
+
+def test_check_env_only_accepted_warnings():
+    for kwargs in ({}, {"max_pos": 5.0, "episodic": True}, {"max_pos": 5.0, "max_action": 1.0}):
+        env = gym.make("ps_envs/LQR-v0", **kwargs).unwrapped
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            check_env(env)
+        accepted = ("infinity", "symmetric and normalized")
+        assert all(any(a in str(w.message) for a in accepted) for w in caught), caught
+    assert LQREnv.metadata["render_modes"] == [] == LQRVectorEnv.metadata["render_modes"]
+
+
+def test_env_validation_errors():
+    bad = [
+        ({"dim": 0}, "dim must be a positive integer"),
+        ({"dim": 2.5}, "dim must be a positive integer"),
+        ({"A": np.eye(2)}, "missing"),
+        ({"dim": 3, "A": np.eye(2), "B": np.eye(2), "Q": np.eye(2), "R": np.eye(2)}, "dim=3"),
+        ({"A": np.eye(2), "B": np.eye(3), "Q": np.eye(2), "R": np.eye(3)}, "B must have shape"),
+        ({"A": np.eye(2), "B": np.eye(2), "Q": -np.eye(2), "R": np.eye(2)}, "Q must be positive"),
+        ({"A": np.eye(2), "B": np.eye(2), "Q": np.eye(2), "R": [[1, 2], [0, 1]]}, "R must be sym"),
+        ({"A": np.full((2, 2), np.inf), "B": np.eye(2), "Q": np.eye(2), "R": np.eye(2)}, "finite"),
+        ({"max_pos": -1.0}, "max_pos must be a positive"),
+        ({"max_pos": np.nan}, "max_pos must be a positive"),
+        ({"max_action": 0.0}, "max_action must be a positive"),
+        ({"max_pos": 2.0, "random_init": True}, "max_pos must be >= 3"),
+    ]
+    for kwargs, match in bad:
+        with pytest.raises(ValueError, match=match):
+            gym.make("ps_envs/LQR-v0", **kwargs)
+    for cls in (LQREnv, LQRVectorEnv):  # LQR declares no render modes
+        with pytest.raises(ValueError, match="render_mode"):
+            cls(render_mode="rgb_array")
+    env = gym.make("ps_envs/LQR-v0", dim=2, max_pos=5.0)
+    with pytest.raises(ValueError, match="max_pos"):
+        env.reset(options={"state": [6.0, 0.0]})
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(3))
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.nan, 0.0]))
