@@ -1,0 +1,173 @@
+"""ADMD: accelerated distribution mirror descent (ADMD-1 Gaussian, ADMD-2 two-component mixture).
+
+Accelerated mirror descent (Krichene, Bayen & Bartlett, "Accelerated Mirror Descent in Continuous
+and Discrete Time", NeurIPS 2015, https://papers.nips.cc/paper/5843) on search distributions
+with the entropic (KL) mirror map, as in Miyashita, Yano & Kondo's accelerated mirror descent
+search (2018, https://arxiv.org/abs/1709.02535). Keeps a Gaussian z and the sampling
+distribution x (z_0 = x_0); each iteration samples theta_m ~ x_k and::
+
+    log w^z_m = log z_k(theta_m) - log x_k(theta_m) + ((k+1) eta / v) r_m  -> z_{k+1}  # Eq. (z)
+    log w^y_m = gamma eta r_m                                               -> y_{k+1}  # Eq. (y)
+    lambda_k  = v / (v + k + 1)                                                       # Eq. (lam)
+    x_{k+1}   = lambda_k z_{k+1} + (1 - lambda_k) y_{k+1}                             # Eq. (x)
+
+ADMD-2 (``variant="mixture"``) keeps x_{k+1} as that two-component mixture and samples from it;
+ADMD-1 (``variant="gaussian"``) replaces it by its moment-matched Gaussian.
+
+Deviation from the source's pseudo-code: it writes the z importance ratio as x_k / z_k and the y
+step as eta * lambda. The derivation gives what is implemented: the samples come from x_k while
+the target is z_{k+1} proportional to z_k exp((k+1) eta r / v), so the self-normalized importance
+weight is z_k / x_k times the exponential; and the y step is the plain mirror-descent step of
+size gamma * eta taken from x_k (the samples' distribution), as in Krichene et al.'s
+``y = argmin gamma s <g, y> + D(y, x)``.
+
+Restarts (k <- 0 and z_{k+1} <- moment-matched x_{k+1}, applied after the update):
+
+* periodic: ``restart=R`` restarts after every ``R * iterations_per_epoch`` iterations (the
+  source counts restarts in epochs of 2 iterations); ``restart=None`` never.
+* ``adaptive_restart="function"`` (Krichene et al.'s function restart): restart when the
+  self-normalized importance-sampling estimate of J(x_{k+1}) - J(x_k) from this iteration's
+  samples is negative: ``sum_m w_m r_m - mean(r)``, ``log w_m = log x_{k+1}(theta_m) -
+  log x_k(theta_m)`` (normalized with log-sum-exp).
+* ``adaptive_restart="speed"``: restart when KL(x_{k+1} || x_k) < KL(x_k || x_{k-1}); mixtures are
+  compared through their moment-matched Gaussians (closed-form KL). The first step after a
+  restart (or the first step overall) is never compared.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ps_solvers.distributions import (
+    Gaussian,
+    GaussianMixture,
+    kl_divergence,
+    normalized_weights,
+    weighted_fit,
+)
+from ps_solvers.validation import (
+    check_dim,
+    check_n,
+    check_told,
+    require_choice,
+    require_int,
+    require_positive,
+)
+
+VARIANTS = ("gaussian", "mixture")
+ADAPTIVE_RESTARTS = (None, "function", "speed")
+
+
+@dataclass(frozen=True)
+class ADMDParams:
+    """Hyperparameters of ADMD.
+
+    Attributes:
+        eta: Mirror-descent step size, in 1 / return; > 0.
+        v: Averaging constant of lambda_k = v / (v + k + 1) (Krichene et al.'s r); > 0.
+        gamma: Scale of the y step (gamma * eta); > 0.
+        restart: Periodic restart every ``restart`` epochs (integer >= 1), or None for never.
+        variant: ``"gaussian"`` (ADMD-1, moment-matched x) or ``"mixture"`` (ADMD-2).
+        adaptive_restart: None, ``"function"`` or ``"speed"`` (see the module docstring).
+        iterations_per_epoch: Iterations per epoch for ``restart``; integer >= 1.
+        init_cov: Initial covariance c of N(0, c I); > 0.
+    """
+
+    eta: float = 0.1
+    v: float = 3.0
+    gamma: float = 1.0
+    restart: int | None = None
+    variant: str = "gaussian"
+    adaptive_restart: str | None = None
+    iterations_per_epoch: int = 2
+    init_cov: float = 0.05
+
+    def __post_init__(self):
+        for name in ("eta", "v", "gamma", "init_cov"):
+            require_positive(name, getattr(self, name))
+        require_int("restart", self.restart, 1, allow_none=True)
+        require_int("iterations_per_epoch", self.iterations_per_epoch, 1)
+        require_choice("variant", self.variant, VARIANTS)
+        require_choice("adaptive_restart", self.adaptive_restart, ADAPTIVE_RESTARTS)
+
+
+@dataclass(frozen=True)
+class ADMDState:
+    """Search state of ADMD.
+
+    Attributes:
+        x: Sampling distribution x_k (a Gaussian, or a two-component mixture for ADMD-2).
+        z: Auxiliary Gaussian z_k.
+        k: Iterations since the last restart (the k of lambda_k).
+        iteration: Number of completed updates.
+        restarts: Number of restarts so far.
+        last_kl: KL(x_k || x_{k-1}) of the last step (nan before the first / after a restart).
+    """
+
+    x: Gaussian | GaussianMixture
+    z: Gaussian
+    k: int = 0
+    iteration: int = 0
+    restarts: int = 0
+    last_kl: float = float("nan")
+
+
+def _restart_due(state, x_new, samples, returns, log_x, step_kl, params) -> bool:
+    """Whether any of the enabled restart rules fires after this update."""
+    if params.restart is not None:
+        period = params.restart * params.iterations_per_epoch
+        if (state.iteration + 1) % period == 0:
+            return True
+    if params.adaptive_restart == "function":
+        w = normalized_weights(x_new.log_pdf(samples) - log_x)
+        return bool(w @ returns - np.mean(returns) < 0.0)
+    if params.adaptive_restart == "speed":
+        return bool(step_kl < state.last_kl)  # False while last_kl is nan
+    return False
+
+
+def admd_update(
+    state: ADMDState, samples: np.ndarray, returns: np.ndarray, params: ADMDParams
+) -> ADMDState:
+    """One ADMD step from samples of ``state.x`` and their returns (maximized)."""
+    k = state.k
+    log_x = state.x.log_pdf(samples)
+    log_wz = state.z.log_pdf(samples) - log_x + (k + 1) * params.eta / params.v * returns  # Eq. (z)
+    z = weighted_fit(samples, log_wz)
+    y = weighted_fit(samples, params.gamma * params.eta * returns)  # Eq. (y)
+    lam = params.v / (params.v + k + 1)  # Eq. (lam)
+    x = GaussianMixture(np.array([lam, 1.0 - lam]), (z, y))  # Eq. (x)
+    if params.variant == "gaussian":
+        x = x.moment_match()
+    step_kl = kl_divergence(x.moment_match(), state.x.moment_match())
+    if _restart_due(state, x, samples, returns, log_x, step_kl, params):
+        return ADMDState(x, x.moment_match(), 0, state.iteration + 1, state.restarts + 1)
+    return ADMDState(x, z, k + 1, state.iteration + 1, state.restarts, step_kl)
+
+
+class ADMD:
+    """ADMD behind the ask/tell interface; ``name`` is "ADMD-1" or "ADMD-2" by variant."""
+
+    def __init__(self, params: ADMDParams = ADMDParams()):
+        self.params = params
+        self.name = "ADMD-1" if params.variant == "gaussian" else "ADMD-2"
+
+    def init(self, dim: int) -> ADMDState:
+        """x_0 = z_0 = N(0, init_cov I)."""
+        x0 = Gaussian.isotropic(check_dim(dim), self.params.init_cov)
+        return ADMDState(x0, x0)
+
+    def ask(self, state: ADMDState, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` samples of x_k (mixture sampling for ADMD-2), shape ``(n, dim)``."""
+        return state.x.sample(rng, check_n(n, 2))
+
+    def tell(self, state: ADMDState, samples: np.ndarray, returns: np.ndarray) -> ADMDState:
+        """Validated :func:`admd_update`."""
+        samples, returns = check_told(samples, returns, state.z.dim)
+        return admd_update(state, samples, returns, self.params)
+
+    def mean(self, state: ADMDState) -> np.ndarray:
+        """Mean of x_k (the exact mixture mean for ADMD-2)."""
+        return np.array(state.x.mean, copy=True)

@@ -1,0 +1,86 @@
+"""DMD: distribution mirror descent, the entropic mirror-descent step on search distributions.
+
+Mirror descent with the KL divergence as Bregman divergence (Nemirovski & Yudin 1983; Beck &
+Teboulle 2003, https://doi.org/10.1016/S0167-6377(02)00231-6) applied to the expected return
+J(x) = E_x[r(theta)] over distributions x has the closed-form step::
+
+    x_{k+1}(theta)  proportional to  x_k(theta) exp(eta r(theta))            # Eq. (DMD)
+
+With samples theta_m ~ x_k, the importance weights of x_{k+1} relative to x_k are
+``log w_m = eta r_m`` (Eq. (DMD-w)); the new Gaussian is their weighted (moment-matched) fit,
+see :func:`ps_solvers.distributions.weighted_fit`. eta is an inverse temperature in units of
+1 / return, so it must be chosen for the scale of the returns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ps_solvers.distributions import Gaussian, weighted_fit
+from ps_solvers.validation import check_dim, check_n, check_told, require_positive
+
+
+@dataclass(frozen=True)
+class DMDParams:
+    """Hyperparameters of DMD.
+
+    Attributes:
+        eta: Step size (inverse temperature) of the mirror-descent step, in 1 / return; > 0.
+        init_cov: Initial covariance c of N(0, c I); > 0.
+    """
+
+    eta: float = 0.1
+    init_cov: float = 0.05
+
+    def __post_init__(self):
+        require_positive("eta", self.eta)
+        require_positive("init_cov", self.init_cov)
+
+
+@dataclass(frozen=True)
+class DMDState:
+    """Search state of DMD.
+
+    Attributes:
+        dist: Current Gaussian search distribution x_k.
+        iteration: Number of completed updates k.
+    """
+
+    dist: Gaussian
+    iteration: int = 0
+
+
+def dmd_update(
+    state: DMDState, samples: np.ndarray, returns: np.ndarray, params: DMDParams
+) -> DMDState:
+    """One DMD step from samples of ``state.dist`` and their returns (maximized)."""
+    log_w = params.eta * returns  # Eq. (DMD-w)
+    return replace(state, dist=weighted_fit(samples, log_w), iteration=state.iteration + 1)
+
+
+class DMD:
+    """DMD behind the ask/tell interface of :class:`ps_solvers.base.Solver`."""
+
+    name = "DMD"
+
+    def __init__(self, params: DMDParams = DMDParams()):
+        self.params = params
+
+    def init(self, dim: int) -> DMDState:
+        """x_0 = N(0, init_cov I)."""
+        return DMDState(Gaussian.isotropic(check_dim(dim), self.params.init_cov))
+
+    def ask(self, state: DMDState, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` samples of x_k, shape ``(n, dim)``."""
+        return state.dist.sample(rng, check_n(n, 2))
+
+    def tell(self, state: DMDState, samples: np.ndarray, returns: np.ndarray) -> DMDState:
+        """Validated :func:`dmd_update`."""
+        samples, returns = check_told(samples, returns, state.dist.dim)
+        return dmd_update(state, samples, returns, self.params)
+
+    def mean(self, state: DMDState) -> np.ndarray:
+        """Mean of x_k."""
+        return state.dist.mean.copy()

@@ -1,0 +1,150 @@
+"""Solvers by name, with strict hyperparameter handling (for the runner and the CLI).
+
+``make_solver("REPS", epsilon=0.5)`` builds a solver; unknown names raise ``ValueError`` and
+unknown hyperparameters ``TypeError`` (both list what is allowed), never warn-and-ignore. Bad
+values raise the ``ValueError`` of the Params dataclass.
+
+Per-name defaults are the source's protocol: DMD eta 0.1; ADMD-1 eta 0.1, v 3, gamma 1,
+restart 30 epochs; ADMD-2 eta 0.1, v 3, gamma 1, no restart; REPS epsilon 0.5; PGPE eta 0.1;
+all with init_cov 0.05. The ADMD variant is fixed by the name ("ADMD-1" Gaussian, "ADMD-2"
+mixture) and is not a settable hyperparameter.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import types
+import typing
+from collections.abc import Callable
+from typing import Any
+
+from ps_solvers.admd import ADMD, ADMDParams
+from ps_solvers.base import Solver
+from ps_solvers.cmaes import CMAES, CMAESParams
+from ps_solvers.dmd import DMD, DMDParams
+from ps_solvers.pgpe import PGPE, PGPEParams
+from ps_solvers.reps import REPS, REPSParams
+
+
+@dataclasses.dataclass(frozen=True)
+class _Spec:
+    """How to build one named solver: its class, Params class, fixed and default fields."""
+
+    solver: type
+    params: type
+    fixed: dict[str, Any] = dataclasses.field(default_factory=dict)
+    defaults: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+
+_SPECS: dict[str, _Spec] = {
+    "DMD": _Spec(DMD, DMDParams),
+    "ADMD-1": _Spec(ADMD, ADMDParams, {"variant": "gaussian"}, {"restart": 30}),
+    "ADMD-2": _Spec(ADMD, ADMDParams, {"variant": "mixture"}, {"restart": None}),
+    "REPS": _Spec(REPS, REPSParams),
+    "PGPE": _Spec(PGPE, PGPEParams),
+    "CMA-ES": _Spec(CMAES, CMAESParams),
+}
+
+
+def _spec(name: str) -> _Spec:
+    if name not in _SPECS:
+        raise ValueError(f"unknown solver {name!r}; allowed: {', '.join(_SPECS)}")
+    return _SPECS[name]
+
+
+def hyperparameter_types(name: str) -> dict[str, Any]:
+    """Settable hyperparameters of solver ``name`` and their annotated types.
+
+    Types are the Params annotations (``float``, ``int``, ``bool``, ``str``, or unions such as
+    ``int | None``); :func:`parse_hyperparameter` turns a string into a value of that type.
+    """
+    spec = _spec(name)
+    hints = typing.get_type_hints(spec.params)
+    return {
+        f.name: hints[f.name] for f in dataclasses.fields(spec.params) if f.name not in spec.fixed
+    }
+
+
+def default_hyperparameters(name: str) -> dict[str, Any]:
+    """Default value of every settable hyperparameter of solver ``name``."""
+    spec = _spec(name)
+    base = {f.name: getattr(spec.params(), f.name) for f in dataclasses.fields(spec.params)}
+    merged = {**base, **spec.defaults}
+    return {k: v for k, v in merged.items() if k not in spec.fixed}
+
+
+def make_solver(name: str, **hyperparameters: Any) -> Solver:
+    """Builds solver ``name`` ("DMD", "ADMD-1", "ADMD-2", "REPS", "PGPE", "CMA-ES").
+
+    Raises:
+        ValueError: Unknown name (lists the allowed ones) or an out-of-range value.
+        TypeError: Unknown hyperparameter (lists the allowed fields).
+    """
+    spec = _spec(name)
+    allowed = hyperparameter_types(name)
+    unknown = sorted(set(hyperparameters) - set(allowed))
+    if unknown:
+        raise TypeError(
+            f"unknown hyperparameter(s) {unknown} for {name}; allowed: {', '.join(allowed)}"
+        )
+    params = spec.params(**{**spec.defaults, **hyperparameters, **spec.fixed})
+    return spec.solver(params)
+
+
+SOLVERS: dict[str, Callable[..., Solver]] = {n: functools.partial(make_solver, n) for n in _SPECS}
+
+_TRUE, _FALSE = ("true", "1", "yes", "on"), ("false", "0", "no", "off")
+
+
+def _parse(tp: Any, text: str) -> Any:
+    """Parses ``text`` as a value of annotation ``tp``; raises ValueError if impossible."""
+    if isinstance(tp, types.UnionType) or typing.get_origin(tp) is typing.Union:
+        args = typing.get_args(tp)
+        if type(None) in args and text.strip().lower() == "none":
+            return None
+        for arg in (a for a in args if a is not type(None)):
+            try:
+                return _parse(arg, text)
+            except ValueError:
+                continue
+        raise ValueError(f"cannot parse {text!r} as {tp}")
+    if tp is bool:
+        low = text.strip().lower()
+        if low in _TRUE or low in _FALSE:
+            return low in _TRUE
+        raise ValueError(f"cannot parse {text!r} as bool (use true/false)")
+    if tp in (int, float):
+        return tp(text)
+    if tp is str:
+        return text
+    raise ValueError(f"unsupported hyperparameter type {tp}")
+
+
+def parse_hyperparameter(name: str, field: str, text: str) -> Any:
+    """Value of hyperparameter ``field`` of solver ``name`` parsed from ``text``.
+
+    Raises:
+        TypeError: Unknown field (lists the allowed ones).
+        ValueError: ``text`` is not a value of the field's type (message names the field).
+    """
+    types_ = hyperparameter_types(name)
+    if field not in types_:
+        raise TypeError(
+            f"unknown hyperparameter {field!r} for {name}; allowed: {', '.join(types_)}"
+        )
+    try:
+        return _parse(types_[field], text)
+    except ValueError as err:
+        raise ValueError(f"bad value for {name} hyperparameter {field}: {err}") from None
+
+
+def parse_assignments(name: str, assignments: list[str]) -> dict[str, Any]:
+    """Parses ``["eta=0.1", "restart=none"]`` into keyword arguments for :func:`make_solver`."""
+    out = {}
+    for item in assignments:
+        field, sep, text = item.partition("=")
+        if not sep:
+            raise ValueError(f"expected name=value, got {item!r}")
+        out[field.strip()] = parse_hyperparameter(name, field.strip(), text)
+    return out
