@@ -43,8 +43,37 @@ def _positive(name: str, value: Any) -> float:
     return float(value)
 
 
+def _sum_rows(x: np.ndarray) -> np.ndarray:
+    """Row sums added column by column, so the rounding is the same for every batch size.
+
+    (Matrix products go to BLAS, whose summation order depends on the batch size; the single
+    env would then drift from the vector env in the last bit.)
+    """
+    out = x[:, 0].copy()
+    for j in range(1, x.shape[1]):
+        out += x[:, j]
+    return out
+
+
+def _matmul_rows(x: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """``x @ M.T`` for a batch ``x`` of shape ``(n, k)``, batch-size independent (column order)."""
+    out = x[:, :1] * M[:, 0]
+    for j in range(1, x.shape[1]):
+        out += x[:, j : j + 1] * M[:, j]
+    return out
+
+
 class LQRTask(Task):
-    """Batched LQR dynamics ``x' = A x + B u``; the state is x, the action u (float64)."""
+    """Batched LQR dynamics ``x' = A x + B u``; the state is x, the action u (float64).
+
+    Attributes:
+        A, B, Q, R: the read-only float64 system matrices, shapes (d, d), (d, m), (d, d), (m, m).
+        state_dim, action_dim: d and m.
+        max_pos, max_action: the state and action bounds (inf: none).
+        episodic: terminate (True) or clip the state (False) beyond ``+-max_pos``.
+        random_init: start from ``U(-3, 3)^d`` instead of the fixed :attr:`x0`.
+        x0: the fixed start state (read-only).
+    """
 
     render_fps = 30
 
@@ -88,12 +117,14 @@ class LQRTask(Task):
         self.x0 = np.full(d, start)  # the fixed start state (used unless random_init)
         self.x0.flags.writeable = False
         # Terminal observations of the episodic task lie outside +-max_pos: declare inf there.
-        high = self.max_pos if not self.episodic else math.inf
+        high = self.max_pos
+        if self.episodic or high > np.finfo(np.float32).max:
+            high = math.inf
         self.observation_space = spaces.Box(-high, high, shape=(d,), dtype=np.float32)
         self.action_space = spaces.Box(
             -self.max_action, self.max_action, shape=(self.action_dim,), dtype=np.float64
         )
-        # Fast path: A = B = I and diagonal Q, R avoid the matrix products.
+        # Fast path: A = B = I and diagonal Q, R avoid the matrix-vector products.
         self._identity = (
             A.shape == B.shape and np.array_equal(A, B) and np.array_equal(A, np.eye(d))
         )
@@ -122,15 +153,21 @@ class LQRTask(Task):
     def step(self, state, action, rng):
         """``x' = A x + B u``, reward ``-(x'Qx + u'Ru)`` on ``x``; then the max_pos rule."""
         with np.errstate(over="ignore", invalid="ignore"):  # unstable policies may overflow
-            if self._q is not None:
-                cost = (state * state) @ self._q
+            xqx = state * self._q if self._q is not None else _matmul_rows(state, self.Q)
+            xqx *= state  # row sums are x'Qx
+            uru = action * self._r if self._r is not None else _matmul_rows(action, self.R)
+            uru *= action
+            if xqx.shape == uru.shape:
+                xqx += uru
+                cost = _sum_rows(xqx)
             else:
-                cost = ((state @ self.Q) * state).sum(axis=1)
-            if self._r is not None:
-                cost += (action * action) @ self._r
+                cost = _sum_rows(xqx)
+                cost += _sum_rows(uru)
+            if self._identity:
+                nxt = state + action
             else:
-                cost += ((action @ self.R) * action).sum(axis=1)
-            nxt = state + action if self._identity else state @ self.A.T + action @ self.B.T
+                nxt = _matmul_rows(state, self.A)
+                nxt += _matmul_rows(action, self.B)
         reward = np.negative(cost, out=cost)
         terminated = np.zeros(len(state), dtype=bool)
         if not math.isinf(self.max_pos):
@@ -156,22 +193,22 @@ class _LQROptimality:
     horizon: int
 
     @property
-    def A(self) -> np.ndarray:  # noqa: N802
+    def A(self) -> np.ndarray:
         """``(d, d)`` dynamics matrix (read-only)."""
         return self.task.A
 
     @property
-    def B(self) -> np.ndarray:  # noqa: N802
+    def B(self) -> np.ndarray:
         """``(d, m)`` input matrix (read-only)."""
         return self.task.B
 
     @property
-    def Q(self) -> np.ndarray:  # noqa: N802
+    def Q(self) -> np.ndarray:
         """``(d, d)`` state cost (read-only)."""
         return self.task.Q
 
     @property
-    def R(self) -> np.ndarray:  # noqa: N802
+    def R(self) -> np.ndarray:
         """``(m, m)`` action cost (read-only)."""
         return self.task.R
 

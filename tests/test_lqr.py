@@ -221,14 +221,17 @@ def test_env_methods_agree_between_single_and_vector():
 def test_step_matches_matrix_formula():
     rng = np.random.default_rng(SEED)
     A, B, Q, R = random_system(rng, 3, 2)
-    for task in (LQRTask(dim=4), LQRTask(A=A, B=B, Q=Q, R=R)):
+    for task in (LQRTask(dim=4), LQRTask(A=A, B=B, Q=Q, R=R)):  # fast and general path
         d, m = task.B.shape
-        x, u = rng.normal(size=(7, d)), rng.normal(size=(7, m))
+        x, u = rng.normal(size=(64, d)), rng.normal(size=(64, m))
         nxt, reward, term = task.step(x, u, rng)
         assert np.allclose(nxt, x @ task.A.T + u @ task.B.T, rtol=1e-14, atol=1e-14)
         cost = np.einsum("ni,ij,nj->n", x, task.Q, x) + np.einsum("ni,ij,nj->n", u, task.R, u)
         assert np.allclose(reward, -cost, rtol=1e-14, atol=0)
         assert reward.dtype == np.float64 and not term.any()
+        for i in range(len(x)):  # bit-identical one row at a time (single vs vector env)
+            n1, r1, _ = task.step(x[i : i + 1], u[i : i + 1], rng)
+            assert np.array_equal(n1[0], nxt[i]) and r1[0] == reward[i]
 
 
 def test_default_system_and_start():
