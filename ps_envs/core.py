@@ -28,10 +28,13 @@ def wrap_angle(x: np.ndarray) -> np.ndarray:
         x: angles in radians, any shape.
 
     Returns:
-        The angles shifted by multiples of 2 pi into (-pi, pi].
+        The angles shifted by multiples of 2 pi into (-pi, pi]; angles already in range are
+        returned unchanged (bit for bit).
     """
+    x = np.asarray(x, dtype=np.float64)
     y = np.mod(x + np.pi, 2.0 * np.pi) - np.pi  # in [-pi, pi)
-    return np.where(y == -np.pi, np.pi, y)
+    y = np.where(y == -np.pi, np.pi, y)
+    return np.where((x > -np.pi) & (x <= np.pi), x, y)
 
 
 class Task(abc.ABC):
@@ -176,7 +179,6 @@ class _Renderer:
                 'pygame-ce is not installed, run `pip install "policy-search-gym[render]"`'
             ) from e
         if self.window is None:
-            pygame.init()
             pygame.display.init()
             self.window = pygame.display.set_mode(frame.shape[1::-1])
             self.clock = pygame.time.Clock()
@@ -191,7 +193,6 @@ class _Renderer:
             import pygame
 
             pygame.display.quit()
-            pygame.quit()
             self.window = None
 
 
