@@ -8,7 +8,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 
-from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
+from ps_envs.core import ControlEnv, ControlVectorEnv, Task
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,8 @@ class PendulumTask(Task):
         p = self.params
         th, thdot = state[:, 0], state[:, 1]
         u = action[:, 0]  # float32, already clipped
-        costs = wrap_angle(th) ** 2 + 0.1 * thdot**2 + 0.001 * (u**2)
+        wrapped = np.mod(th + np.pi, 2 * np.pi) - np.pi  # Gymnasium's angle_normalize
+        costs = wrapped**2 + 0.1 * thdot**2 + 0.001 * (u**2)
         newthdot = thdot + (3 * p.g / (2 * p.l) * np.sin(th) + 3.0 / (p.m * p.l**2) * u) * p.dt
         newthdot = np.clip(newthdot, -p.max_speed, p.max_speed)
         newth = th + newthdot * p.dt
