@@ -178,9 +178,9 @@ def expected_return(
     clips actions (finite ``max_action``), clips states or terminates (finite ``max_pos``) on
     the trajectories; there it is only the return of the linear system without those rules.
 
-    Unstable gains are fine: the recursion is carried in log scale, so returns like ``-1e24``
-    come out without overflow warnings; ``-inf`` is returned only when the return itself
-    exceeds the float64 range (about ``-1.8e308``).
+    Unstable gains are fine and never warn: returns like ``-1e24`` are computed directly, and
+    if the plain recursion overflows it is redone in log scale, so ``-inf`` is returned only
+    when the return itself exceeds the float64 range (about ``-1.8e308``).
 
     Args:
         K: ``(m, d)`` gain of the policy ``u = -K x``.
@@ -206,18 +206,30 @@ def expected_return(
     if not isinstance(horizon, (int, np.integer)) or isinstance(horizon, bool) or horizon < 1:
         raise ValueError(f"horizon must be a positive integer, got {horizon!r}")
     S = _start_moment(d, x0, Sigma0)
+    with np.errstate(all="ignore"):  # overflow is detected below, never warned about
+        F = A - B @ K
+        P = np.zeros((d, d))  # P_horizon = 0
+        M = Q + K.T @ R @ K
+        for _ in range(int(horizon)):
+            P = M + gamma * (F.T @ P @ F)
+        value = float(np.sum(P * S))  # trace(P S) >= 0 as both are PSD and symmetric
+    if np.all(np.isfinite(P)) and math.isfinite(value):  # inf and nan are sticky: no overflow
+        return -value if value > 0.0 else 0.0
+    return _log_scale_return(K, F, Q, R, gamma, int(horizon), S)
+
+
+def _log_scale_return(
+    K: np.ndarray, F: np.ndarray, Q: np.ndarray, R: np.ndarray, gamma: float, horizon: int, S
+) -> float:
+    """:func:`expected_return`'s recursion carried as ``P_t = exp(log_p) Pn`` with max |Pn| = 1."""
+    if not np.all(np.isfinite(F)):  # A - BK overflows only for |K| ~ 1e308
+        return -math.inf
     Kn, log_k = _normalized(K)  # K'RK = exp(2 log_k) Kn'R Kn cannot overflow
     Mk, log_mk = _normalized(Kn.T @ R @ Kn)
-    Mq, log_q = _normalized(Q)
-    with np.errstate(over="ignore", invalid="ignore"):  # A - BK overflows only for |K| ~ 1e308
-        F = A - B @ K
-    if not np.all(np.isfinite(F)):
-        return -math.inf
+    terms = [_normalized(Q), (Mk, log_mk + 2.0 * log_k)]
     Fn, log_f = _normalized(F)
-    log_mk += 2.0 * log_k
-    terms = [(Mq, log_q), (Mk, log_mk)]
-    Pn, log_p = np.zeros((d, d)), -math.inf  # P_horizon = 0
-    for _ in range(int(horizon)):
+    Pn, log_p = np.zeros_like(Q), -math.inf  # P_horizon = 0
+    for _ in range(horizon):
         # P_t = exp(log_q) Mq + exp(log_mk) Mk + exp(log_g) Fn' Pn Fn, in a common scale.
         G, log_g = _normalized(Fn.T @ Pn @ Fn)
         log_g += math.log(gamma) + 2.0 * log_f + log_p
@@ -228,7 +240,7 @@ def expected_return(
         Pn = sum(mat * math.exp(s - top) for mat, s in parts if s > -math.inf)
         Pn, log_p = _normalized(Pn)
         log_p += top
-    value = float(np.sum(Pn * S))  # trace(Pn S) >= 0 as both are PSD and symmetric
+    value = float(np.sum(Pn * S))
     if log_p == -math.inf or value <= 0.0:  # a zero return (value < 0 only by roundoff)
         return 0.0
     log_value = log_p + math.log(value)

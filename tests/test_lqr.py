@@ -95,6 +95,12 @@ def test_expected_return_closed_form_for_unstable_gains():
         got = lqr_math.expected_return(k * np.eye(d), A, B, Q, R, GAMMA, horizon, x0=x0)
         assert got == pytest.approx(ref, rel=1e-12)
     assert abs(ref) > 1e230  # no overflow warning (warnings are errors) and still finite
+    # P_0 ~ 1e359 overflows, x0' P_0 x0 ~ 1e159 does not: the log-scale recursion is used.
+    k, horizon, tiny = 1.0 + 1e6, 30, 1e-100 * x0
+    c, ratio = tiny @ (Q + k**2 * R) @ tiny, GAMMA * (1 - k) ** 2
+    ref = -sum(math.exp(math.log(c) + t * math.log(ratio)) for t in range(horizon))
+    got = lqr_math.expected_return(k * np.eye(d), A, B, Q, R, GAMMA, horizon, x0=tiny)
+    assert got == pytest.approx(ref, rel=1e-11) and 1e150 < -got < 1e170
     huge = lqr_math.expected_return(1e200 * np.eye(d), A, B, Q, R, GAMMA, 50, x0=x0)
     assert huge == -math.inf
     assert lqr_math.expected_return(np.eye(d), A, B, Q, R, GAMMA, 50, x0=np.zeros(d)) == 0.0
