@@ -38,7 +38,7 @@ def default_system(dim: int, params: LQRParams = LQRParams()) -> tuple[np.ndarra
 
 
 def _positive(name: str, value: Any) -> float:
-    if not isinstance(value, (int, float, np.number)) or not float(value) > 0.0:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not value > 0:
         raise ValueError(f"{name} must be a positive number or inf, got {value!r}")
     return float(value)
 
@@ -263,7 +263,8 @@ class LQREnv(_LQROptimality, ControlEnv):
 
     The bounds are ``+-max_pos`` only for the non-episodic task (its state is clipped there); the
     episodic task declares ``+-inf`` since its terminal observation lies outside ``+-max_pos``.
-    Actions are float64 so that rollouts match :meth:`expected_return` to 1e-12.
+    Actions are float64 so that rollouts of ``u = -K env.unwrapped.state`` match
+    :meth:`expected_return` to round-off (policies on the float32 observation: to ~1e-7).
 
     ## Rewards
     ``-(x'Qx + u'Ru)`` on the state before the transition, in ``(-inf, 0]``. Episodic task: the

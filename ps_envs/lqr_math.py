@@ -260,9 +260,9 @@ def optimal_return(
     """:func:`expected_return` of the optimal gain ``K* = optimal_gain(A, B, Q, R, gamma)``.
 
     ``K*`` is optimal for the infinite horizon; over a finite horizon the optimal policy is
-    time-varying, so this is the best stationary linear return up to a term of order
-    ``gamma^horizon`` (it matches the infinite-horizon ``-x0' P x0`` to about 1e-12 for the
-    default LQRs at gamma = 0.9, horizon = 50).
+    time-varying, and ``K*`` is best among stationary gains up to tail terms that vanish
+    geometrically in the horizon (the value matches the infinite-horizon ``-x0' P x0`` to
+    about 1e-12 relative for the default LQRs at gamma = 0.9, horizon = 50).
 
     Args:
         A: ``(d, d)`` dynamics matrix.
