@@ -4,20 +4,22 @@ All exponentiated weights are handled in log space (``scipy.special.logsumexp``)
 any finite magnitude (1e24 from unstable LQR gains) never overflow.
 
 Weighted fit (:func:`weighted_fit`): from log-weights ``l_m`` the self-normalized weights are
-``w_m = exp(l_m - logsumexp(l))`` and the fit is the maximum-likelihood (moment-matched, ``ddof=0``)
-Gaussian of the weighted samples::
+``w_m = exp(l_m - logsumexp(l))`` and the fit is the weighted mean and the *unbiased*
+(reliability-weights, ``ddof=1``-like) weighted covariance::
 
-    mu = sum_m w_m theta_m,      Sigma = sum_m w_m (theta_m - mu)(theta_m - mu)^T
+    mu = sum_m w_m theta_m,    Sigma = sum_m w_m (theta_m - mu)(theta_m - mu)^T / (1 - sum_m w_m^2)
 
-(with equal weights: the sample mean and ``np.cov(samples.T, bias=True)``). This is the
-M-projection argmin_N KL(p_w || N) of the weighted empirical distribution, i.e. the closed form of
-the entropic mirror-descent step projected on Gaussians.
+With equal weights this is the sample mean and ``np.cov(samples.T)`` (ddof=1). The factor
+1 / (1 - sum w^2) = n_eff / (n_eff - 1), with Kish's effective sample size
+n_eff = 1 / sum w^2, removes the shrinkage of the plain (ddof=0) moment match, which would
+otherwise shrink the search covariance by about (1 - 1/n_eff) every iteration even when all
+returns are equal.
 
-Covariance floor: when the fit is degenerate, i.e. the effective sample size
-``1 / sum_m w_m^2`` is below ``d + 1``, the fit adds ``FLOOR_REL * diag(var(samples))`` (the
-unweighted per-coordinate spread of the samples, i.e. of the sampling distribution) plus
-``FLOOR_ABS * I``. A fit on a single sample thus keeps 1% of the previous search variance instead
-of collapsing. Any covariance is symmetrized, and if its Cholesky factorization still fails
+Covariance floor: a fit is degenerate when n_eff < d + 1. Then the factor is capped at its value
+(d + 1) / d at n_eff = d + 1, and ``FLOOR_REL * diag(var(samples))`` (the unweighted
+per-coordinate spread of the samples, i.e. of the sampling distribution) plus
+``FLOOR_ABS * I`` is added, so a fit on a single sample keeps 1% of the search variance instead of
+collapsing. Any covariance is symmetrized, and if its Cholesky factorization still fails
 (round-off) a jitter ``1e-12 * mean(diag) * 10^i * I`` (i = 0..8) is added.
 """
 
@@ -130,16 +132,18 @@ def effective_sample_size(weights: np.ndarray) -> float:
 
 
 def weighted_fit(samples: np.ndarray, log_weights: np.ndarray) -> Gaussian:
-    """Moment-matched Gaussian of ``samples`` (n, d) under self-normalized ``exp(log_weights)``.
+    """Gaussian fit of ``samples`` (n, d) under the self-normalized weights ``exp(log_weights)``.
 
-    See the module docstring for the ``ddof=0`` convention and the covariance floor.
+    See the module docstring for the unbiased-covariance convention and the covariance floor.
     """
     w = normalized_weights(log_weights)
     mean = w @ samples
     dev = samples - mean
-    cov = (dev * w[:, None]).T @ dev
     d = samples.shape[1]
-    if effective_sample_size(w) < d + 1:
+    n_eff = effective_sample_size(w)
+    factor = n_eff / (n_eff - 1.0) if n_eff >= d + 1 else (d + 1.0) / d
+    cov = factor * ((dev * w[:, None]).T @ dev)
+    if n_eff < d + 1:
         cov = cov + np.diag(FLOOR_REL * np.var(samples, axis=0) + FLOOR_ABS)
     return Gaussian(mean, cholesky_psd(cov))
 

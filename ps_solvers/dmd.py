@@ -7,9 +7,9 @@ J(x) = E_x[r(theta)] over distributions x has the closed-form step::
     x_{k+1}(theta)  proportional to  x_k(theta) exp(eta r(theta))            # Eq. (DMD)
 
 With samples theta_m ~ x_k, the importance weights of x_{k+1} relative to x_k are
-``log w_m = eta r_m`` (Eq. (DMD-w)); the new Gaussian is their weighted (moment-matched) fit,
-see :func:`ps_solvers.distributions.weighted_fit`. eta is an inverse temperature in units of
-1 / return, so it must be chosen for the scale of the returns.
+``log w_m = eta r_m`` (Eq. (DMD-w)); the new Gaussian is their weighted fit (weighted mean,
+unbiased weighted covariance), see :func:`ps_solvers.distributions.weighted_fit`. eta is an
+inverse temperature in units of 1 / return, so it must be chosen for the scale of the returns.
 """
 
 from __future__ import annotations

@@ -102,12 +102,12 @@ def test_mixture_rejects_bad_weights(weights):
         GaussianMixture(np.array(weights), (a, b))
 
 
-def test_weighted_fit_equal_weights_is_sample_mean_and_biased_cov():
+def test_weighted_fit_equal_weights_is_sample_mean_and_unbiased_cov():
     x = np.random.default_rng(8).normal(size=(20, 3))
     for shift in (0.0, 1e23, -7.5):
         g = weighted_fit(x, np.full(20, shift))
         np.testing.assert_allclose(g.mean, x.mean(axis=0), rtol=1e-12, atol=1e-15)
-        np.testing.assert_allclose(g.cov, np.cov(x.T, bias=True), rtol=1e-12)  # ddof = 0
+        np.testing.assert_allclose(g.cov, np.cov(x.T), rtol=1e-12)  # ddof = 1
 
 
 def test_weighted_fit_hand_computed():
@@ -117,6 +117,7 @@ def test_weighted_fit_hand_computed():
     cov = np.zeros((2, 2))
     for w, row in zip([0.1, 0.2, 0.3, 0.4], x, strict=True):
         cov += w * np.outer(row - mean, row - mean)
+    cov /= 1 - (0.1**2 + 0.2**2 + 0.3**2 + 0.4**2)  # unbiased: n_eff = 1 / 0.3 >= d + 1
     g = weighted_fit(x, log_w + 1000.0)  # exp(1000) overflows; the log-space fit does not
     np.testing.assert_allclose(g.mean, mean, atol=1e-12)
     np.testing.assert_allclose(g.cov, cov, rtol=1e-12)
@@ -124,12 +125,18 @@ def test_weighted_fit_hand_computed():
 
 def test_degenerate_fit_gets_documented_floor():
     x = np.array([[0.0, 1.0], [2.0, 0.0], [1.0, 1.0], [0.0, -1.0]])
-    log_w = np.array([0.0, -1e24, -1e24, -1e24])  # all weight on sample 0
+    log_w = np.array([0.0, -1e24, -1e24, -1e24])  # all weight on sample 0, n_eff = 1 < d + 1
     w = normalized_weights(log_w)
     assert effective_sample_size(w) == 1.0
     g = weighted_fit(x, log_w)
     np.testing.assert_array_equal(g.mean, x[0])
     np.testing.assert_allclose(g.cov, np.diag(FLOOR_REL * x.var(axis=0) + FLOOR_ABS), rtol=1e-12)
+    log_w = np.log([0.7, 0.1, 0.1, 0.1])  # n_eff = 1 / 0.52 < 3: capped factor (d+1)/d + floor
+    w = normalized_weights(log_w)
+    mean = w @ x
+    cov = sum(wm * np.outer(row - mean, row - mean) for wm, row in zip(w, x, strict=True))
+    floor = np.diag(FLOOR_REL * x.var(axis=0) + FLOOR_ABS)
+    np.testing.assert_allclose(weighted_fit(x, log_w).cov, 1.5 * cov + floor, rtol=1e-12)
     same = weighted_fit(np.ones((5, 2)), np.zeros(5))  # zero spread: Cholesky jitter, still SPD
     assert np.all(np.linalg.eigvalsh(same.cov) > 0) and np.all(same.cov < 1e-10)
 
