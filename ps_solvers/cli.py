@@ -9,66 +9,21 @@ from __future__ import annotations
 
 import argparse
 import sys
-import types
-import typing
 from collections.abc import Sequence
-from typing import Any
 
 import gymnasium as gym
 
 import ps_envs  # noqa: F401  (registers the IDs)
-from ps_solvers.registry import SOLVERS, hyperparameter_types, make_solver
+from ps_solvers.registry import SOLVERS, make_solver, parse_assignments
 from ps_solvers.runner import EpochRecord, optimize
 
-__all__ = ["main", "parse_assignments"]
-
-
-def _convert(name: str, text: str, kind: Any) -> Any:
-    """Parses ``text`` as a value of type ``kind`` (which may be a union such as ``int | None``)."""
-    union = typing.get_origin(kind) in (typing.Union, types.UnionType)
-    args = typing.get_args(kind) if union else (kind,)
-    for t in args:
-        if t is type(None) and text.lower() in ("none", "null", "never", "-"):
-            return None
-        if t is bool and text.lower() in ("true", "false", "1", "0"):
-            return text.lower() in ("true", "1")
-        if t in (int, float):
-            try:
-                return t(text)
-            except ValueError:
-                continue
-        if t is str:
-            return text
-        if typing.get_origin(t) is typing.Literal and text in typing.get_args(t):
-            return text
-    raise ValueError(f"bad value for {name}: {text!r} is not a {kind}")
-
-
-def parse_assignments(solver: str, items: Sequence[str]) -> dict[str, Any]:
-    """Parses ``["eta=0.1", "restart=none"]`` into typed hyperparameters of ``solver``.
-
-    Raises:
-        ValueError: unknown solver, malformed item or unparsable value.
-        TypeError: unknown hyperparameter name.
-    """
-    kinds = hyperparameter_types(solver)
-    out: dict[str, Any] = {}
-    for item in items:
-        name, sep, text = item.partition("=")
-        if not sep or not name:
-            raise ValueError(f"--set expects name=value, got {item!r}")
-        if name not in kinds:
-            raise TypeError(
-                f"unknown hyperparameter {name!r} for {solver}; allowed: {sorted(kinds)}"
-            )
-        out[name] = _convert(name, text, kinds[name])
-    return out
+__all__ = ["main"]
 
 
 def _row(rec: EpochRecord) -> str:
     gap = "" if rec.gap is None else f"{rec.gap:10.4f}"
     return (
-        f"{rec.epoch:5d} {rec.episodes:8d} {rec.eval_return:14.4f} {rec.mean_return:14.4f} "
+        f"{rec.epoch:5d} {rec.episodes:8d} {rec.eval_return:14.6g} {rec.mean_return:14.6g} "
         f"{rec.wall_time:8.2f} {gap}"
     )
 
