@@ -25,10 +25,10 @@ collapsing. Any covariance is symmetrized, and if its Cholesky factorization sti
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import solve_triangular
 from scipy.special import logsumexp
 
 FLOOR_REL = 1e-2  # fraction of the samples' per-coordinate variance added to degenerate fits
@@ -86,15 +86,24 @@ class Gaussian:
         """Covariance matrix, shape ``(d, d)``."""
         return self.chol @ self.chol.T
 
+    @functools.cached_property
+    def chol_inv(self) -> np.ndarray:
+        """Inverse of the Cholesky factor (lower triangular), computed once per Gaussian.
+
+        numpy's LAPACK rather than ``scipy.linalg.solve_triangular`` on every call: on a loaded
+        machine with multithreaded BLAS the small scipy calls cost milliseconds each.
+        """
+        return np.tril(np.linalg.inv(self.chol))
+
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` draws ``mean + chol z`` with ``z ~ N(0, I)`` from ``rng``, shape ``(n, d)``."""
         return self.mean + rng.standard_normal((n, self.dim)) @ self.chol.T
 
     def log_pdf(self, x: np.ndarray) -> np.ndarray:
         """Log-density at the rows of ``x`` (shape ``(n, d)``), shape ``(n,)``."""
-        u = solve_triangular(self.chol, (np.atleast_2d(x) - self.mean).T, lower=True)
+        u = (np.atleast_2d(x) - self.mean) @ self.chol_inv.T  # rows L^-1 (x - mean)
         half_logdet = np.sum(np.log(np.diag(self.chol)))
-        return -0.5 * np.sum(u**2, axis=0) - half_logdet - 0.5 * self.dim * _LOG_2PI
+        return -0.5 * np.sum(u**2, axis=1) - half_logdet - 0.5 * self.dim * _LOG_2PI
 
     def entropy(self) -> float:
         """Differential entropy ``0.5 log det(2 pi e Sigma)`` in nats."""
@@ -110,8 +119,8 @@ def kl_divergence(p: Gaussian, q: Gaussian) -> float:
 
     ``0.5 [tr(Sq^-1 Sp) + (mq - mp)^T Sq^-1 (mq - mp) - d + log det Sq - log det Sp]``.
     """
-    a = solve_triangular(q.chol, p.chol, lower=True)  # Lq^-1 Lp: tr(Sq^-1 Sp) = |a|_F^2
-    b = solve_triangular(q.chol, q.mean - p.mean, lower=True)
+    a = q.chol_inv @ p.chol  # Lq^-1 Lp: tr(Sq^-1 Sp) = |a|_F^2
+    b = q.chol_inv @ (q.mean - p.mean)
     logdet = 2.0 * np.sum(np.log(np.diag(q.chol)) - np.log(np.diag(p.chol)))
     return float(max(0.5 * (np.sum(a**2) + b @ b - p.dim + logdet), 0.0))
 
