@@ -7,6 +7,7 @@ from ps_solvers.dmd import DMD, DMDParams, DMDState
 from ps_solvers.pgpe import PGPE, PGPEParams, PGPEState
 from ps_solvers.registry import SOLVERS, hyperparameter_types, make_solver, parse_assignments
 from ps_solvers.reps import REPS, REPSParams, REPSState
+from ps_solvers.runner import EpochRecord, Result, optimize, optimize_many
 from ps_solvers.validation import check_told
 
 __all__ = [
@@ -19,6 +20,7 @@ __all__ = [
     "DMD",
     "DMDParams",
     "DMDState",
+    "EpochRecord",
     "Gaussian",
     "GaussianMixture",
     "PGPE",
@@ -27,11 +29,14 @@ __all__ = [
     "REPS",
     "REPSParams",
     "REPSState",
+    "Result",
     "SOLVERS",
     "check_told",
     "hyperparameter_types",
     "kl_divergence",
     "make_solver",
+    "optimize",
+    "optimize_many",
     "parse_assignments",
     "weighted_fit",
 ]

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import cma
 import numpy as np
 
+from ps_solvers.distributions import Gaussian
 from ps_solvers.validation import check_dim, check_n, check_told, require_positive
 
 
@@ -122,6 +123,18 @@ class CMAES:
             raise ValueError("CMA-ES tell needs the popsize samples of the preceding ask")
         es.tell(list(samples), list(-returns))
         return CMAESState(state.dim, state.strategy, state.iteration + 1)
+
+    def distribution(self, state: CMAESState) -> Gaussian:
+        """The current sampling distribution of pycma, ``N(m, sigma^2 S C S)`` (S: ``sigma_vec``).
+
+        Sampling from it (e.g. for evaluation) leaves the pycma object untouched, unlike ``ask``.
+        """
+        es = state.strategy.es
+        if es is None:
+            return Gaussian.isotropic(state.dim, self.params.init_cov)
+        scale = np.broadcast_to(np.asarray(es.sigma_vec.scaling, dtype=np.float64), (state.dim,))
+        cov = es.sigma**2 * np.asarray(es.C) * np.outer(scale, scale)
+        return Gaussian.from_cov(np.array(es.mean, dtype=np.float64), cov)
 
     def mean(self, state: CMAESState) -> np.ndarray:
         """Mean of pycma's distribution (zeros before the first ask)."""

@@ -1,0 +1,204 @@
+"""Policies, batched evaluation, the runner and the CLI, including LQR convergence."""
+
+import dataclasses
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ps_envs
+from ps_solvers import SOLVERS, make_solver, optimize, optimize_many
+from ps_solvers.cli import main as cli_main
+from ps_solvers.evaluation import evaluate, make_batch_env
+from ps_solvers.policies import DiscretePolicy, FourierFeatures, IdentityFeatures, LinearPolicy
+from ps_solvers.protocol import default_discount, default_policy
+
+# Hyperparameters of the LQR tests (from the source).
+LQR_HYPER = {
+    "DMD": {"eta": 0.1},
+    "ADMD-1": {"eta": 0.1, "v": 3.0, "gamma": 1.0, "restart": 30},
+    "ADMD-2": {"eta": 0.1, "v": 3.0, "gamma": 1.0, "restart": None},
+    "REPS": {"epsilon": 0.5},
+    "CMA-ES": {},
+}
+
+
+def test_fourier_features_by_hand():
+    f = FourierFeatures((0.0, -1.0), (2.0, 1.0), 1)
+    assert f.n_features == 4  # c in {(0,0), (0,1), (1,0), (1,1)}
+    s = np.array([[0.5, 0.0]])  # normalized (0.25, 0.5)
+    expected = np.cos(np.pi * np.array([0.0, 0.5, 0.25, 0.75]))
+    np.testing.assert_allclose(f(s)[0], expected, atol=1e-15)
+    assert FourierFeatures((-1.0,) * 3, (1.0,) * 3, 2).n_features == 27
+    with pytest.raises(ValueError, match="high > low"):
+        FourierFeatures((0.0,), (0.0,), 2)
+    with pytest.raises(ValueError, match="order"):
+        FourierFeatures((0.0,), (1.0,), -1)
+
+
+def test_linear_and_discrete_policies_by_hand():
+    lin = LinearPolicy(IdentityFeatures(2), n_out=2)
+    thetas = np.array([[1.0, 2.0, 3.0, 4.0], [0.0, 1.0, -1.0, 0.0]])
+    obs = np.array([[1.0, 1.0], [2.0, 3.0]])
+    w = lin.weights(thetas)
+    np.testing.assert_array_equal(lin.act(w, obs), [[3.0, 7.0], [3.0, -2.0]])
+    disc = DiscretePolicy(IdentityFeatures(2), n_out=2)
+    np.testing.assert_array_equal(disc.act(disc.weights(thetas), obs), [1, 0])
+    with pytest.raises(ValueError, match=r"shape \(M, 4\)"):
+        lin.weights(np.zeros((2, 3)))
+
+
+def test_protocol_policies():
+    sizes = {
+        "ps_envs/Pendulum-v0": 27,
+        "ps_envs/PendulumFixed-v0": 27,
+        "ps_envs/CartPole-v0": 27,
+        "ps_envs/ShipSteering-v0": 81,
+        "ps_envs/Segway-v0": 3,
+        "ps_envs/LQR3-v0": 9,
+        "ps_envs/LQR5-v0": 25,
+        "ps_envs/LQR7-v0": 49,
+    }
+    assert set(sizes) == set(ps_envs.TASKS)
+    for env_id, n in sizes.items():
+        assert default_policy(env_id).n_params == n
+        assert default_discount(env_id) == ps_envs.TASKS[env_id].discount
+    assert default_discount("Pendulum-v1") == 1.0
+
+
+def test_evaluate_matches_a_python_loop_on_gymnasium_pendulum():
+    """Third-party ID (SyncVectorEnv path): same returns as one-at-a-time episodes."""
+    policy = default_policy("Pendulum-v1")  # linear over [cos, sin, theta_dot]
+    thetas = np.random.default_rng(0).normal(size=(4, policy.n_params))
+    out = evaluate("Pendulum-v1", policy, thetas, gamma=0.9, seed=10)
+    for i, w in enumerate(policy.weights(thetas)):
+        env = gym.make("Pendulum-v1")
+        obs, _ = env.reset(seed=10 + i)  # SyncVectorEnv seeds sub-env i with seed + i
+        disc, total, t, done = 0.0, 0.0, 0, False
+        while not done:
+            obs, r, term, trunc, _ = env.step(policy.act(w[None], obs[None])[0])
+            disc += 0.9**t * r
+            total += r
+            t += 1
+            done = term or trunc
+        assert out.lengths[i] == t == 200
+        assert out.undiscounted[i] == pytest.approx(total, rel=1e-12)
+        assert out.discounted[i] == pytest.approx(disc, rel=1e-12)
+
+
+def test_evaluate_stops_each_episode_at_termination():
+    policy = default_policy("ps_envs/CartPole-v0")
+    thetas = np.zeros((3, policy.n_params))  # argmax ties -> action 0 (push left) always
+    out = evaluate("ps_envs/CartPole-v0", policy, thetas, gamma=0.95, seed=0)
+    assert np.all(out.lengths < 300)  # always pushing one way, the pole falls
+    np.testing.assert_array_equal(out.undiscounted, -1.0)  # one -1 at the failure step
+    np.testing.assert_allclose(out.discounted, -(0.95 ** (out.lengths - 1)))
+    venv = make_batch_env("ps_envs/CartPole-v0", 2)
+    with pytest.raises(ValueError, match="sub-envs"):
+        evaluate(venv, policy, thetas)
+    with pytest.raises(ValueError, match="gamma"):
+        evaluate(venv, policy, thetas[:2], gamma=1.5)
+
+
+@pytest.mark.parametrize("name", sorted(LQR_HYPER))
+def test_lqr3_gap_shrinks_fourfold(name):
+    """Exact expected return of the mean policy (no sampling noise in the check)."""
+    results = optimize_many(
+        make_solver(name, **LQR_HYPER[name]), "ps_envs/LQR3-v0", [0, 1, 2], epochs=30
+    )
+    env = gym.make("ps_envs/LQR3-v0").unwrapped
+    j_star = env.optimal_return()
+    initial_gap = (j_star - env.expected_return(np.zeros((3, 3)))) / abs(j_star)
+    for r in results:
+        assert r.optimal_return == pytest.approx(j_star)
+        assert r.history[-1].gap <= initial_gap / 4, (r.seed, r.history[-1].gap)
+
+
+def test_reps_reaches_five_percent_on_fixed_start_lqr():
+    """REPS (eps 0.5) on LQR-v0 (dim 3, x0 = 10 ones): median final gap over seeds 0-4 < 5%.
+
+    (Per seed the final gaps spread widely, 0.4%-10%, see docs/solvers.md; every seed shrinks
+    the initial gap of ~5.7 by more than 50-fold.)
+    """
+    results = [
+        optimize(make_solver("REPS", epsilon=0.5), "ps_envs/LQR-v0", seed=s, epochs=30)
+        for s in range(5)
+    ]
+    gaps = [r.history[-1].gap for r in results]
+    assert np.median(gaps) < 0.05, gaps
+    assert max(gaps) < 5.74 / 50, gaps
+
+
+@pytest.mark.parametrize("env_id", sorted(ps_envs.TASKS))
+@pytest.mark.parametrize("name", sorted(SOLVERS))
+def test_smoke_every_task_and_solver(env_id, name):
+    r = optimize(make_solver(name), env_id, epochs=1, episodes=8, eval_episodes=8, seed=1)
+    (rec,) = r.history
+    assert r.stop == "epochs" and r.episodes == 16 and rec.episodes == 16
+    assert np.isfinite([rec.eval_return, rec.mean_return, rec.train_return]).all()
+    assert r.mean.shape == (default_policy(env_id).n_params,)
+    assert (rec.gap is not None) == env_id.startswith("ps_envs/LQR")
+
+
+def test_same_seed_bit_identical_and_global_rng_untouched():
+    np.random.seed(1234)  # noqa: NPY002  (the guard: it must stay untouched)
+    before = np.random.get_state()[1].copy()  # noqa: NPY002
+    runs = [
+        optimize(
+            make_solver("ADMD-2"),
+            "ps_envs/CartPole-v0",
+            seed=3,
+            epochs=2,
+            episodes=20,
+            eval_episodes=20,
+        )
+        for _ in range(2)
+    ]
+    np.testing.assert_array_equal(np.random.get_state()[1], before)  # noqa: NPY002
+    a, b = ([dataclasses.replace(h, wall_time=0.0) for h in r.history] for r in runs)
+    assert a == b
+    np.testing.assert_array_equal(runs[0].mean, runs[1].mean)
+
+
+def test_target_stop_and_bad_budgets():
+    kwargs = {"epochs": 4, "episodes": 10, "eval_episodes": 10, "seed": 2}
+    full = optimize(make_solver("CMA-ES"), "ps_envs/LQR3-v0", **kwargs)
+    curve = [h.eval_return for h in full.history]
+    target = curve[2]
+    first = next(i for i, x in enumerate(curve) if x >= target)  # same seed: same curve
+    r = optimize(make_solver("CMA-ES"), "ps_envs/LQR3-v0", target=target, **kwargs)
+    assert full.stop == "epochs" and r.stop == "target" and len(r.history) == first + 1
+    with pytest.raises(ValueError, match="epochs"):
+        optimize(make_solver("DMD"), "ps_envs/LQR3-v0", epochs=0)
+
+
+def test_cli_writes_json_and_rejects_bad_input(tmp_path, capsys):
+    out = tmp_path / "r.json"
+    assert (
+        cli_main(
+            [
+                "ps_envs/LQR3-v0",
+                "--solver",
+                "REPS",
+                "--set",
+                "epsilon=0.5",
+                "--epochs",
+                "2",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    data = json.loads(out.read_text())
+    assert data["solver"] == "REPS" and len(data["history"]) == 2
+    assert data["hyperparameters"]["epsilon"] == 0.5
+    assert "lqr_gap" in capsys.readouterr().out
+    assert cli_main(["ps_envs/LQR3-v0", "--solver", "REPS", "--set", "eps=1"]) == 2
+    assert "unknown hyperparameter 'eps'" in capsys.readouterr().err
+    assert cli_main(["ps_envs/LQR3-v0", "--solver", "DMD", "--set", "eta=abc"]) == 2
+    assert cli_main(["ps_envs/Nope-v0", "--solver", "DMD"]) == 2
+    assert cli_main(["ps_envs/LQR3-v0", "--solver", "DMD", "--set", "eta"]) == 2
+    with pytest.raises(SystemExit):
+        cli_main(["ps_envs/LQR3-v0", "--solver", "SGD"])
