@@ -9,7 +9,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 
 from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
-from ps_envs.integrators import DOP853, ExplicitRK
+from ps_envs.integrators import DOP853, ExplicitRK, sin_cos
 
 
 @dataclass(frozen=True)
@@ -48,8 +48,8 @@ class CartPoleTask(Task):
         # omega_dot = (g s - a1 omega^2 s c - alpha c u) / (2l/3 - a1 c^2), a1 = alpha m l / 2;
         # divided through by a1: (G s - c (omega^2 s + ub)) / (K0 - c^2), ub = (alpha / a1) u.
         a1 = p.alpha * p.m * p.l / 2.0
-        self._g_a1 = p.g / a1
-        self._k0_a1 = (2.0 * p.l / 3.0) / a1
+        self._g_a1 = np.array(p.g / a1)  # 0-d arrays: faster ufunc operands than floats
+        self._k0_a1 = np.array((2.0 * p.l / 3.0) / a1)
         self._u_scale = p.alpha / a1
         high = np.array([np.pi, np.inf], dtype=np.float32)
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
@@ -65,8 +65,7 @@ class CartPoleTask(Task):
         """``d[theta, omega]/dt`` for ``z`` of shape ``(2, n)``; ``ub = (alpha/a1) u`` (n,)."""
         mul, add, sub = np.multiply, np.add, np.subtract  # positional out: fewest temporaries
         th, om = z[0], z[1]
-        s = np.sin(th)
-        c = np.cos(th)
+        s, c = sin_cos(th)
         np.copyto(out[0], om)
         t = mul(om, om)
         mul(t, s, t)

@@ -9,7 +9,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 
 from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
-from ps_envs.integrators import DOP853, ExplicitRK
+from ps_envs.integrators import DOP853, ExplicitRK, sin_cos
 
 
 @dataclass(frozen=True)
@@ -44,10 +44,13 @@ class SegwayTask(Task):
         # With P = Mp r l (so h2 = P cos(alpha)), E = h2, A1 = P sin(alpha) omega_p^2 + u and
         # A2 = u - g l Mp sin(alpha), the issue's formulas are
         # omega_p_dot = -(E A1 + h1 A2) / D and omega_r_dot = (h3 A1 + E A2) / D, D = h1 h3 - E^2.
-        self._P = p.Mp * p.r * p.l
-        self._h1 = (p.Mr + p.Mp) * p.r**2 + p.Ir
-        self._h3 = p.l**2 * p.Mp + p.Ip
-        self._glm = p.g * p.l * p.Mp
+        # (0-d arrays: faster ufunc operands than Python floats)
+        self._P = np.array(p.Mp * p.r * p.l)
+        self._h1 = np.array((p.Mr + p.Mp) * p.r**2 + p.Ir)
+        self._h3 = np.array(p.l**2 * p.Mp + p.Ip)
+        self._glm = np.array(p.g * p.l * p.Mp)
+        self._h1h3 = self._h1 * self._h3
+        self._one = np.array(1.0)
         high = np.array([np.pi, np.inf, np.inf], dtype=np.float32)
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = spaces.Box(-p.max_torque, p.max_torque, shape=(1,), dtype=np.float32)
@@ -63,28 +66,29 @@ class SegwayTask(Task):
 
     def rhs(self, z: np.ndarray, out: np.ndarray, u: np.ndarray) -> None:
         """``d[alpha, omega_p, omega_r]/dt`` for ``z`` of shape ``(3, n)``; torque ``u`` (n,)."""
-        alpha, wp = z[0], z[1]
-        s = np.sin(alpha)
-        e = np.cos(alpha)
-        e *= self._P  # E = h2
-        out[0] = wp
-        a1 = wp * wp
-        a1 *= s
-        a1 *= self._P
-        a1 += u  # A1
-        s *= self._glm
-        a2 = np.subtract(u, s, out=s)  # A2
-        dinv = e * e
-        np.subtract(self._h1 * self._h3, dinv, out=dinv)
-        np.reciprocal(dinv, out=dinv)  # 1 / D
-        p = np.multiply(self._h1, a2, out=out[1])
-        p += e * a1
-        p *= dinv
-        np.negative(p, out=p)
-        r = np.multiply(self._h3, a1, out=out[2])
-        e *= a2
-        r += e
-        r *= dinv
+        mul, add, sub = np.multiply, np.add, np.subtract  # positional out: fewest temporaries
+        wp = z[1]
+        s, e = sin_cos(z[0])
+        mul(e, self._P, e)  # E = h2
+        np.copyto(out[0], wp)
+        a1 = mul(wp, wp)
+        mul(a1, s, a1)
+        mul(a1, self._P, a1)
+        add(a1, u, a1)  # A1
+        mul(s, self._glm, s)
+        a2 = sub(u, s, s)  # A2
+        dinv = mul(e, e)
+        sub(self._h1h3, dinv, dinv)
+        np.divide(self._one, dinv, dinv)  # 1 / D
+        p = mul(a1, e, out[1])
+        mul(a2, self._h1, out[2])
+        add(p, out[2], p)
+        mul(p, dinv, p)
+        np.negative(p, p)  # omega_p_dot
+        r = mul(a1, self._h3, out[2])
+        mul(e, a2, e)
+        add(r, e, r)
+        mul(r, dinv, r)  # omega_r_dot
 
     def advance(self, state: np.ndarray, torque: np.ndarray) -> np.ndarray:
         """Integrates the ODE over ``dt`` with the torque (N m, ``(n,)``) held constant.

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ps_envs.integrators import DOP853, ButcherTableau, ExplicitRK
+from ps_envs.integrators import DOP853, ButcherTableau, ExplicitRK, sin_cos
 
 Y0 = np.array([[1.0, 0.0], [0.3, -0.7], [-1.2, 0.5]])
 M = np.array([[-0.5, 2.0], [-2.0, -0.5]])  # damped rotation, eigenvalues -0.5 +- 2i
@@ -103,3 +103,13 @@ def test_bad_tableaus():
         ButcherTableau("implicit", 1, np.array([[1.0]]), np.array([1.0]), np.array([1.0]))
     with pytest.raises(ValueError, match="must be"):
         ButcherTableau("bad", 1, np.zeros((2, 2)), np.array([1.0]), np.array([0.0]))
+
+
+def test_sin_cos_matches_numpy():
+    x = np.concatenate(
+        [np.linspace(-20.0, 20.0, 100_001), [0.0, np.pi, -np.pi, np.pi / 2, -np.pi / 2, 1e8]]
+    )
+    s, c = sin_cos(x)
+    np.testing.assert_allclose(s, np.sin(x), rtol=0, atol=4e-16)
+    np.testing.assert_allclose(c, np.cos(x), rtol=0, atol=4e-16)
+    assert sin_cos(np.zeros(1)) == (0.0, 1.0)
