@@ -162,7 +162,7 @@ class CartPoleEnv(ControlEnv):
     ## Source
     M. G. Lagoudakis and R. Parr, "Least-Squares Policy Iteration", JMLR 4, 2003 (the inverted
     pendulum experiment).
-    Deviations: the paper integrates with an unspecified scheme; here two fixed DOP853 steps.
+    Integration here: two fixed DOP853 steps per 0.1 s env step (see ``ps_envs.integrators``).
 
     ## Version History
     * v0: initial version.
