@@ -1,0 +1,265 @@
+"""benchmarks/leaderboard.py: tiny in-process runs, kill and resume, Dask, config checks, claims."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+sys.path.insert(0, str(BENCH))
+
+import _leaderboard_io as lio  # noqa: E402
+import _leaderboard_report as rep  # noqa: E402
+import leaderboard  # noqa: E402
+
+TINY = ["--episodes", "5", "--eval-episodes", "5", "--epochs", "2", "--quiet"]
+
+
+def _rows(out):
+    """Result rows without wall times, sorted by (task, label, seed, epoch)."""
+    rows = lio.read_rows(os.path.join(out, lio.RESULTS))
+    drop = ("wall_time", "job_wall_time")
+    rows = [{k: v for k, v in r.items() if k not in drop} for r in rows]
+    return sorted(rows, key=lambda r: (r["task"], r["label"], r["seed"], r["epoch"]))
+
+
+def test_tiny_run_writes_results_tables_and_plots(tmp_path):
+    out = str(tmp_path / "run")
+    argv = ["--out", out, "--tasks", "LQR3", "PendulumFixed", "--solvers", "DMD", "ADMD-1"]
+    assert leaderboard.main([*argv, "--seeds", "2", "--jobs", "1", *TINY]) == 0
+    rows = _rows(out)
+    assert len(rows) == 2 * 2 * 2 * 2  # tasks x solvers x seeds x epochs
+    assert {r["epoch"] for r in rows} == {1, 2}
+    for name in ("leaderboard.md", "LQR3-v0.png", "PendulumFixed-v0.png", "overview.png"):
+        assert os.path.getsize(os.path.join(out, name)) > 0
+    text = Path(out, "leaderboard.md").read_text()
+    assert "## Claims" in text and "final gap" in text and "git commit" in text
+    assert text.count("HOLDS") + text.count("NOT TESTED") >= 5
+    run = json.loads(Path(out, lio.RUN).read_text())
+    hp = {(r["task"], r["label"]): r["hp"] for r in run["experiment"]["runs"]}
+    assert hp[("ps_envs/PendulumFixed-v0", "DMD")]["eta"] == 0.01  # the table's value
+    assert hp[("ps_envs/LQR3-v0", "ADMD-1")]["v"] == 3.0
+    # ranking: the table lists final means in decreasing order
+    section = text.split("## ps_envs/PendulumFixed-v0")[1].split("##")[0]
+    ranked = [line for line in section.splitlines() if line[:3] in ("| 1", "| 2")]
+    finals = [float(line.split("|")[3].split("±")[0]) for line in ranked]
+    assert len(finals) == 2
+    assert finals == sorted(finals, reverse=True)
+
+
+def test_kill_and_resume_equals_uninterrupted_run(tmp_path):
+    args = ["--tasks", "LQR3", "PendulumFixed", "--solvers", "DMD", "REPS", "--seeds", "4"]
+    args += ["--seeds-per-job", "1", "--jobs", "1", "--episodes", "20", "--eval-episodes", "20"]
+    args += ["--epochs", "2", "--quiet"]
+    ref, killed = str(tmp_path / "ref"), str(tmp_path / "killed")
+    assert leaderboard.main(["--out", ref, *args]) == 0
+    total = len(_rows(ref))
+    proc = subprocess.Popen([sys.executable, str(BENCH / "leaderboard.py"), "--out", killed, *args])
+    results = Path(killed, lio.RESULTS)
+    deadline = time.monotonic() + 60
+    while not (results.exists() and results.stat().st_size > 0) and time.monotonic() < deadline:
+        time.sleep(0.002)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert 0 < len(_rows(killed)) < total  # really interrupted
+    with open(results, "a") as f:
+        f.write('{"task": "ps_envs/LQR3-v0", "lab')  # a torn last line, as from a kill mid-write
+    assert leaderboard.main(["--out", killed, *args]) == 2  # no --resume: refused
+    assert leaderboard.main(["--out", killed, "--resume", *args]) == 0
+    assert _rows(killed) == _rows(ref)
+
+
+def test_dask_and_process_pool_equal_in_process(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    args = ["--tasks", "LQR3", "--solvers", "DMD", "ADMD-1", "--seeds", "3", "--seeds-per-job"]
+    args += ["2", *TINY]
+    assert leaderboard.main(["--out", str(tmp_path / "one"), "--jobs", "1", *args]) == 0
+    assert leaderboard.main(["--out", str(tmp_path / "two"), "--jobs", "2", *args]) == 0
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        sched = ["--scheduler", cluster.scheduler_address]
+        assert leaderboard.main(["--out", str(tmp_path / "dask"), *sched, *args]) == 0
+    reference = _rows(tmp_path / "one")
+    assert len(reference) == 1 * 2 * 3 * 2
+    assert _rows(tmp_path / "two") == reference
+    assert _rows(tmp_path / "dask") == reference
+
+
+def test_refuses_existing_results_and_other_configurations(tmp_path, capsys):
+    out = str(tmp_path / "run")
+    args = ["--out", out, "--tasks", "LQR3", "--solvers", "DMD", "--seeds", "2", "--jobs", "1"]
+    assert leaderboard.main([*args, *TINY]) == 0
+    before = Path(out, lio.RESULTS).read_bytes()
+    assert leaderboard.main([*args, *TINY]) == 2
+    assert "--resume" in capsys.readouterr().err
+    assert leaderboard.main([*args, *TINY, "--resume", "--seeds", "3"]) == 2
+    assert "different configuration" in capsys.readouterr().err
+    assert Path(out, lio.RESULTS).read_bytes() == before
+    assert leaderboard.main([*args, *TINY, "--resume"]) == 0  # all done: nothing re-run
+    assert Path(out, lio.RESULTS).read_bytes() == before
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--tasks", "LQR4"], "unknown task 'LQR4'"),
+        (["--solvers", "SGD"], "unknown solver 'SGD'"),
+        (["--preset", "huge"], "unknown preset 'huge'"),
+        (["--epochs", "0"], "epochs must be >= 1"),
+        (["--jobs", "0"], "jobs must be >= 1"),
+        (["--seeds", "two"], "invalid int value"),
+        ([], "--out DIR is required"),
+    ],
+)
+def test_cli_rejects_unknown_names(tmp_path, capsys, argv, message):
+    out = [] if not argv else ["--out", str(tmp_path / "x")]
+    assert leaderboard.main([*out, *argv, "--quiet"]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def _edited_table(tmp_path, edit):
+    doc = json.loads((BENCH / "hyperparameters.json").read_text())
+    edit(doc)
+    path = tmp_path / "hp.json"
+    path.write_text(json.dumps(doc))
+    return str(path)
+
+
+PF = "ps_envs/PendulumFixed-v0"
+
+
+@pytest.mark.parametrize(
+    ("edit", "error", "message"),
+    [
+        (lambda d: d.update(extra=1), ValueError, "unknown key(s) ['extra']"),
+        (lambda d: d["tasks"].update({"ps_envs/Foo-v0": {}}), ValueError, "unknown task"),
+        (lambda d: d["tasks"][PF].update(SGD={}), ValueError, "unknown solver 'SGD'"),
+        (lambda d: d["tasks"][PF]["DMD"].update(why=1), ValueError, "unknown key(s) ['why']"),
+        (lambda d: d["tasks"][PF]["DMD"]["values"].update(lr=1), ValueError, "'lr' for DMD"),
+        (lambda d: d["tasks"][PF]["DMD"]["values"].update(eta="0.1"), TypeError, "eta: '0.1'"),
+        (lambda d: d["tasks"][PF]["ADMD-1"]["values"].update(restart=5.5), TypeError, "restart"),
+        (lambda d: d["tasks"][PF]["ADMD-1"]["values"].update(v=True), TypeError, "v: True"),
+        (lambda d: d["tasks"][PF]["REPS"]["values"].update(epsilon=None), TypeError, "epsilon"),
+        (lambda d: d["tasks"][PF]["PGPE"].pop("source"), TypeError, "'source'"),
+    ],
+)
+def test_config_file_validation(tmp_path, capsys, edit, error, message):
+    path = _edited_table(tmp_path, edit)
+    with pytest.raises(error, match=None) as info:
+        lio.load_table(path)
+    assert message in str(info.value)
+    argv = ["--out", str(tmp_path / "x"), "--config", path, "--quiet"]
+    assert leaderboard.main(argv) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_config_file_holds_the_issue_table():
+    tasks = lio.load_table(str(BENCH / "hyperparameters.json"))["tasks"]
+    assert len(tasks) == 8 and all(len(cells) == 6 for cells in tasks.values())
+    assert tasks["ps_envs/CartPole-v0"]["ADMD-2"]["values"] == {
+        "eta": 20.0, "v": 30.0, "gamma": 1.0, "restart": 50}  # fmt: skip
+    assert tasks["ps_envs/Segway-v0"]["ADMD-2"]["values"]["restart"] is None
+    assert tasks["ps_envs/ShipSteering-v0"]["REPS"]["values"] == {"epsilon": 4.0}
+    assert tasks["ps_envs/Pendulum-v0"]["DMD"]["values"] == {"eta": 0.001}
+    blank = {
+        (t, s) for t, c in tasks.items() for s in ("REPS", "PGPE") if c[s]["source"] != "thesis"
+    }
+    short = {"Segway", "LQR3", "LQR5", "LQR7", "CartPole"}
+    assert blank == {(f"ps_envs/{n}-v0", s) for n in short for s in ("REPS", "PGPE")}
+    assert all(c["CMA-ES"]["source"] == "pycma defaults" for c in tasks.values())
+
+
+def test_sweep_writes_choice_and_results(tmp_path):
+    config = str(tmp_path / "hp.json")
+    shutil.copy(BENCH / "hyperparameters.json", config)
+    argv = ["--sweep", "--tasks", "LQR3", "--seeds", "2", "--epochs", "1", "--jobs", "1"]
+    argv += ["--episodes", "5", "--eval-episodes", "5", "--quiet", "--config", config]
+    assert leaderboard.main([*argv, "--out", str(tmp_path / "sweep")]) == 0
+    tasks = lio.load_table(config)["tasks"]
+    for solver, name, grid in (("REPS", "epsilon", 4), ("PGPE", "eta", 3)):
+        cell = tasks["ps_envs/LQR3-v0"][solver]
+        assert cell["source"] == "sweep" and len(cell["sweep"]["results"]) == grid
+        best = max(cell["sweep"]["results"], key=lambda r: r["final_mean"])
+        assert cell["values"][name] == best["values"][name]
+    assert tasks["ps_envs/LQR5-v0"]["REPS"]["source"].startswith("placeholder")
+
+
+# ---- claims on synthetic results -------------------------------------------------------------
+
+NOISE = np.array([0.3, -0.2, 0.5, -0.4, 0.1, -0.3, 0.2, -0.2])
+ALL = [f"ps_envs/{n}-v0" for n in ("Pendulum", "PendulumFixed", "CartPole", "ShipSteering")]
+ALL += [f"ps_envs/{n}-v0" for n in ("Segway", "LQR3", "LQR5", "LQR7")]
+
+
+def _synthetic(finals, gaps):
+    """Rows with 2 epochs: eval_return 0 at epoch 1, finals[(task, label)] + NOISE at epoch 2."""
+    rows = []
+    for (task, label), level in finals.items():
+        for seed, x in enumerate(level + NOISE):
+            gap = gaps.get((task, label))
+            for epoch, value in ((1, 0.0), (2, float(x))):
+                g = None if gap is None else gap + 0.01 * NOISE[seed]
+                row = {"task": task, "label": label, "seed": seed, "epoch": epoch}
+                rows.append({**row, "eval_return": value, "mean_return": value, "gap": g})
+    return rows
+
+
+def _table(admd_shift, pend_gain, gap_dmd, pgpe_shift, reps_shift):
+    finals, gaps = {}, {}
+    for task in ALL:
+        finals[(task, "DMD")] = 0.0
+        finals[(task, "ADMD-1")] = admd_shift + (pend_gain if task == "ps_envs/Pendulum-v0" else 0)
+        finals[(task, "ADMD-2")] = admd_shift
+        finals[(task, "REPS")] = finals[(task, "ADMD-1")] + reps_shift
+        finals[(task, "CMA-ES")] = 0.0
+        finals[(task, "PGPE")] = pgpe_shift
+    for task, g in zip(ALL[-3:], gap_dmd, strict=True):
+        gaps.update({(task, s): 0.5 for s in ("ADMD-1", "ADMD-2", "REPS", "CMA-ES", "PGPE")})
+        gaps[(task, "DMD")] = g
+    return _synthetic(finals, gaps)
+
+
+def test_claims_all_hold_on_a_table_built_to_satisfy_them():
+    rows = _table(admd_shift=0.0, pend_gain=10.0, gap_dmd=(1, 2, 3), pgpe_shift=-10, reps_shift=0)
+    verdicts = [c.verdict for c in rep.evaluate_claims(rows)]
+    assert verdicts == ["HOLDS"] * 5
+
+
+def test_claims_fail_on_a_table_built_to_violate_them():
+    rows = _table(admd_shift=-10.0, pend_gain=0.0, gap_dmd=(3, 2, 1), pgpe_shift=0, reps_shift=10)
+    claims = rep.evaluate_claims(rows)
+    assert [c.verdict for c in claims] == ["DOES NOT HOLD"] * 5
+    assert "p=" in claims[0].evidence and "advantage" in claims[2].evidence
+
+
+def test_claims_not_tested_without_data_and_exact_degenerate_tests():
+    rows = [r for r in _table(0, 10, (1, 2, 3), -10, 0) if r["task"] == "ps_envs/LQR3-v0"]
+    verdicts = [c.verdict for c in rep.evaluate_claims(rows)]
+    assert verdicts == ["HOLDS", "NOT TESTED", "NOT TESTED", "NOT TESTED", "HOLDS"]
+    assert [c.verdict for c in rep.evaluate_claims([])] == ["NOT TESTED"] * 5
+    same = np.full(4, 300.0)
+    assert rep.welch_p(same, same, "two-sided") == 1.0
+    assert rep.welch_p(same, same - 1, "greater") == 0.0
+    assert rep.welch_p(same, same - 1, "less") == 1.0
+
+
+def test_task_table_metrics_on_a_hand_made_curve():
+    rows = _synthetic({("ps_envs/LQR3-v0", "A"): 10.0, ("ps_envs/LQR3-v0", "B"): 5.0}, {})
+    table = rep.task_table(rep.final_stats(rows), "ps_envs/LQR3-v0")
+    assert [r["label"] for r in table] == ["A", "B"]
+    a, b = table
+    assert a["final_mean"] == pytest.approx(10.0)  # NOISE sums to 0
+    # t_{0.975,7} = 2.3646; sd of NOISE (ddof=1)
+    assert a["final_ci95"] == pytest.approx(2.3646 * np.std(NOISE, ddof=1) / np.sqrt(8), rel=1e-4)
+    assert a["auc"] == pytest.approx(5.0) and b["auc"] == pytest.approx(2.5)
+    # start 0, best 10: threshold 9.5 -> A reaches it at epoch 2, B never
+    assert a["epochs_to_95"] == 2 and b["epochs_to_95"] is None
