@@ -1,9 +1,10 @@
 """Wall time of one solver iteration (100 episodes + update) per task and solver.
 
 Each row times ``ask`` + one batched rollout of the 100 sampled policies in the native vector
-env + ``tell``, next to the same 100 episodes run one at a time through ``gymnasium.make`` in a
-Python loop (how MushroomRL-style code runs them), measured in the same run; the ratio is
-loop / batched. Times are medians over ``repeats`` iterations, one core (numpy single-threaded).
+env + ``tell``, next to 100 episodes of policies drawn from the initial distribution N(0, 0.05 I)
+run one at a time through ``gymnasium.make`` in a Python loop (how MushroomRL-style code runs
+them; measured once per task, without any update), in the same run; the ratio is loop / batched.
+Batched times are medians over ``repeats`` iterations, one core (numpy single-threaded).
 
     OMP_NUM_THREADS=1 python benchmarks/solver_speed.py
 """
@@ -55,8 +56,8 @@ def _loop_episodes(env_id: str, policy, thetas: np.ndarray, gamma: float, seed: 
     return time.perf_counter() - start
 
 
-def time_iteration(env_id: str, solver_name: str, cfg: Config) -> tuple[float, float]:
-    """Median seconds of one batched iteration, and of the same episodes in a Python loop."""
+def time_iteration(env_id: str, solver_name: str, cfg: Config) -> float:
+    """Median seconds of one batched iteration (ask + 100 episodes + tell)."""
     policy = default_policy(env_id)
     gamma = default_discount(env_id)
     solver = make_solver(solver_name)
@@ -71,8 +72,14 @@ def time_iteration(env_id: str, solver_name: str, cfg: Config) -> tuple[float, f
         state = solver.tell(state, thetas, returns)
         batched.append(time.perf_counter() - start)
     venv.close()
-    loop = _loop_episodes(env_id, policy, thetas, gamma, seed=0)
-    return float(np.median(batched[1:])), loop
+    return float(np.median(batched[1:]))
+
+
+def time_loop(env_id: str, cfg: Config) -> float:
+    """Seconds for the episodes of one iteration, one at a time (thetas ~ N(0, 0.05 I))."""
+    policy = default_policy(env_id)
+    thetas = np.random.default_rng(0).normal(0.0, 0.05**0.5, (cfg.episodes, policy.n_params))
+    return _loop_episodes(env_id, policy, thetas, default_discount(env_id), seed=0)
 
 
 def main(argv: Sequence[str] | None = None) -> list[dict]:
@@ -88,8 +95,9 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
     print("|---|---|---|---|---|")
     rows = []
     for env_id in cfg.tasks:
+        loop = time_loop(env_id, cfg)
         for name in cfg.solvers:
-            it, loop = time_iteration(env_id, name, cfg)
+            it = time_iteration(env_id, name, cfg)
             rows.append({"task": env_id, "solver": name, "iteration_s": it, "loop_s": loop})
             print(
                 f"| {env_id} | {name} | {it * 1e3:.1f} | {loop * 1e3:.0f} | {loop / it:.0f}x |",

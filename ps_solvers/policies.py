@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ps_envs.integrators import sin_cos
+
 __all__ = ["DiscretePolicy", "FourierFeatures", "IdentityFeatures", "LinearPolicy"]
 
 
@@ -73,8 +75,14 @@ class FourierFeatures:
         return self._scaled.shape[0]
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        """Features of a batch of observations ``(M, k)`` -> ``(M, n_features)`` float64."""
-        return np.cos(np.asarray(obs, dtype=np.float64) @ self._scaled.T - self._offset)
+        """Features of a batch of observations ``(M, k)`` -> ``(M, n_features)`` float64.
+
+        The cosine is evaluated through the half-angle tangent (:func:`ps_envs.integrators.sin_cos`,
+        absolute error < 4e-16), several times faster than ``np.cos`` for float64 here.
+        """
+        angles = np.asarray(obs, dtype=np.float64) @ self._scaled.T
+        angles -= self._offset
+        return sin_cos(angles)[1]
 
 
 Features = IdentityFeatures | FourierFeatures
