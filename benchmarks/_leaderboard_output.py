@@ -34,25 +34,31 @@ def _png(task: str) -> str:
 
 
 def _draw(ax: Any, st: dict, task: str) -> None:
-    """Mean eval_return and 95% t band per label vs epoch (symlog y if the range is huge)."""
-    finals = []
+    """Mean eval_return and 95% t band per label vs epoch.
+
+    When every mean is negative and they span more than 3 decades (LQR), the cost -return is
+    drawn on a log axis instead (the band's lower edge clipped to the smallest mean cost / 10).
+    """
+    series = []
     for (t, label), s in sorted(st.items()):
-        if t != task:
-            continue
-        x = np.arange(1, s.curve.shape[1] + 1)
-        mean = s.curve.mean(axis=0)
-        half = np.array([rep.ci95(c) for c in s.curve.T])
-        ax.plot(x, mean, label=label)
+        if t == task:
+            half = np.array([rep.ci95(c) for c in s.curve.T])
+            series.append((label, s.curve.mean(axis=0), half))
+    means = np.concatenate([m for _, m, _ in series]) if series else np.zeros(1)
+    cost = bool(np.all(means < 0)) and means.min() < 1000 * means.max()
+    floor = float(-means.max()) / 10 if cost else 0.0
+    for label, mean, half in series:
+        x = np.arange(1, len(mean) + 1)
+        y = -mean if cost else mean
+        lo, hi = y - half, y + half
+        ax.plot(x, y, label=label)
         if np.isfinite(half).all():
-            ax.fill_between(x, mean - half, mean + half, alpha=0.2)
-        finals.append(abs(mean[-1]))
-    lines = [abs(line.get_ydata()).max() for line in ax.get_lines()]
-    scale = float(np.median(finals)) if finals else 0.0
-    if lines and scale > 0 and max(lines) > 1000 * scale:
-        ax.set_yscale("symlog", linthresh=scale)
+            ax.fill_between(x, np.maximum(lo, floor) if cost else lo, hi, alpha=0.2)
+    if cost:
+        ax.set_yscale("log")
     ax.set_title(task.removeprefix("ps_envs/"))
     ax.set_xlabel("epoch")
-    ax.set_ylabel("return")
+    ax.set_ylabel("cost = -return (log)" if cost else "return")
     ax.grid(alpha=0.3)
 
 

@@ -6,7 +6,7 @@ hyperparameters come from ``benchmarks/hyperparameters.json``. Output in ``--out
 ``results.jsonl`` (one row per task, label, seed and epoch), ``run.json``, ``leaderboard.md``
 (rankings, claims), one learning-curve PNG per task and ``overview.png``::
 
-    python benchmarks/leaderboard.py --preset quick --out results/quick   # ~1-2 min, 2 cores
+    python benchmarks/leaderboard.py --preset quick --out results/quick   # < 3 min, 2 cores
     python benchmarks/leaderboard.py --preset full --out results/full --resume
 
 A "run" is (task, label, seed); the label is the solver plus ablation overrides, e.g.
@@ -45,6 +45,7 @@ from typing import Any
 import _leaderboard_io as lio
 import _leaderboard_output as output
 import _leaderboard_report as report
+import numpy as np
 
 import ps_envs
 from ps_solvers.registry import SOLVERS, default_hyperparameters, make_solver
@@ -319,12 +320,10 @@ def _sweep_choice(cfg: Config, table: dict, experiment: dict, rows: list[dict]) 
         values = {k: run["hp"][k] for k in SWEEP_GRID[run["solver"]]}
         summary = stats[(run["task"], run["label"])].summary()
         cells.setdefault((run["task"], run["solver"]), []).append({"values": values, **summary})
-    budget = {k: experiment[k] for k in ("seeds", "epochs", "episodes", "eval_episodes")}
+    keys = ("seeds", "epochs", "seeds_per_job", "episodes", "eval_episodes")
+    budget = {k: experiment[k] for k in keys} | {"git_commit": output.git_commit(HERE)}
     for (task, solver), results in cells.items():
-        best = max(
-            results,
-            key=lambda r: -float("inf") if r["final_mean"] != r["final_mean"] else r["final_mean"],
-        )
+        best = max(results, key=lambda r: np.nan_to_num(r["final_mean"], nan=-np.inf))
         cell = table["tasks"][task][solver]
         cell["values"] = {**cell["values"], **best["values"]}
         cell["source"] = "sweep"

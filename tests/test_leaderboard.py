@@ -190,7 +190,8 @@ def test_sweep_writes_choice_and_results(tmp_path):
         assert cell["source"] == "sweep" and len(cell["sweep"]["results"]) == grid
         best = max(cell["sweep"]["results"], key=lambda r: r["final_mean"])
         assert cell["values"][name] == best["values"][name]
-    assert tasks["ps_envs/LQR5-v0"]["REPS"]["source"].startswith("placeholder")
+    before = lio.load_table(str(BENCH / "hyperparameters.json"))["tasks"]
+    assert tasks["ps_envs/LQR5-v0"] == before["ps_envs/LQR5-v0"]  # not swept: unchanged
 
 
 # ---- claims on synthetic results -------------------------------------------------------------
