@@ -90,7 +90,8 @@ class Task(abc.ABC):
         must be integers in range.
 
         Raises:
-            ValueError: wrong shape, non-numeric or non-finite values, or an invalid discrete action.
+            ValueError: wrong shape, non-numeric or non-finite values, or an invalid discrete
+                action.
         """
         space = self.action_space
         lead = () if batch is None else (batch,)
@@ -103,11 +104,13 @@ class Task(abc.ABC):
                 )
             if a.dtype.kind not in "iu":
                 raise ValueError(
-                    f"action must be an integer in 0..{space.n - 1}, got dtype {a.dtype}: {action!r}"
+                    f"action must be an integer in {space.start}..{space.start + space.n - 1}, "
+                    f"got dtype {a.dtype}{_show(a)}"
                 )
-            if np.any(a < space.start) or np.any(a >= space.start + space.n):
+            bad = (a < space.start) | (a >= space.start + space.n)
+            if np.any(bad):
                 raise ValueError(
-                    f"invalid discrete action {action!r}: allowed are "
+                    f"invalid discrete action{_show(a, bad)}: allowed are "
                     f"{space.start}..{space.start + space.n - 1}"
                 )
             return a.astype(np.int64)
@@ -117,10 +120,12 @@ class Task(abc.ABC):
             raise ValueError(f"action must have shape {shape}, got shape {a.shape}")
         if a.dtype.kind not in "fiu":
             raise ValueError(f"action must be real numbers, got dtype {a.dtype}")
-        a = a.astype(space.dtype)
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {action!r}")
-        return np.clip(a, space.low, space.high)
+        finite = np.isfinite(a)
+        if not finite.all():
+            rows = None if batch is None else ~finite.reshape(len(a), -1).all(axis=1)
+            raise ValueError(f"action must be finite, got{_show(a, rows)}")
+        # clip first, then cast: no overflow for huge values, same result as cast-then-clip
+        return np.clip(a, space.low, space.high).astype(space.dtype)
 
     def parse_state(self, value: Any, n: int) -> np.ndarray:
         """Validates ``options["state"]``: ``(state_dim,)`` (broadcast) or ``(n, state_dim)``.
@@ -147,6 +152,15 @@ class Task(abc.ABC):
     def check_state(self, state: np.ndarray) -> np.ndarray:
         """Hook for task-specific checks of a state set by reset; returns the state."""
         return state
+
+
+def _show(a: np.ndarray, bad: np.ndarray | None = None, limit: int = 5) -> str:
+    """Short description of offending entries (sub-env indices for batches), for errors."""
+    if a.ndim == 0 or bad is None:
+        return f" {a!r}" if a.size <= limit else f" (an array of shape {a.shape})"
+    idx = np.flatnonzero(bad)
+    more = f", ... ({idx.size} in total)" if idx.size > limit else ""
+    return f" at index {idx[:limit].tolist()}{more}: {a[idx[:limit]].tolist()}"
 
 
 _ALLOWED_OPTIONS = ("state",)

@@ -49,7 +49,9 @@ def evaluate(
     """Runs one episode per row of ``thetas`` in a single batch and returns the returns.
 
     Episodes end at termination or truncation; steps after a sub-env's episode ended (autoresets)
-    are ignored. Works with any autoreset mode.
+    are ignored. Works with any autoreset mode. A diverged episode (its policy outputs a
+    non-finite action, e.g. from an overflowing unstable LQR state, or its return becomes NaN)
+    ends at once with both returns ``-inf``; the env gets a zero action in its place.
 
     Args:
         env: a Gymnasium ID (a batch env is made and closed here) or a vector env with
@@ -83,15 +85,25 @@ def evaluate(
         active = np.ones(m, dtype=bool)
         scale = 1.0
         t = 0
-        while active.any() and (max_steps is None or t < max_steps):
-            obs, reward, terminated, truncated, _ = venv.step(policy.act(weights, obs))
-            r = np.where(active, reward, 0.0)
-            undisc += r
-            disc += scale * r
-            lengths += active
-            active &= ~(np.asarray(terminated) | np.asarray(truncated))
-            scale *= gamma
-            t += 1
+        diverged = np.zeros(m, dtype=bool)
+        with np.errstate(over="ignore", invalid="ignore"):
+            while active.any() and (max_steps is None or t < max_steps):
+                actions = policy.act(weights, obs)
+                bad = ~np.isfinite(actions.reshape(m, -1)).all(axis=1)
+                if bad.any():
+                    diverged |= bad & active
+                    active &= ~bad
+                    actions[bad] = 0
+                obs, reward, terminated, truncated, _ = venv.step(actions)
+                r = np.where(active, reward, 0.0)
+                undisc += r
+                disc += scale * r
+                lengths += active
+                active &= ~(np.asarray(terminated) | np.asarray(truncated))
+                scale *= gamma
+                t += 1
+        diverged |= np.isnan(disc) | np.isnan(undisc)
+        disc[diverged] = undisc[diverged] = -np.inf
     finally:
         if own:
             venv.close()

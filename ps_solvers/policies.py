@@ -120,8 +120,8 @@ class LinearPolicy:
         return np.einsum("mof,mf->mo", weights, phi)
 
     def act(self, weights: np.ndarray, obs: np.ndarray) -> np.ndarray:
-        """Actions ``(M, n_out)`` float32 for observations ``(M, k)``."""
-        return self.scores(weights, obs).astype(np.float32)
+        """Actions ``(M, n_out)`` float64 for observations ``(M, k)`` (the env casts them)."""
+        return self.scores(weights, obs)
 
 
 @dataclass(frozen=True)

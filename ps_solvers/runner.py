@@ -118,6 +118,7 @@ def optimize_many(
     policy: Any = None,
     target: float | None = None,
     env_kwargs: dict[str, Any] | None = None,
+    nonfinite: str = "raise",
     progress: bool = False,
     callback: Callable[[int, EpochRecord], None] | None = None,
 ) -> list[Result]:
@@ -135,6 +136,10 @@ def optimize_many(
         policy: the policy (default :func:`ps_solvers.protocol.default_policy`).
         target: stop a run once its ``eval_return`` reaches this value.
         env_kwargs: keyword arguments for the env (e.g. ``dim`` for ``ps_envs/LQR-v0``).
+        nonfinite: what to do with a non-finite training return (a diverged episode, see
+            :func:`ps_solvers.evaluation.evaluate`): ``"raise"`` lets the solver raise its
+            ``ValueError`` naming the samples; ``"worst"`` replaces it by the lowest finite return
+            of that run's batch (so the sample ranks last). Evaluation means keep ``-inf``.
         progress: show a tqdm bar over epochs.
         callback: called as ``callback(run_index, record)`` after every epoch of every run.
 
@@ -154,6 +159,8 @@ def optimize_many(
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
     if len(seeds) == 0:
         raise ValueError("seeds must not be empty")
+    if nonfinite not in ("raise", "worst"):
+        raise ValueError(f"nonfinite must be 'raise' or 'worst', got {nonfinite!r}")
     env_kwargs = dict(env_kwargs or {})
     gamma = default_discount(env_id) if gamma is None else float(gamma)
     policy = default_policy(env_id, gym.make(env_id, **env_kwargs)) if policy is None else policy
@@ -187,6 +194,8 @@ def optimize_many(
             for i in running:
                 last[i] = solver.ask(states[i], rngs[i], episodes)
             train = np.split(rollout(train_env, last).discounted, n_runs)
+            if nonfinite == "worst":
+                train = [_worst_for_nonfinite(r) for r in train]
             for i in running:
                 states[i] = solver.tell(states[i], last[i], train[i])
         sampled = [_sample(solver, states[i], rngs[i], eval_episodes) for i in range(n_runs)]
@@ -237,6 +246,16 @@ def optimize_many(
         )
         for i in range(n_runs)
     ]
+
+
+def _worst_for_nonfinite(returns: np.ndarray) -> np.ndarray:
+    """Replaces non-finite returns by the lowest finite one (raises if none is finite)."""
+    finite = np.isfinite(returns)
+    if finite.all():
+        return returns
+    if not finite.any():
+        raise ValueError("every return of the batch is non-finite (all episodes diverged)")
+    return np.where(finite, returns, returns[finite].min())
 
 
 def _record(epoch, episodes, train, evals, lqr, j_star, mean, policy, start) -> EpochRecord:

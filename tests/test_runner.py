@@ -202,3 +202,26 @@ def test_cli_writes_json_and_rejects_bad_input(tmp_path, capsys):
     assert cli_main(["ps_envs/LQR3-v0", "--solver", "DMD", "--set", "eta"]) == 2
     with pytest.raises(SystemExit):
         cli_main(["ps_envs/LQR3-v0", "--solver", "SGD"])
+
+
+def test_diverged_episodes_end_with_minus_inf():
+    """An unstable LQR gain overflows float64: that episode ends with -inf, the others run on."""
+    policy = default_policy("ps_envs/LQR3-v0")
+    thetas = np.zeros((3, 9))
+    thetas[1] = 1e3 * np.eye(3).ravel()  # x' = (I + W) x = 1001 x: overflow within 50 steps
+    out = evaluate("ps_envs/LQR3-v0", policy, thetas, gamma=0.9, seed=0)
+    assert out.discounted[1] == -np.inf and out.undiscounted[1] == -np.inf
+    assert out.lengths[1] < 50
+    assert np.isfinite(out.discounted[[0, 2]]).all() and (out.lengths[[0, 2]] == 50).all()
+
+
+def test_nonfinite_option():
+    from ps_solvers.runner import _worst_for_nonfinite
+
+    np.testing.assert_array_equal(
+        _worst_for_nonfinite(np.array([-1.0, -np.inf, -3.0, np.nan])), [-1.0, -3.0, -3.0, -3.0]
+    )
+    with pytest.raises(ValueError, match="diverged"):
+        _worst_for_nonfinite(np.array([np.nan, -np.inf]))
+    with pytest.raises(ValueError, match="nonfinite"):
+        optimize(make_solver("DMD"), "ps_envs/LQR3-v0", epochs=1, nonfinite="ignore")

@@ -20,7 +20,7 @@ def test_make_vec_is_native_and_truncates(env_id):
     assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     assert type(venv).__module__.startswith("ps_envs.")
     venv.reset(seed=0)
-    for t in range(4):
+    for _ in range(4):
         obs, rew, term, trunc, _ = venv.step(zeros(venv))
         assert obs.shape == (3, *venv.single_observation_space.shape)
         assert obs.dtype == np.float32 and rew.shape == (3,)
