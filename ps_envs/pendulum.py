@@ -54,15 +54,20 @@ class PendulumTask(Task):
         wrapped = np.mod(th + np.pi, 2 * np.pi) - np.pi  # Gymnasium's angle_normalize
         costs = wrapped**2 + 0.1 * thdot**2 + 0.001 * (u**2)
         newthdot = thdot + (3 * p.g / (2 * p.l) * np.sin(th) + 3.0 / (p.m * p.l**2) * u) * p.dt
-        newthdot = np.clip(newthdot, -p.max_speed, p.max_speed)
-        newth = th + newthdot * p.dt
-        new = np.stack((newth, newthdot), axis=1)
+        np.clip(newthdot, -p.max_speed, p.max_speed, out=newthdot)
+        new = np.empty_like(state)
+        new[:, 0] = th + newthdot * p.dt
+        new[:, 1] = newthdot
         return new, -costs, np.zeros(len(state), dtype=bool)
 
     def observe(self, state):
-        """``[cos theta, sin theta, theta_dot]`` as float32."""
+        """``[cos theta, sin theta, theta_dot]`` as float32 (computed in float64, then cast)."""
         th = state[:, 0]
-        return np.stack((np.cos(th), np.sin(th), state[:, 1]), axis=1).astype(np.float32)
+        obs = np.empty((len(state), 3), dtype=np.float32)
+        obs[:, 0] = np.cos(th)
+        obs[:, 1] = np.sin(th)
+        obs[:, 2] = state[:, 1]
+        return obs
 
     def draw(self, state, size):
         """A rod from the pivot, pointing up at theta = 0."""

@@ -89,8 +89,8 @@ def evaluate(
         with np.errstate(over="ignore", invalid="ignore"):
             while active.any() and (max_steps is None or t < max_steps):
                 actions = policy.act(weights, obs)
-                bad = ~np.isfinite(actions.reshape(m, -1)).all(axis=1)
-                if bad.any():
+                if not np.isfinite(actions).all():
+                    bad = ~np.isfinite(actions.reshape(m, -1)).all(axis=1)
                     diverged |= bad & active
                     active &= ~bad
                     actions[bad] = 0
