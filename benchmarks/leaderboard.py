@@ -162,7 +162,6 @@ def parse_config(argv: Sequence[str] | None) -> Config:
         else:
             conv = int if kind.startswith("int") else str
             parser.add_argument(flag, type=conv, default=f.default, help=docs[f.name])
-    parser.set_defaults(preset="quick")
     args = vars(parser.parse_args(argv))
     args = {k: tuple(v) if isinstance(v, list) else v for k, v in args.items()}
     return Config(**args)
