@@ -124,19 +124,25 @@ class CMAES:
         es.tell(list(samples), list(-returns))
         return CMAESState(state.dim, state.strategy, state.iteration + 1)
 
-    def distribution(self, state: CMAESState) -> Gaussian:
-        """The current sampling distribution of pycma, ``N(m, sigma^2 S C S)`` (S: ``sigma_vec``).
+    def sample(self, state: CMAESState, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` samples of pycma's current distribution for evaluation, not to be told.
 
-        Sampling from it (e.g. for evaluation) leaves the pycma object untouched, unlike ``ask``.
+        Any ``n`` is allowed; pycma's update does not depend on these extra asks (a test checks
+        that interleaving them leaves the run unchanged).
         """
-        es = state.strategy.es
-        if es is None:
-            return Gaussian.isotropic(state.dim, self.params.init_cov)
-        scale = np.broadcast_to(np.asarray(es.sigma_vec.scaling, dtype=np.float64), (state.dim,))
-        cov = es.sigma**2 * np.asarray(es.C) * np.outer(scale, scale)
-        return Gaussian.from_cov(np.array(es.mean, dtype=np.float64), cov)
+        holder = state.strategy
+        if holder.es is None:
+            return Gaussian.isotropic(state.dim, self.params.init_cov).sample(rng, check_n(n, 1))
+        holder.randn.rng = rng
+        return np.array(holder.es.ask(check_n(n, 1)), dtype=np.float64)
 
     def mean(self, state: CMAESState) -> np.ndarray:
-        """Mean of pycma's distribution (zeros before the first ask)."""
+        """Mean of pycma's distribution, ``es.result.xfavorite`` (zeros before the first ask).
+
+        (Not ``es.mean``: once pycma's termination criteria such as ``tolfun`` fire, ``es.mean``
+        no longer matches the distribution that ``ask`` samples from.)
+        """
         es = state.strategy.es
-        return np.zeros(state.dim) if es is None else np.array(es.mean, dtype=np.float64)
+        return (
+            np.zeros(state.dim) if es is None else np.array(es.result.xfavorite, dtype=np.float64)
+        )

@@ -99,9 +99,9 @@ def _lqr_reference(env_id: str, policy: Any, env_kwargs: dict) -> Any:
 
 
 def _sample(solver: Any, state: Any, rng: np.random.Generator, n: int) -> np.ndarray:
-    """Samples for evaluation; avoids ``ask`` where asking changes the solver (CMA-ES)."""
-    if hasattr(solver, "distribution"):
-        return solver.distribution(state).sample(rng, n)
+    """Samples for evaluation: ``solver.sample`` where asking prepares a tell (CMA-ES)."""
+    if hasattr(solver, "sample"):
+        return solver.sample(state, rng, n)
     return solver.ask(state, rng, n)
 
 

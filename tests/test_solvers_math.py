@@ -380,3 +380,32 @@ def test_cmaes_population_is_fixed_by_first_ask():
         solver.ask(state, rng, 9)
     state = solver.tell(state, x, sphere(x))
     assert state.iteration == 1 and solver.ask(state, rng, 8).shape == (8, 2)
+
+
+def test_cmaes_mean_and_evaluation_samples_follow_pycma():
+    """The mean is pycma's ``xfavorite``; extra evaluation samples leave the run unchanged."""
+    from ps_solvers import make_solver
+
+    target = np.arange(5.0)
+    scales = np.logspace(0, 6, 5)
+
+    def run(interleave):
+        solver, rng, other = (
+            make_solver("CMA-ES"),
+            np.random.default_rng(0),
+            np.random.default_rng(1),
+        )
+        state = solver.init(5)
+        for _ in range(60):
+            x = solver.ask(state, rng, 20)
+            state = solver.tell(state, x, -np.sum((x - target) ** 2 * scales, axis=1))
+            if interleave:
+                extra = solver.sample(state, other, 37)
+        return solver, state, (extra if interleave else None)
+
+    (solver, a, _), (_, b, extra) = run(False), run(True)
+    np.testing.assert_array_equal(solver.mean(a), solver.mean(b))
+    np.testing.assert_array_equal(solver.mean(a), a.strategy.es.result.xfavorite)
+    assert extra.shape == (37, 5)
+    spread = np.abs(extra.mean(axis=0) - solver.mean(b))
+    assert np.all(spread < 5 * extra.std(axis=0) / np.sqrt(37) + 1e-12)
