@@ -37,6 +37,29 @@ def make_batch_env(env_id: str, num_envs: int, **kwargs: Any) -> gym.vector.Vect
     return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode=mode, **kwargs)
 
 
+class _Actor:
+    """Actions for a batch; once fewer than half the episodes run, only for the running ones.
+
+    (Finished sub-envs keep getting their last, valid action; their steps are ignored.)
+    """
+
+    def __init__(self, policy: Any, weights: np.ndarray):
+        self.policy, self.weights = policy, weights
+        self.rows: np.ndarray | None = None
+        self.actions: np.ndarray | None = None
+
+    def __call__(self, obs: np.ndarray, active: np.ndarray) -> np.ndarray:
+        n_active = int(np.count_nonzero(active))
+        if self.actions is None or 2 * n_active >= len(active):
+            self.actions = self.policy.act(self.weights, obs)
+            return self.actions
+        if self.rows is None or len(self.rows) != n_active:
+            self.rows = np.flatnonzero(active)
+            self.sub_weights = self.weights[self.rows]
+        self.actions[self.rows] = self.policy.act(self.sub_weights, obs[self.rows])
+        return self.actions
+
+
 def evaluate(
     env: str | gym.vector.VectorEnv,
     policy: Any,
@@ -79,16 +102,15 @@ def evaluate(
         if venv.num_envs != m:
             raise ValueError(f"the vector env has {venv.num_envs} sub-envs but got {m} parameters")
         obs, _ = venv.reset(seed=seed)
-        disc = np.zeros(m)
-        undisc = np.zeros(m)
+        disc, undisc = np.zeros(m), np.zeros(m)
         lengths = np.zeros(m, dtype=np.int64)
         active = np.ones(m, dtype=bool)
-        scale = 1.0
-        t = 0
         diverged = np.zeros(m, dtype=bool)
+        actor = _Actor(policy, weights)
+        scale, t = 1.0, 0
         with np.errstate(over="ignore", invalid="ignore"):
             while active.any() and (max_steps is None or t < max_steps):
-                actions = policy.act(weights, obs)
+                actions = actor(obs, active)
                 if not np.isfinite(actions).all():
                     bad = ~np.isfinite(actions.reshape(m, -1)).all(axis=1)
                     diverged |= bad & active

@@ -13,8 +13,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ps_envs.integrators import sin_cos
-
 __all__ = ["DiscretePolicy", "FourierFeatures", "IdentityFeatures", "LinearPolicy"]
 
 
@@ -66,23 +64,24 @@ class FourierFeatures:
         # pi c . (s - low) / (high - low) = s @ (pi c / span).T - pi c . (low / span)
         span = high - low
         scaled = np.pi * freqs / span  # (F, k)
-        object.__setattr__(self, "_scaled", scaled)
-        object.__setattr__(self, "_offset", scaled @ low)
+        object.__setattr__(self, "_scaled", np.ascontiguousarray(scaled.T, dtype=np.float32))
+        object.__setattr__(self, "_offset", (scaled @ low).astype(np.float32))
 
     @property
     def n_features(self) -> int:
         """Number of features, ``(order + 1)^k``."""
-        return self._scaled.shape[0]
+        return self._scaled.shape[1]
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        """Features of a batch of observations ``(M, k)`` -> ``(M, n_features)`` float64.
+        """Features of a batch of observations ``(M, k)`` -> ``(M, n_features)`` float32.
 
-        The cosine is evaluated through the half-angle tangent (:func:`ps_envs.integrators.sin_cos`,
-        absolute error < 4e-16), several times faster than ``np.cos`` for float64 here.
+        Computed in float32, the observations' own precision (absolute error below 1e-5 against
+        float64 for angles up to 100 rad; NumPy's float32 cosine is vectorized and about ten
+        times faster than its float64 one here, and features are most of a rollout's cost).
         """
-        angles = np.asarray(obs, dtype=np.float64) @ self._scaled.T
+        angles = np.asarray(obs, dtype=np.float32) @ self._scaled
         angles -= self._offset
-        return sin_cos(angles)[1]
+        return np.cos(angles, out=angles)
 
 
 Features = IdentityFeatures | FourierFeatures

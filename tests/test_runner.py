@@ -29,7 +29,7 @@ def test_fourier_features_by_hand():
     assert f.n_features == 4  # c in {(0,0), (0,1), (1,0), (1,1)}
     s = np.array([[0.5, 0.0]])  # normalized (0.25, 0.5)
     expected = np.cos(np.pi * np.array([0.0, 0.5, 0.25, 0.75]))
-    np.testing.assert_allclose(f(s)[0], expected, atol=1e-15)
+    np.testing.assert_allclose(f(s)[0], expected, atol=1e-6)  # float32 features
     assert FourierFeatures((-1.0,) * 3, (1.0,) * 3, 2).n_features == 27
     with pytest.raises(ValueError, match="high > low"):
         FourierFeatures((0.0,), (0.0,), 2)
