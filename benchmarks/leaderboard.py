@@ -19,6 +19,10 @@ so the numbers are the same with any ``--jobs``, on resume and on Dask. On a Das
     python benchmarks/leaderboard.py --preset full --out results/full --scheduler tcp://HOST:8786
 
 Workers need this repository's packages installed (``pip install -e .``), not this script.
+
+Diverged episodes (e.g. PGPE's mean drifting to an unstable LQR gain until the state overflows)
+do not abort a run: their training return is replaced by the worst finite return of the batch
+(``optimize_many(..., nonfinite="worst")``), and evaluation means keep ``-inf``.
 """
 
 from __future__ import annotations
@@ -265,6 +269,7 @@ def run_job(job: dict[str, Any]) -> list[dict[str, Any]]:
         iterations_per_epoch=ITERATIONS_PER_EPOCH,
         episodes=job["episodes"],
         eval_episodes=job["eval_episodes"],
+        nonfinite="worst",  # a diverged episode ranks last instead of aborting the whole job
     )
     wall = time.perf_counter() - start
     keys = {k: job[k] for k in ("task", "label", "solver")}
