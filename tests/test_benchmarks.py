@@ -1,0 +1,60 @@
+"""The throughput, solver-speed and LQR-gap benchmark scripts run end to end on tiny budgets."""
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+import lqr_gaps  # noqa: E402
+import solver_speed  # noqa: E402
+import throughput  # noqa: E402
+
+
+def test_throughput_rows(capsys):
+    rows = throughput.main(
+        ["--sizes", "1", "3", "--tasks", "ps_envs/CartPole-v0", "--min-seconds", "0.01"]
+    )
+    assert [r["n"] for r in rows] == [1, 3]
+    assert all(r["native"] > 0 and r["sync"] > 0 and r["loop"] > 0 for r in rows)
+    assert "native / sync" in capsys.readouterr().out
+
+
+def test_throughput_skips_baselines_above_limit():
+    (row,) = throughput.main(
+        [
+            "--sizes",
+            "4",
+            "--tasks",
+            "ps_envs/LQR3-v0",
+            "--min-seconds",
+            "0.01",
+            "--baseline-max-n",
+            "2",
+        ]
+    )
+    assert "sync" not in row and row["native"] > 0
+
+
+def test_solver_speed_rows():
+    rows = solver_speed.main(
+        [
+            "--tasks",
+            "ps_envs/LQR3-v0",
+            "--solvers",
+            "DMD",
+            "CMA-ES",
+            "--episodes",
+            "6",
+            "--repeats",
+            "1",
+        ]
+    )
+    assert [r["solver"] for r in rows] == ["DMD", "CMA-ES"]
+    assert all(r["iteration_s"] > 0 and r["loop_s"] > 0 for r in rows)
+
+
+def test_lqr_gaps_rejects_short_runs():
+    import pytest
+
+    with pytest.raises(SystemExit):
+        lqr_gaps.main(["--epochs", "5"])
