@@ -14,7 +14,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.error import DependencyNotInstalled
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
@@ -66,7 +65,7 @@ class Task(abc.ABC):
 
         Args:
             state: ``(n, state_dim)`` float64 states (not modified).
-            action: validated actions, ``(n, *action_shape)`` (float32 for boxes, int64 indices
+            action: validated actions, ``(n, *action_shape)`` (the Box dtype, or int64 indices
                 for discrete spaces), already clipped to the action bounds.
             rng: the env's generator (for tasks with noise).
 
@@ -177,39 +176,6 @@ def _check_options(options: dict[str, Any] | None, allowed: tuple[str, ...]) -> 
     return options
 
 
-class _Renderer:
-    """Shows frames from :meth:`Task.draw` in a pygame window ("human" mode)."""
-
-    def __init__(self, fps: int):
-        self.fps = fps
-        self.window = None
-        self.clock = None
-
-    def show(self, frame: np.ndarray) -> None:
-        try:
-            import pygame
-        except ImportError as e:  # pragma: no cover - exercised without the extra
-            raise DependencyNotInstalled(
-                'pygame-ce is not installed, run `pip install "policy-search-gym[render]"`'
-            ) from e
-        if self.window is None:
-            pygame.display.init()
-            self.window = pygame.display.set_mode(frame.shape[1::-1])
-            self.clock = pygame.time.Clock()
-        surf = pygame.surfarray.make_surface(np.transpose(frame, (1, 0, 2)))
-        self.window.blit(surf, (0, 0))
-        pygame.event.pump()
-        pygame.display.flip()
-        self.clock.tick(self.fps)
-
-    def close(self) -> None:
-        if self.window is not None:
-            import pygame
-
-            pygame.display.quit()
-            self.window = None
-
-
 RENDER_SIZE = 500  # px, square frames
 
 
@@ -234,7 +200,7 @@ class ControlEnv(gym.Env):
             )
         self.render_mode = render_mode
         self.state: np.ndarray | None = None
-        self._renderer = _Renderer(task.render_fps)
+        self._window: Any = None
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -271,13 +237,19 @@ class ControlEnv(gym.Env):
             raise gym.error.ResetNeeded("call reset() before render()")
         frame = self.task.draw(self.state, RENDER_SIZE)
         if self.render_mode == "human":
-            self._renderer.show(frame)
+            if self._window is None:
+                from ps_envs.rendering import Window
+
+                self._window = Window(self.task.render_fps)
+            self._window.show(frame)
             return None
         return frame
 
     def close(self) -> None:
         """Closes the render window, if any."""
-        self._renderer.close()
+        if self._window is not None:
+            self._window.close()
+            self._window = None
 
 
 class ControlVectorEnv(VectorEnv):

@@ -25,18 +25,52 @@ GATE = (0, 160, 0)
 SHIP = (30, 30, 120)
 
 
+def _pygame():
+    """Imports pygame-ce, or raises DependencyNotInstalled with the install command."""
+    try:
+        import pygame
+        from pygame import gfxdraw
+    except ImportError as e:
+        raise DependencyNotInstalled(
+            "rendering needs pygame-ce, which is not installed: run "
+            '`pip install "policy-search-gym[render]"`'
+        ) from e
+    return pygame, gfxdraw
+
+
+class Window:
+    """Shows frames in a pygame window at ``fps`` frames per second ("human" render mode)."""
+
+    def __init__(self, fps: int):
+        self.fps = fps
+        self.window = None
+        self.clock = None
+
+    def show(self, frame: np.ndarray) -> None:
+        """Displays an ``(h, w, 3)`` uint8 frame, opening the window on first use."""
+        pygame, _ = _pygame()
+        if self.window is None:
+            pygame.display.init()
+            self.window = pygame.display.set_mode(frame.shape[1::-1])
+            self.clock = pygame.time.Clock()
+        surf = pygame.surfarray.make_surface(np.transpose(frame, (1, 0, 2)))
+        self.window.blit(surf, (0, 0))
+        pygame.event.pump()
+        pygame.display.flip()
+        self.clock.tick(self.fps)
+
+    def close(self) -> None:
+        """Closes the window."""
+        if self.window is not None:
+            _pygame()[0].display.quit()
+            self.window = None
+
+
 class _Canvas:
     """A white square surface showing the world square ``center +- half`` (y up)."""
 
     def __init__(self, size: int, center: tuple[float, float], half: float):
-        try:
-            import pygame
-            from pygame import gfxdraw
-        except ImportError as e:
-            raise DependencyNotInstalled(
-                "rendering needs pygame-ce, which is not installed: run "
-                '`pip install "policy-search-gym[render]"`'
-            ) from e
+        pygame, gfxdraw = _pygame()
         if not isinstance(size, (int, np.integer)) or size < 1:
             raise ValueError(f"size must be a positive integer (pixels), got {size!r}")
         self.pygame, self.gfx, self.size = pygame, gfxdraw, int(size)
