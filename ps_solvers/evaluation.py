@@ -46,6 +46,7 @@ class _Actor:
     def __init__(self, policy: Any, weights: np.ndarray):
         self.policy, self.weights = policy, weights
         self.rows: np.ndarray | None = None
+        self.sub_weights: np.ndarray | None = None
         self.actions: np.ndarray | None = None
 
     def __call__(self, obs: np.ndarray, active: np.ndarray) -> np.ndarray:

@@ -24,6 +24,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from tqdm.auto import tqdm
 
 from ps_solvers.evaluation import evaluate, make_batch_env
 from ps_solvers.policies import IdentityFeatures
@@ -180,7 +181,7 @@ def optimize_many(
         else make_batch_env(env_id, n_runs * eval_episodes, **env_kwargs)
     )
     start = time.perf_counter()
-    bar = _progress(epochs, progress, f"{solver.name} on {env_id}")
+    bar = tqdm(total=epochs, desc=f"{solver.name} on {env_id}", unit="epoch", disable=not progress)
 
     def rollout(venv: Any, thetas: list[np.ndarray]) -> Any:
         # Runs that stopped early still fill their slots (with their last thetas) to keep
@@ -273,19 +274,6 @@ def _record(epoch, episodes, train, evals, lqr, j_star, mean, policy, start) -> 
         gap,
         time.perf_counter() - start,
     )
-
-
-def _progress(total: int, enabled: bool, desc: str) -> Any:
-    if enabled:
-        from tqdm.auto import tqdm
-
-        return tqdm(total=total, desc=desc, unit="epoch")
-
-    class _Null:
-        def update(self, n: int) -> None: ...
-        def close(self) -> None: ...
-
-    return _Null()
 
 
 def optimize(solver: Any, env_id: str, *, seed: int = 0, **kwargs: Any) -> Result:
