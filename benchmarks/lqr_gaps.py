@@ -15,15 +15,10 @@ from collections.abc import Sequence
 import ps_envs  # noqa: F401  (registers the IDs)
 from ps_solvers import make_solver, optimize_many
 
-HYPER = {
-    "DMD": {"eta": 0.1},
-    "ADMD-1": {"eta": 0.1, "v": 3.0, "gamma": 1.0, "restart": 30},
-    "ADMD-2": {"eta": 0.1, "v": 3.0, "gamma": 1.0, "restart": None},
-    "REPS": {"epsilon": 0.5},
-    "PGPE": {"eta": 0.1},
-    "CMA-ES": {},
-}
-"""Hyperparameters of the source's LQR experiments (CMA-ES: pycma defaults)."""
+SOLVER_NAMES = ("DMD", "ADMD-1", "ADMD-2", "REPS", "PGPE", "CMA-ES")
+"""Run with their registry defaults, which are the source's LQR hyperparameters (DMD eta 0.1;
+ADMD eta 0.1, v 3, gamma 1, restart 30 epochs for ADMD-1 and never for ADMD-2; REPS epsilon 0.5;
+PGPE eta 0.1; CMA-ES pycma defaults), see :mod:`ps_solvers.registry`."""
 
 
 def main(argv: Sequence[str] | None = None) -> list[str]:
@@ -40,10 +35,10 @@ def main(argv: Sequence[str] | None = None) -> list[str]:
     )
     print("|---|---|---|---|---|---|")
     rows = []
-    for name, hyper in HYPER.items():
+    for name in SOLVER_NAMES:
         start = time.perf_counter()
         runs = [
-            optimize_many(make_solver(name, **hyper), env_id, args.seeds, epochs=args.epochs)
+            optimize_many(make_solver(name), env_id, args.seeds, epochs=args.epochs)
             for env_id in ("ps_envs/LQR3-v0", "ps_envs/LQR-v0")
         ]
 

@@ -91,12 +91,12 @@ class Result:
             json.dump(self.to_dict(), f, indent=1)
 
 
-def _lqr_reference(env_id: str, policy: Any, env_kwargs: dict) -> Any:
-    """The single env if it offers exact LQR returns for a linear state-feedback policy."""
-    if not isinstance(policy.features, IdentityFeatures):
-        return None
-    env = gym.make(env_id, **env_kwargs).unwrapped
-    return env if hasattr(env, "expected_return") else None
+def _lqr_reference(env: gym.Env, policy: Any) -> Any:
+    """The unwrapped env if it offers exact LQR returns for a linear state-feedback policy."""
+    env = env.unwrapped
+    if isinstance(policy.features, IdentityFeatures) and hasattr(env, "expected_return"):
+        return env
+    return None
 
 
 def _sample(solver: Any, state: Any, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -164,8 +164,9 @@ def optimize_many(
         raise ValueError(f"nonfinite must be 'raise' or 'worst', got {nonfinite!r}")
     env_kwargs = dict(env_kwargs or {})
     gamma = default_discount(env_id) if gamma is None else float(gamma)
-    policy = default_policy(env_id, gym.make(env_id, **env_kwargs)) if policy is None else policy
-    lqr = _lqr_reference(env_id, policy, env_kwargs)
+    probe = gym.make(env_id, **env_kwargs)  # spaces for the policy, exact LQR returns
+    policy = default_policy(env_id, probe) if policy is None else policy
+    lqr = _lqr_reference(probe, policy)
     j_star = float(lqr.optimal_return()) if lqr is not None else None
     n_runs = len(seeds)
     rngs = [np.random.default_rng(s) for s in seeds]
