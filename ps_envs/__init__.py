@@ -31,16 +31,19 @@ class TaskInfo:
     """Discount factor the solver protocol optimizes with."""
     summary: str
     """One-line description."""
+    deterministic: bool = False
+    """Fixed start state and no noise: every episode of one policy is the same (a policy's
+    return is one number, so one episode evaluates it exactly)."""
 
 
 TASKS: dict[str, TaskInfo] = {
     t.id: t
     for t in (
         TaskInfo("ps_envs/Pendulum-v0", 200, 1.0, "pendulum swing-up, random start"),
-        TaskInfo("ps_envs/PendulumFixed-v0", 200, 1.0, "pendulum swing-up, hanging start"),
+        TaskInfo("ps_envs/PendulumFixed-v0", 200, 1.0, "pendulum swing-up, hanging start", True),
         TaskInfo("ps_envs/CartPole-v0", 300, 0.95, "three-action pole balancing (pole only)"),
-        TaskInfo("ps_envs/ShipSteering-v0", 400, 0.99, "ship through a gate (small field)"),
-        TaskInfo("ps_envs/Segway-v0", 300, 0.97, "segway balancing"),
+        TaskInfo("ps_envs/ShipSteering-v0", 400, 0.99, "ship through a gate (small field)", True),
+        TaskInfo("ps_envs/Segway-v0", 300, 0.97, "segway balancing", True),
         TaskInfo("ps_envs/LQR3-v0", 50, 0.9, "3-d LQR, random initial state"),
         TaskInfo("ps_envs/LQR5-v0", 50, 0.9, "5-d LQR, random initial state"),
         TaskInfo("ps_envs/LQR7-v0", 50, 0.9, "7-d LQR, random initial state"),

@@ -24,7 +24,12 @@ from gymnasium import spaces
 import ps_envs
 from ps_solvers.policies import DiscretePolicy, FourierFeatures, IdentityFeatures, LinearPolicy
 
-__all__ = ["default_discount", "default_policy"]
+__all__ = ["EPISODES_PER_ITERATION", "ITERATIONS_PER_EPOCH", "default_discount", "default_policy"]
+
+ITERATIONS_PER_EPOCH = 2
+"""Solver updates per epoch in the source's protocol (the one home of this constant)."""
+EPISODES_PER_ITERATION = 100
+"""Episodes (= sampled parameter vectors) per update, and per evaluation, in the protocol."""
 
 _PI = float(np.pi)
 _PENDULUM = FourierFeatures((-1.0, -1.0, -8.0), (1.0, 1.0, 8.0), 2)
