@@ -85,11 +85,20 @@ class CartPoleTask(Task):
         ub = self._u_scale * np.asarray(force, dtype=np.float64)
         return self.integrator(self.rhs, state, ub)
 
-    def step(self, state, action, rng):
-        """Force ``(a - 1) 50 N`` plus ``U(-noise, noise)`` (one draw per env), then the ODE."""
+    @property
+    def noisy(self) -> bool:
+        """True unless ``noise == 0``."""
+        return self.noise > 0
+
+    def draw_noise(self, rng: np.random.Generator, n: int) -> np.ndarray | None:
+        """The force noise ``U(-noise, noise)`` N, one draw per env (None if ``noise == 0``)."""
+        return rng.uniform(-self.noise, self.noise, size=n) if self.noise > 0 else None
+
+    def transition(self, state, action, noise):
+        """Force ``(a - 1) 50 N`` plus the drawn noise (if any), then the ODE."""
         force = (action - 1) * self.params.force
-        if self.noise > 0:
-            force = force + rng.uniform(-self.noise, self.noise, size=len(state))
+        if noise is not None:
+            force = force + noise
         new = self.advance(state, force)
         # |theta| > pi/2 on the unwrapped angle: also catches a pole that spun past the bottom.
         terminated = np.abs(new[:, 0]) > np.pi / 2

@@ -58,20 +58,41 @@ class Task(abc.ABC):
         """Draws ``n`` start states, shape ``(n, state_dim)``, float64."""
 
     @abc.abstractmethod
-    def step(
-        self, state: np.ndarray, action: np.ndarray, rng: np.random.Generator
+    def transition(
+        self, state: np.ndarray, action: np.ndarray, noise: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One transition of a batch.
+        """One transition of a batch, a pure function of its arguments.
 
         Args:
             state: ``(n, state_dim)`` float64 states (not modified).
             action: validated actions, ``(n, *action_shape)`` (the Box dtype, or int64 indices
                 for discrete spaces), already clipped to the action bounds.
-            rng: the env's generator (for tasks with noise).
+            noise: the step's random inputs from :meth:`draw_noise` (row ``i`` for state
+                ``i``), or None for tasks without noise.
 
         Returns:
             ``(next_state (n, state_dim) float64, reward (n,) float64, terminated (n,) bool)``.
         """
+
+    def draw_noise(self, rng: np.random.Generator, n: int) -> np.ndarray | None:
+        """The random inputs of one step of ``n`` envs, one row per env (None: no noise).
+
+        Drawn for the whole batch before the dynamics, so a vector env that skips the dynamics
+        of some sub-envs consumes exactly the same random numbers as one that steps them all.
+        """
+        return None
+
+    @property
+    def noisy(self) -> bool:
+        """Whether :meth:`draw_noise` draws random numbers (the steps are stochastic)."""
+        return False
+
+    def step(
+        self, state: np.ndarray, action: np.ndarray, rng: np.random.Generator | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`transition` with noise drawn from ``rng`` (``None`` only for noise-free tasks)."""
+        noise = self.draw_noise(rng, len(state)) if self.noisy else None
+        return self.transition(state, action, noise)
 
     @abc.abstractmethod
     def observe(self, state: np.ndarray) -> np.ndarray:
@@ -261,7 +282,17 @@ class ControlVectorEnv(VectorEnv):
     returning reward 0), ``SAME_STEP`` (the reset observation is returned at once and the last
     one is in ``info["final_obs"]``, masked by ``info["_final_obs"]``) or ``DISABLED`` (reset
     finished sub-envs yourself with ``reset(options={"reset_mask": mask})``).
+
+    In ``DISABLED`` mode a finished sub-env that is not reset is *frozen*: its dynamics are not
+    computed, and every further step returns its last observation, reward 0 and the
+    ``terminated`` / ``truncated`` flags its episode ended with; its step counter stops. Noise
+    (the cart-pole's force noise) is still drawn for it, so the other sub-envs get the same random
+    numbers as when every sub-env is stepped. Policy evaluation (one episode per sub-env, as in
+    :func:`ps_solvers.evaluation.evaluate`) then costs only the steps of running episodes.
     """
+
+    _skip_idle = True
+    """Skip the dynamics of idle sub-envs (False only in tests: the path without the skip)."""
 
     metadata: dict[str, Any] = {
         "render_modes": ["rgb_array"],
@@ -307,6 +338,8 @@ class ControlVectorEnv(VectorEnv):
         self.state: np.ndarray | None = None
         self.steps = np.zeros(self.num_envs, dtype=np.int64)
         self.prev_done = np.zeros(self.num_envs, dtype=bool)
+        self._terminated = np.zeros(self.num_envs, dtype=bool)
+        self._truncated = np.zeros(self.num_envs, dtype=bool)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -339,24 +372,31 @@ class ControlVectorEnv(VectorEnv):
             self.state[mask] = new
         self.steps[mask] = 0
         self.prev_done[mask] = False
+        self._terminated[mask] = self._truncated[mask] = False
         return self.task.observe(self.state), {}
 
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        """Steps every sub-env; finished ones are autoreset per ``autoreset_mode``."""
+        """Steps every sub-env; finished ones are autoreset per ``autoreset_mode``.
+
+        The dynamics run only for sub-envs that need them: in ``NEXT_STEP`` mode not for those
+        being reset, in ``DISABLED`` mode not for finished ones that were not reset (they stay
+        frozen, see the class docstring). Noise is drawn for every sub-env all the same, so the
+        random numbers, and every returned value, are those of stepping the whole batch.
+        """
         if self.state is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         a = self.task.validate_action(actions, self.num_envs)
-        with np.errstate(over="ignore", invalid="ignore"):
-            state, reward, terminated = self.task.step(self.state, a, self.np_random)
+        mode = self.autoreset_mode
+        idle = self.prev_done if mode is not AutoresetMode.SAME_STEP else None
+        state, reward, terminated = self._transition(a, idle)
         self.steps += 1
         if self.max_episode_steps is None:
             truncated = np.zeros(self.num_envs, dtype=bool)
         else:
             truncated = self.steps >= self.max_episode_steps
         info: dict[str, Any] = {}
-        mode = self.autoreset_mode
         if mode is AutoresetMode.NEXT_STEP and self.prev_done.any():
             d = self.prev_done
             state[d] = self.task.initial_state(self.np_random, int(d.sum()))
@@ -364,6 +404,11 @@ class ControlVectorEnv(VectorEnv):
             reward[d] = 0.0
             terminated[d] = False
             truncated[d] = False
+        if mode is AutoresetMode.DISABLED and self.prev_done.any():
+            d = self.prev_done  # frozen: last state and flags, reward 0, no step counted
+            self.steps[d] -= 1
+            terminated[d] = self._terminated[d]
+            truncated[d] = self._truncated[d]
         self.state = state
         done = terminated | truncated
         obs = self.task.observe(state)
@@ -376,7 +421,37 @@ class ControlVectorEnv(VectorEnv):
             self.steps[done] = 0
             obs[done] = self.task.observe(state[done])
         self.prev_done = done
+        self._terminated, self._truncated = terminated, truncated
         return obs, reward, terminated, truncated, info
+
+    def _transition(
+        self, action: np.ndarray, idle: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The task's transition of the whole batch, computed only for rows not ``idle``.
+
+        Idle rows keep their state, get reward 0 and ``terminated=False`` (the caller sets
+        what they return). Every row's noise is drawn first, whichever rows are computed.
+        """
+        assert self.state is not None
+        noise = self.task.draw_noise(self.np_random, self.num_envs) if self.task.noisy else None
+        with np.errstate(over="ignore", invalid="ignore"):
+            if idle is None or not idle.any():
+                return self.task.transition(self.state, action, noise)
+            run = np.flatnonzero(~idle)
+            state = self.state.copy()
+            reward = np.zeros(self.num_envs)
+            terminated = np.zeros(self.num_envs, dtype=bool)
+            if not self._skip_idle:  # the path without the skip, for the equality tests
+                full = self.task.transition(self.state, action, noise)
+                sub = tuple(x[run] for x in full)
+            elif len(run):
+                sub = self.task.transition(
+                    self.state[run], action[run], None if noise is None else noise[run]
+                )
+            else:
+                return state, reward, terminated
+            state[run], reward[run], terminated[run] = sub
+        return state, reward, terminated
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """Returns one RGB frame per sub-env (``render_mode="rgb_array"``)."""

@@ -150,7 +150,7 @@ class LQRTask(Task):
             raise ValueError(f"options['state'] must lie within +-max_pos={self.max_pos}")
         return state
 
-    def step(self, state, action, rng):
+    def transition(self, state, action, noise):
         """``x' = A x + B u``, reward ``-(x'Qx + u'Ru)`` on ``x``; then the max_pos rule."""
         with np.errstate(over="ignore", invalid="ignore"):  # unstable policies may overflow
             xqx = state * self._q if self._q is not None else _matmul_rows(state, self.Q)

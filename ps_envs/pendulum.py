@@ -46,7 +46,7 @@ class PendulumTask(Task):
         high = np.array([np.pi, 1.0])
         return rng.uniform(low=-high, high=high, size=(n, 2))
 
-    def step(self, state, action, rng):
+    def transition(self, state, action, noise):
         """Gymnasium's ``Pendulum-v1`` step, batched (torque terms in the action's float32)."""
         p = self.params
         th, thdot = state[:, 0], state[:, 1]

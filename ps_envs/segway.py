@@ -97,7 +97,7 @@ class SegwayTask(Task):
         """
         return self.integrator(self.rhs, state, np.asarray(torque, dtype=np.float64))
 
-    def step(self, state, action, rng):
+    def transition(self, state, action, noise):
         """Integrates with the clipped torque, then applies the reward and termination rules."""
         new = self.advance(state, action[:, 0])
         alpha = new[:, 0]

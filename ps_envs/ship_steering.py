@@ -123,7 +123,7 @@ class ShipSteeringTask(Task):
         s[:, 2] = wrap_angle(s[:, 2])
         return s
 
-    def step(self, state, action, rng):
+    def transition(self, state, action, noise):
         """Three Euler sub-steps; sub-envs that end in a sub-step stay frozen for the rest."""
         p = self.params
         f, dt, vdt, k = p.field, p.dt, p.speed * p.dt, p.dt / p.time_constant

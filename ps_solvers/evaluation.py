@@ -7,6 +7,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.vector import AutoresetMode
 
 __all__ = ["EpisodeReturns", "evaluate", "make_batch_env"]
 
@@ -24,17 +25,34 @@ class EpisodeReturns:
 
 
 def make_batch_env(env_id: str, num_envs: int, **kwargs: Any) -> gym.vector.VectorEnv:
-    """A vector env of ``num_envs`` copies of ``env_id``.
+    """A vector env of ``num_envs`` copies of ``env_id``, for one episode per sub-env.
 
     The ID's native batched env when it registers a ``vector_entry_point``, otherwise a
-    ``SyncVectorEnv`` of ``gymnasium.make`` (e.g. Gymnasium's own ``Pendulum-v1``).
+    ``SyncVectorEnv`` of ``gymnasium.make`` (e.g. Gymnasium's own ``Pendulum-v1``). A native env
+    whose steps draw no noise is made with ``autoreset_mode="Disabled"``: finished sub-envs are
+    then frozen and cost nothing (:class:`ps_envs.core.ControlVectorEnv`). With step noise (the
+    cart-pole's force) the default ``NEXT_STEP`` mode is kept: its resets draw from the same
+    generator as the noise, so freezing would change the noise of the running episodes.
+    ``autoreset_mode`` in ``kwargs`` overrides the choice.
 
     Raises:
         gymnasium.error.Error: if ``env_id`` is not registered.
     """
     spec = gym.spec(env_id)
-    mode = "vector_entry_point" if spec.vector_entry_point is not None else "sync"
-    return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode=mode, **kwargs)
+    if spec.vector_entry_point is None:
+        return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="sync", **kwargs)
+    env = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
+    task = getattr(env, "task", None)
+    if "autoreset_mode" in kwargs or task is None or task.noisy:
+        return env
+    env.close()
+    return gym.make_vec(
+        env_id,
+        num_envs=num_envs,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=AutoresetMode.DISABLED,
+        **kwargs,
+    )
 
 
 class _Actor:

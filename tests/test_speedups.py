@@ -1,0 +1,136 @@
+"""Every speed-up of the env side gives exactly the numbers of the path without it."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ps_envs
+from ps_envs.core import ControlVectorEnv
+from ps_solvers.evaluation import evaluate, make_batch_env
+from ps_solvers.protocol import default_policy
+
+IDS = list(ps_envs.TASKS)
+
+
+def _rollout(env_id, skip, steps, n=40, seed=5, **kwargs):
+    """Steps a DISABLED-mode env with random actions, resetting some finished sub-envs."""
+    env = gym.make_vec(
+        env_id, num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode="Disabled"
+    )
+    env.unwrapped._skip_idle = skip
+    rng = np.random.default_rng(0)
+    out = [env.reset(seed=seed)[0]]
+    for t in range(steps):
+        obs, reward, term, trunc, _ = env.step(_actions(env, rng))
+        out += [obs, reward, term, trunc, env.unwrapped.steps.copy()]
+        if t % 7 == 6:  # reset half of the finished sub-envs now and then
+            mask = (term | trunc) & (rng.random(n) < 0.5)
+            out.append(env.reset(options={"reset_mask": mask})[0])
+    env.close()
+    return out
+
+
+def _actions(env, rng):
+    space = env.action_space
+    if isinstance(space, gym.spaces.MultiDiscrete):
+        return rng.integers(0, space.nvec)
+    low, high = np.maximum(space.low, -2.0), np.minimum(space.high, 2.0)  # LQR: unbounded
+    return rng.uniform(low, high).astype(space.dtype)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_frozen_subenvs_skip_gives_the_full_batch_numbers(env_id):
+    """DISABLED mode: skipping finished sub-envs == stepping all and discarding (bitwise)."""
+    steps = 2 * ps_envs.TASKS[env_id].horizon
+    fast, slow = _rollout(env_id, True, steps), _rollout(env_id, False, steps)
+    assert len(fast) == len(slow)
+    for a, b in zip(fast, slow, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_frozen_subenv_returns_last_obs_zero_reward_and_its_flags():
+    env = gym.make_vec(
+        "ps_envs/CartPole-v0", num_envs=3, vectorization_mode="vector_entry_point",
+        autoreset_mode="Disabled", noise=0.0,
+    )  # fmt: skip
+    # sub-env 0 falls at once (pi/2 - 1e-3, spinning down), the others stay upright
+    env.reset(options={"state": np.array([[1.57, 5.0], [0.0, 0.0], [0.0, 0.0]])})
+    obs1, r1, term1, trunc1, _ = env.step(np.array([1, 1, 1]))
+    assert term1.tolist() == [True, False, False] and r1[0] == -1.0
+    obs2, r2, term2, trunc2, _ = env.step(np.array([2, 1, 1]))
+    np.testing.assert_array_equal(obs2[0], obs1[0])
+    assert r2[0] == 0.0 and term2[0] and not trunc2[0]
+    assert env.unwrapped.steps.tolist() == [1, 2, 2]
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_evaluator_default_mode_equals_next_step_mode(env_id):
+    """The evaluator's batch env (frozen finished episodes where noise-free) == NEXT_STEP."""
+    policy = default_policy(env_id)
+    for scale in (0.05, 3.0):
+        thetas = np.random.default_rng(1).normal(0.0, scale, (120, policy.n_params))
+        fast = evaluate(make_batch_env(env_id, 120), policy, thetas, gamma=0.97, seed=3)
+        slow = evaluate(
+            make_batch_env(env_id, 120, autoreset_mode="NextStep"),
+            policy,
+            thetas,
+            gamma=0.97,
+            seed=3,
+        )
+        for field in ("discounted", "undiscounted", "lengths"):
+            np.testing.assert_array_equal(getattr(fast, field), getattr(slow, field))
+
+
+def test_batch_env_mode_follows_step_noise():
+    noisy = make_batch_env("ps_envs/CartPole-v0", 4)
+    quiet = make_batch_env("ps_envs/CartPole-v0", 4, noise=0.0)
+    assert isinstance(noisy, ControlVectorEnv)
+    assert noisy.autoreset_mode is gym.vector.AutoresetMode.NEXT_STEP
+    assert quiet.autoreset_mode is gym.vector.AutoresetMode.DISABLED
+    for env_id in IDS:
+        env = make_batch_env(env_id, 2)
+        assert (env.autoreset_mode is gym.vector.AutoresetMode.DISABLED) == (not env.task.noisy)
+
+
+@pytest.mark.parametrize("env_id", [k for k, t in ps_envs.TASKS.items() if t.deterministic])
+def test_deterministic_tasks_give_one_return_per_policy(env_id):
+    """TASKS' ``deterministic``: any seeds, the same parameters -> the same episode."""
+    policy = default_policy(env_id)
+    theta = np.random.default_rng(2).normal(0.0, 0.3, (1, policy.n_params))
+    results = [
+        evaluate(make_batch_env(env_id, 5), policy, np.repeat(theta, 5, 0), seed=s) for s in (0, 1)
+    ]
+    returns = np.concatenate([r.undiscounted for r in results])
+    assert np.all(returns == returns[0])
+
+
+@pytest.mark.parametrize("env_id", [k for k, t in ps_envs.TASKS.items() if not t.deterministic])
+def test_nondeterministic_tasks_differ_between_seeds(env_id):
+    """The flag is False where the start or the steps are random: episodes differ."""
+    policy = default_policy(env_id)
+    theta = np.random.default_rng(2).normal(0.0, 0.3, (1, policy.n_params))
+    r = evaluate(make_batch_env(env_id, 20), policy, np.repeat(theta, 20, 0), seed=0)
+    assert len(np.unique(r.lengths)) > 1 or len(np.unique(r.discounted)) > 1
+
+
+def test_frozen_cartpole_subenvs_still_draw_their_noise():
+    """Running sub-envs see the noise of an independent full-batch reference (task.step)."""
+    import copy
+
+    env = gym.make_vec(
+        "ps_envs/CartPole-v0", num_envs=30, vectorization_mode="vector_entry_point",
+        autoreset_mode="Disabled",
+    )  # fmt: skip
+    env.reset(seed=4)
+    task, rng = env.unwrapped.task, copy.deepcopy(env.unwrapped.np_random)
+    ref = env.unwrapped.state.copy()
+    running, mixed = np.ones(30, dtype=bool), 0
+    actions = np.random.default_rng(1).integers(0, 3, (60, 30))
+    for a in actions:
+        obs, _, term, trunc, _ = env.step(a)
+        ref, _, ref_term = task.step(ref, a, rng)  # every row, never frozen
+        np.testing.assert_array_equal(obs[running], ref[running].astype(np.float32))
+        np.testing.assert_array_equal(term[running], ref_term[running])
+        running &= ~(term | trunc)
+        mixed += 0 < running.sum() < 30
+    assert mixed >= 2  # steps with frozen and running sub-envs side by side
