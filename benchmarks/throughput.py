@@ -4,6 +4,11 @@ For every task and batch size N, all three are measured in the same run on the s
 and the table reports the native figure and its ratio to the other two. Each measurement steps
 for at least ``min_seconds`` (after one warm-up step) with zero actions.
 
+Absolute rates swing with the machine's load, so every row also gives the ratio to a
+hand-written numpy pendulum kernel (the pendulum's arithmetic on bare arrays: no validation,
+no env, no observation) timed at the same N just before the row: a load-independent figure of
+how close each env comes to raw numpy speed.
+
     python benchmarks/throughput.py                 # N = 1, 100, 1000, 10000, every task
     python benchmarks/throughput.py --sizes 1000 --tasks ps_envs/Pendulum-v0
 """
@@ -49,13 +54,35 @@ def _rate(step, n: int, min_seconds: float) -> float:
             return calls * n / elapsed
 
 
+def pendulum_kernel(n: int):
+    """A step function of ``n`` pendulums in bare numpy (Gymnasium's ``Pendulum-v1`` formulas).
+
+    The reference of the ``/ kernel`` column: what the dynamics alone cost without an env.
+    """
+    g, m, length, dt, max_speed = 10.0, 1.0, 1.0, 0.05, 8.0
+    rng = np.random.default_rng(0)
+    th, thdot = rng.uniform(-np.pi, np.pi, n), rng.uniform(-1.0, 1.0, n)
+    u = np.zeros(n, dtype=np.float32)
+
+    def step() -> np.ndarray:
+        nonlocal th, thdot
+        wrapped = np.mod(th + np.pi, 2 * np.pi) - np.pi
+        costs = wrapped**2 + 0.1 * thdot**2 + 0.001 * (u**2)
+        thdot = thdot + (3 * g / (2 * length) * np.sin(th) + 3.0 / (m * length**2) * u) * dt
+        np.clip(thdot, -max_speed, max_speed, out=thdot)
+        th = th + thdot * dt
+        return -costs
+
+    return step
+
+
 def _zero_action(space: gym.Space) -> np.ndarray:
     return np.zeros_like(space.sample())
 
 
 def measure(env_id: str, n: int, cfg: Config) -> dict[str, float]:
     """Steps/s of the native vector env, SyncVectorEnv and a Python loop for one (task, N)."""
-    out = {}
+    out = {"kernel": _rate(pendulum_kernel(n), n, cfg.min_seconds)}
     native = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
     native.reset(seed=0)
     actions = np.stack([_zero_action(native.single_action_space)] * n)
@@ -91,8 +118,8 @@ def _row(env_id: str, n: int, r: dict[str, float]) -> str:
 
     sync, loop = r.get("sync"), r.get("loop")
     return (
-        f"| {env_id} | {n} | {fmt(r['native'])} | {fmt(sync)} | {fmt(loop)} "
-        f"| {ratio(sync)} | {ratio(loop)} |"
+        f"| {env_id} | {n} | {fmt(r['native'])} | {r['native'] / r['kernel']:.2f} "
+        f"| {fmt(sync)} | {fmt(loop)} | {ratio(sync)} | {ratio(loop)} |"
     )
 
 
@@ -113,10 +140,10 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
         f"{os.cpu_count()} cores, numpy {np.__version__}, gymnasium {gym.__version__}\n"
     )
     print(
-        "| task | N | native steps/s | SyncVectorEnv steps/s | loop steps/s "
+        "| task | N | native steps/s | native / kernel | SyncVectorEnv steps/s | loop steps/s "
         "| native / sync | native / loop |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     rows = []
     for env_id in cfg.tasks:
         for n in cfg.sizes:

@@ -30,7 +30,16 @@ def wrap_angle(x: np.ndarray) -> np.ndarray:
         The angles shifted by multiples of 2 pi into (-pi, pi]; angles already in range are
         returned unchanged (bit for bit).
     """
-    x = np.asarray(x, dtype=np.float64)
+    x = np.array(x, dtype=np.float64)  # a fresh array
+    flat = x.reshape(-1)
+    i = np.flatnonzero(np.abs(flat) >= np.pi)  # the rest is in range (or NaN): kept as it is
+    if len(i):
+        flat[i] = _wrap_all(flat[i])
+    return x
+
+
+def _wrap_all(x: np.ndarray) -> np.ndarray:
+    """:func:`wrap_angle` computed for every entry (the fast path calls it on a few)."""
     y = np.mod(x + np.pi, 2.0 * np.pi) - np.pi  # in [-pi, pi)
     y = np.where(y == -np.pi, np.pi, y)
     return np.where((x > -np.pi) & (x <= np.pi), x, y)
@@ -338,8 +347,7 @@ class ControlVectorEnv(VectorEnv):
         self.state: np.ndarray | None = None
         self.steps = np.zeros(self.num_envs, dtype=np.int64)
         self.prev_done = np.zeros(self.num_envs, dtype=bool)
-        self._terminated = np.zeros(self.num_envs, dtype=bool)
-        self._truncated = np.zeros(self.num_envs, dtype=bool)
+        self._terminated = np.zeros(self.num_envs, dtype=bool)  # last step's flags
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -372,7 +380,7 @@ class ControlVectorEnv(VectorEnv):
             self.state[mask] = new
         self.steps[mask] = 0
         self.prev_done[mask] = False
-        self._terminated[mask] = self._truncated[mask] = False
+        self._terminated[mask] = False
         return self.task.observe(self.state), {}
 
     def step(
@@ -380,18 +388,21 @@ class ControlVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Steps every sub-env; finished ones are autoreset per ``autoreset_mode``.
 
-        The dynamics run only for sub-envs that need them: in ``NEXT_STEP`` mode not for those
-        being reset, in ``DISABLED`` mode not for finished ones that were not reset (they stay
-        frozen, see the class docstring). Noise is drawn for every sub-env all the same, so the
-        random numbers, and every returned value, are those of stepping the whole batch.
+        In ``DISABLED`` mode the dynamics of finished sub-envs that were not reset are skipped
+        (they stay frozen, see the class docstring). Noise is drawn for every sub-env all the
+        same, so the random numbers of the others are those of stepping the whole batch.
         """
         if self.state is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         a = self.task.validate_action(actions, self.num_envs)
         mode = self.autoreset_mode
-        idle = self.prev_done if mode is not AutoresetMode.SAME_STEP else None
+        idle = self.prev_done if mode is AutoresetMode.DISABLED else None
         state, reward, terminated = self._transition(a, idle)
         self.steps += 1
+        frozen = mode is AutoresetMode.DISABLED and self.prev_done.any()
+        if frozen:  # finished and not reset: last state and flags, reward 0, no step counted
+            self.steps -= self.prev_done
+            terminated |= self.prev_done & self._terminated
         if self.max_episode_steps is None:
             truncated = np.zeros(self.num_envs, dtype=bool)
         else:
@@ -404,11 +415,6 @@ class ControlVectorEnv(VectorEnv):
             reward[d] = 0.0
             terminated[d] = False
             truncated[d] = False
-        if mode is AutoresetMode.DISABLED and self.prev_done.any():
-            d = self.prev_done  # frozen: last state and flags, reward 0, no step counted
-            self.steps[d] -= 1
-            terminated[d] = self._terminated[d]
-            truncated[d] = self._truncated[d]
         self.state = state
         done = terminated | truncated
         obs = self.task.observe(state)
@@ -421,36 +427,41 @@ class ControlVectorEnv(VectorEnv):
             self.steps[done] = 0
             obs[done] = self.task.observe(state[done])
         self.prev_done = done
-        self._terminated, self._truncated = terminated, truncated
+        self._terminated = terminated
         return obs, reward, terminated, truncated, info
 
     def _transition(
         self, action: np.ndarray, idle: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The task's transition of the whole batch, computed only for rows not ``idle``.
+        """The task's transition of the batch; ``idle`` rows keep their state.
 
-        Idle rows keep their state, get reward 0 and ``terminated=False`` (the caller sets
-        what they return). Every row's noise is drawn first, whichever rows are computed.
+        Idle rows get reward 0 and ``terminated=False`` (the caller sets what they return).
+        Their dynamics are skipped once they are at least an eighth of the batch (below that,
+        gathering the running rows costs more than it saves); the transition is elementwise,
+        so either way every row gets the same bits. Every row's noise is drawn first.
         """
         assert self.state is not None
         noise = self.task.draw_noise(self.np_random, self.num_envs) if self.task.noisy else None
+        n_idle = 0 if idle is None else int(np.count_nonzero(idle))
         with np.errstate(over="ignore", invalid="ignore"):
-            if idle is None or not idle.any():
+            if n_idle == 0:
                 return self.task.transition(self.state, action, noise)
+            assert idle is not None
+            if 8 * n_idle < self.num_envs or not self._skip_idle:
+                state, reward, terminated = self.task.transition(self.state, action, noise)
+                state[idle] = self.state[idle]
+                reward[idle] = 0.0
+                terminated[idle] = False
+                return state, reward, terminated
             run = np.flatnonzero(~idle)
             state = self.state.copy()
             reward = np.zeros(self.num_envs)
             terminated = np.zeros(self.num_envs, dtype=bool)
-            if not self._skip_idle:  # the path without the skip, for the equality tests
-                full = self.task.transition(self.state, action, noise)
-                sub = tuple(x[run] for x in full)
-            elif len(run):
-                sub = self.task.transition(
-                    self.state[run], action[run], None if noise is None else noise[run]
+            if len(run):
+                sub = None if noise is None else noise[run]
+                state[run], reward[run], terminated[run] = self.task.transition(
+                    self.state[run], action[run], sub
                 )
-            else:
-                return state, reward, terminated
-            state[run], reward[run], terminated[run] = sub
         return state, reward, terminated
 
     def render(self) -> tuple[np.ndarray, ...] | None:

@@ -52,7 +52,7 @@ def _wrap_small(theta: np.ndarray) -> np.ndarray:
     The result of a sub-env then does not depend on the rest of the batch, and the usual case
     (no angle to wrap) costs two comparisons.
     """
-    out = (theta <= -np.pi) | (theta > np.pi)
+    out = np.abs(theta) >= np.pi  # also pi itself, which wrap_angle leaves as it is
     if out.any():
         theta[out] = wrap_angle(theta[out])
     return theta
@@ -105,6 +105,9 @@ class ShipSteeringTask(Task):
         self.action_space = spaces.Box(
             -p.max_turn_rate, p.max_turn_rate, shape=(1,), dtype=np.float32
         )
+        (cx, cy), (dx, dy) = p.gate
+        m = 2.0 * p.speed * p.dt  # > the length of one sub-step's move, a margin for rounding
+        self._gate_box = (min(cx, dx) - m, max(cx, dx) + m, min(cy, dy) - m, max(cy, dy) + m)
         w = float(self.action_space.high[0])  # float32 bound: |theta_dot| <= |r| <= w
         self._low = np.array([0.0, 0.0, -np.pi, -w])
         self._high = np.array([p.field, p.field, np.pi, w])
@@ -126,44 +129,60 @@ class ShipSteeringTask(Task):
     def transition(self, state, action, noise):
         """Three Euler sub-steps; sub-envs that end in a sub-step stay frozen for the rest."""
         p = self.params
-        f, dt, vdt, k = p.field, p.dt, p.speed * p.dt, p.dt / p.time_constant
-        x, y, th, w = state.T
+        vdt, k, n = p.speed * p.dt, p.dt / p.time_constant, len(state)
+        x, y, th, w = np.array(state.T)  # contiguous rows: faster ufuncs than strided columns
         r = action[:, 0].astype(np.float64)
-        reward = np.full(len(state), p.reward_step)
-        done = np.zeros(len(state), dtype=bool)
-        for _ in range(p.n_substeps):
-            nx, ny = x + vdt * np.cos(th), y + vdt * np.sin(th)
-            nth, nw = _wrap_small(th + w * dt), w + (r - w) * k
-            if done.any():  # freeze sub-envs that ended in an earlier sub-step
-                nx, ny = np.where(done, x, nx), np.where(done, y, ny)
-                nth, nw = np.where(done, th, nth), np.where(done, w, nw)
-            out = (np.minimum(nx, ny) < 0.0) | (np.maximum(nx, ny) > f)
-            hit = self._gate_hits(x, y, nx, ny, vdt)
-            if done.any():
-                out &= ~done
-                hit &= ~done
+        reward = np.full(n, p.reward_step)
+        done = np.zeros(n, dtype=bool)
+        for sub in range(p.n_substeps):
+            nx = np.cos(th)
+            nx *= vdt
+            nx += x  # x + v dt cos(theta)
+            ny = np.sin(th)
+            ny *= vdt
+            ny += y
+            nth = _wrap_small(np.add(th, w * p.dt))  # wrap(theta + theta_dot dt)
+            nw = np.subtract(r, w)
+            nw *= k
+            nw += w  # theta_dot + (r - theta_dot) dt / T
+            ended = np.flatnonzero(done) if sub else ()
+            if len(ended):  # freeze sub-envs that ended in an earlier sub-step
+                nx[ended], ny[ended], nth[ended], nw[ended] = (v[ended] for v in (x, y, th, w))
+            out = np.minimum(nx, ny) < 0.0
+            out |= np.maximum(nx, ny) > p.field
+            hit = self._gate_hits(x, y, nx, ny)
+            if len(ended):
+                out[ended] = hit[ended] = False
             if out.any():
                 hit &= ~out
-                nx, ny = np.clip(nx, 0.0, f), np.clip(ny, 0.0, f)
-                reward[out] = p.reward_exit
+                i = np.flatnonzero(out)
+                nx[i], ny[i] = np.clip(nx[i], 0.0, p.field), np.clip(ny[i], 0.0, p.field)
+                reward[i] = p.reward_exit
             reward[hit] = p.reward_gate
-            done |= out | hit
+            done |= out
+            done |= hit
             x, y, th, w = nx, ny, nth, nw
-        return np.stack((x, y, th, w), axis=1), reward, done
+        new = np.empty((n, 4))
+        new[:, 0], new[:, 1], new[:, 2], new[:, 3] = x, y, th, w
+        return new, reward, done
 
-    def _gate_hits(self, x, y, nx, ny, vdt):
-        """Gate test of the moves ``(x, y) -> (nx, ny)`` of length at most ``vdt``.
+    def _gate_hits(self, x, y, nx, ny):
+        """Gate test of the moves ``(x, y) -> (nx, ny)`` (each at most ``v dt`` long).
 
-        Only moves ending within ``2 vdt`` of the gate's bounding box can touch it; the exact
-        test runs on those alone (usually none), which keeps the batched step fast.
+        Only moves ending within ``2 v dt`` of the gate's bounding box can touch it; the exact
+        test runs on those alone (usually none), which keeps the batched step fast. The y band
+        is checked first over the batch, the x band only on the rows inside it.
         """
         (cx, cy), (dx, dy) = self.params.gate
-        m = 2.0 * vdt  # > the move length, a margin for rounding
-        near = (nx >= min(cx, dx) - m) & (nx <= max(cx, dx) + m)
-        near &= (ny >= min(cy, dy) - m) & (ny <= max(cy, dy) + m)
+        x_lo, x_hi, y_lo, y_hi = self._gate_box
         hit = np.zeros(len(x), dtype=bool)
-        if near.any():
-            i = np.flatnonzero(near)
+        near = ny >= y_lo
+        near &= ny <= y_hi
+        if not near.any():
+            return hit
+        i = np.flatnonzero(near)
+        i = i[(nx[i] >= x_lo) & (nx[i] <= x_hi)]
+        if len(i):
             hit[i] = segments_intersect((x[i], y[i]), (nx[i], ny[i]), (cx, cy), (dx, dy))
         return hit
 

@@ -134,3 +134,63 @@ def test_frozen_cartpole_subenvs_still_draw_their_noise():
         running &= ~(term | trunc)
         mixed += 0 < running.sum() < 30
     assert mixed >= 2  # steps with frozen and running sub-envs side by side
+
+
+def test_wrap_angle_fast_path_equals_the_formula_on_every_entry():
+    from ps_envs.core import _wrap_all, wrap_angle
+
+    special = [np.pi, -np.pi, np.nextafter(np.pi, 4), np.nextafter(-np.pi, -4), 0.0, -0.0, 9.5]
+    x = np.concatenate([np.random.default_rng(0).uniform(-20, 20, 10_000), special])
+    fast, full = wrap_angle(x), _wrap_all(x)
+    np.testing.assert_array_equal(fast, full)
+    np.testing.assert_array_equal(np.signbit(fast), np.signbit(full))
+    assert wrap_angle(x[:3].reshape(3, 1)).shape == (3, 1)
+
+
+def _ship_reference(task, state, action):
+    """The ship's sub-step loop written plainly on columns (the code before the speed-up)."""
+    from ps_envs.ship_steering import segments_intersect
+
+    p = task.params
+    vdt, k = p.speed * p.dt, p.dt / p.time_constant
+    x, y, th, w = state.T
+    r = action[:, 0].astype(np.float64)
+    reward, done = np.full(len(state), p.reward_step), np.zeros(len(state), dtype=bool)
+    for _ in range(p.n_substeps):
+        nx, ny = x + vdt * np.cos(th), y + vdt * np.sin(th)
+        nth, nw = ps_envs.core.wrap_angle(th + w * p.dt), w + (r - w) * k
+        nx, ny, nth, nw = (np.where(done, a, b) for a, b in ((x, nx), (y, ny), (th, nth), (w, nw)))
+        out = ((np.minimum(nx, ny) < 0.0) | (np.maximum(nx, ny) > p.field)) & ~done
+        hit = segments_intersect((x, y), (nx, ny), *p.gate) & ~done & ~out
+        nx, ny = (
+            np.where(out, np.clip(nx, 0, p.field), nx),
+            np.where(out, np.clip(ny, 0, p.field), ny),
+        )
+        reward = np.where(out, p.reward_exit, np.where(hit, p.reward_gate, reward))
+        done |= out | hit
+        x, y, th, w = nx, ny, nth, nw
+    return np.stack((x, y, th, w), axis=1), reward, done
+
+
+@pytest.mark.parametrize("small", [True, False])
+def test_ship_transition_equals_the_plain_sub_step_loop(small):
+    from ps_envs.ship_steering import ShipSteeringTask
+
+    task, rng = ShipSteeringTask(small=small), np.random.default_rng(1)
+    f = task.params.field
+    (cx, cy), (dx, dy) = task.params.gate
+    for trial in range(30):
+        n = 2000
+        near = trial % 2 == 0  # half the batches around the gate, so that ships pass it
+        lo = (min(cx, dx) - 3, min(cy, dy) - 3) if near else (-1.0, -1.0)
+        hi = (max(cx, dx) + 3, max(cy, dy) + 3) if near else (f + 1, f + 1)
+        state = np.column_stack(
+            [rng.uniform(lo[0], hi[0], n), rng.uniform(lo[1], hi[1], n),
+             rng.uniform(-np.pi, np.pi, n), rng.uniform(-0.26, 0.26, n)]
+        )  # fmt: skip
+        state[:3, 2] = [np.pi, np.nextafter(np.pi, 0), -3.14159]
+        action = rng.uniform(-0.27, 0.27, (n, 1)).astype(np.float32)
+        got, want = task.transition(state, action, None), _ship_reference(task, state, action)
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_array_equal(a, b)
+    assert want[2].any() and (want[1] == task.params.reward_gate).any() or not small
