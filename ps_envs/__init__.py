@@ -36,6 +36,12 @@ class TaskInfo:
     return is one number, so one episode evaluates it exactly)."""
 
 
+LQR_DISCOUNT = 0.9
+"""Discount of the configurable ``ps_envs/LQR-v0`` (same as the fixed-dimension LQR IDs)."""
+LQR_HORIZON = 50
+"""Episode length of every LQR ID (its ``max_episode_steps``) and of the LQR envs' exact
+optimality methods."""
+
 TASKS: dict[str, TaskInfo] = {
     t.id: t
     for t in (
@@ -44,15 +50,16 @@ TASKS: dict[str, TaskInfo] = {
         TaskInfo("ps_envs/CartPole-v0", 300, 0.95, "three-action pole balancing (pole only)"),
         TaskInfo("ps_envs/ShipSteering-v0", 400, 0.99, "ship through a gate (small field)", True),
         TaskInfo("ps_envs/Segway-v0", 300, 0.97, "segway balancing", True),
-        TaskInfo("ps_envs/LQR3-v0", 50, 0.9, "3-d LQR, random initial state"),
-        TaskInfo("ps_envs/LQR5-v0", 50, 0.9, "5-d LQR, random initial state"),
-        TaskInfo("ps_envs/LQR7-v0", 50, 0.9, "7-d LQR, random initial state"),
+        TaskInfo("ps_envs/LQR3-v0", LQR_HORIZON, LQR_DISCOUNT, "3-d LQR, random initial state"),
+        TaskInfo("ps_envs/LQR5-v0", LQR_HORIZON, LQR_DISCOUNT, "5-d LQR, random initial state"),
+        TaskInfo("ps_envs/LQR7-v0", LQR_HORIZON, LQR_DISCOUNT, "7-d LQR, random initial state"),
     )
 }
-"""The benchmark tasks: ID -> :class:`TaskInfo` (horizon, discount, summary)."""
+"""The benchmark tasks: ID -> :class:`TaskInfo` (horizon, discount, summary, determinism).
 
-LQR_DISCOUNT = 0.9
-"""Discount of the configurable ``ps_envs/LQR-v0`` (same as the fixed-dimension LQR IDs)."""
+The one home of the horizons: the registry's ``max_episode_steps`` is taken from here (vector-env
+constructors default to no time limit and get it from ``gymnasium.make_vec``)."""
+
 
 _ENTRY = {
     "Pendulum": ("pendulum:PendulumEnv", "pendulum:PendulumVectorEnv", {}),
@@ -85,6 +92,6 @@ def _register(name: str, entry: str, vector_entry: str, kwargs: dict, steps: int
 
 for _name, (_entry, _vector_entry, _kwargs) in _ENTRY.items():
     _register(_name, _entry, _vector_entry, _kwargs, TASKS[f"ps_envs/{_name}-v0"].horizon)
-_register("LQR", "lqr:LQREnv", "lqr:LQRVectorEnv", {}, 50)
+_register("LQR", "lqr:LQREnv", "lqr:LQRVectorEnv", {}, LQR_HORIZON)
 
-__all__ = ["LQR_DISCOUNT", "TASKS", "TaskInfo"]
+__all__ = ["LQR_DISCOUNT", "LQR_HORIZON", "TASKS", "TaskInfo"]

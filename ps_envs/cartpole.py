@@ -195,7 +195,7 @@ class CartPoleVectorEnv(ControlVectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        max_episode_steps: int | None = 300,
+        max_episode_steps: int | None = None,
         render_mode: str | None = None,
         noise: float = 10.0,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,

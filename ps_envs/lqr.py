@@ -10,10 +10,8 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 
-from ps_envs import LQR_DISCOUNT, lqr_math
+from ps_envs import LQR_DISCOUNT, LQR_HORIZON, lqr_math
 from ps_envs.core import ControlEnv, ControlVectorEnv, Task
-
-LQR_HORIZON = 50  # steps; the registered max_episode_steps of every LQR ID
 
 
 @dataclass(frozen=True)
@@ -343,7 +341,7 @@ class LQRVectorEnv(_LQROptimality, ControlVectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        max_episode_steps: int | None = LQR_HORIZON,
+        max_episode_steps: int | None = None,
         render_mode: str | None = None,
         dim: int | None = None,
         A: Any = None,

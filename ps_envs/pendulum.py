@@ -140,7 +140,7 @@ class PendulumVectorEnv(ControlVectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        max_episode_steps: int | None = 200,
+        max_episode_steps: int | None = None,
         render_mode: str | None = None,
         fixed_start: bool = False,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,

@@ -194,7 +194,7 @@ class SegwayVectorEnv(ControlVectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        max_episode_steps: int | None = 300,
+        max_episode_steps: int | None = None,
         render_mode: str | None = None,
         random_start: bool = False,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,

@@ -286,7 +286,7 @@ class ShipSteeringVectorEnv(ControlVectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        max_episode_steps: int | None = 400,
+        max_episode_steps: int | None = None,
         render_mode: str | None = None,
         small: bool = True,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
