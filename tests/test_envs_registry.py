@@ -1,20 +1,31 @@
 """Registry-driven tests: every registered ps_envs ID gets the same checks."""
 
 import pickle
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import ps_envs
 
 IDS = sorted(k for k in gym.registry if k.startswith("ps_envs/"))
 
-# Gymnasium's checker warnings we accept (the issue allows them): unbounded observation
-# components and action boxes that are not normalized to [-1, 1].
-ACCEPTED = ("infinite", "inf", "symmetric", "normalised", "normalized")
+# The check_env warnings each ID gives, as listed in docs/envs.md (short names from conftest.py's
+# CHECK_ENV_WARNINGS, matched by their full text): unbounded observation or action components and
+# action boxes that are not normalized to [-1, 1]. Any other warning, or a missing one, fails.
+UNBOUNDED_OBS = ("observation low -inf", "observation high inf")
+UNBOUNDED_ACTION = ("action low -inf", "action high inf")
+EXPECTED_WARNINGS = {
+    "ps_envs/Pendulum-v0": ("action not normalized",),
+    "ps_envs/PendulumFixed-v0": ("action not normalized",),
+    "ps_envs/CartPole-v0": UNBOUNDED_OBS,
+    "ps_envs/ShipSteering-v0": (),
+    "ps_envs/Segway-v0": (*UNBOUNDED_OBS, "action not normalized"),
+    **{
+        f"ps_envs/{name}-v0": (*UNBOUNDED_OBS, *UNBOUNDED_ACTION, "action not normalized")
+        for name in ("LQR", "LQR3", "LQR5", "LQR7")
+    },
+}
 
 
 def make_checked(env_id, **kwargs):
@@ -40,15 +51,10 @@ def test_module_prefixed_make():
 
 
 @pytest.mark.parametrize("env_id", IDS)
-def test_check_env(env_id):
+def test_check_env(env_id, check_env_warnings):
     env = gym.make(env_id).unwrapped
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env, skip_render_check=True)
-    unexpected = [
-        str(w.message) for w in caught if not any(a in str(w.message).lower() for a in ACCEPTED)
-    ]
-    assert unexpected == []
+    got = check_env_warnings(env, skip_render_check=True)
+    assert sorted(got) == sorted(EXPECTED_WARNINGS[env_id])
 
 
 @pytest.mark.parametrize("env_id", IDS)

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import math
-import warnings
+from functools import partial
 
 import control
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import ps_envs
 from ps_envs import lqr_math
@@ -123,31 +122,90 @@ def test_optimal_gain_beats_perturbations():
             )
 
 
-def test_math_validation_errors():
-    A, B, Q, R = default_system(2)
-    K = np.eye(2)
-    x0 = np.ones(2)
-    bad = [
-        (lambda: lqr_math.check_system(np.ones((2, 3)), B, Q, R), "A must be a square"),
-        (lambda: lqr_math.check_system(A, np.ones((3, 2)), Q, R), "B must have shape"),
-        (lambda: lqr_math.check_system(A, B, np.ones((3, 3)), R), "Q must have shape"),
-        (lambda: lqr_math.check_system(A, B, [[1, 1], [0, 1]], R), "Q must be symmetric"),
-        (lambda: lqr_math.check_system(A, B, -np.eye(2), R), "Q must be positive semidefinite"),
-        (lambda: lqr_math.check_system(A, B, Q, np.diag([1, 0])), "R must be positive definite"),
-        (lambda: lqr_math.check_system([[np.nan, 0], [0, 1]], B, Q, R), "A must be finite"),
-        (lambda: lqr_math.riccati(A, B, Q, R, 0.0), "gamma"),
-        (lambda: lqr_math.riccati(A, B, Q, R, 1.5), "gamma"),
-        (lambda: lqr_math.riccati(2 * A, 0 * B, Q, R, 1.0), "stabilizable"),
-        (lambda: lqr_math.expected_return(np.eye(3), A, B, Q, R, 0.9, 5, x0=x0), "K must have"),
-        (lambda: lqr_math.expected_return(K, A, B, Q, R, 0.9, 0, x0=x0), "horizon"),
-        (lambda: lqr_math.expected_return(K, A, B, Q, R, 0.9, 5), "exactly one of x0"),
-        (lambda: lqr_math.expected_return(K, A, B, Q, R, 0.9, 5, x0, np.eye(2)), "exactly one"),
-        (lambda: lqr_math.expected_return(K, A, B, Q, R, 0.9, 5, x0=np.ones(3)), "x0 must"),
-        (lambda: lqr_math.expected_return(K, A, B, Q, R, 0.9, 5, Sigma0=-A), "Sigma0 must"),
-    ]
-    for call, match in bad:
-        with pytest.raises(ValueError, match=match):
-            call()
+A2, B2, Q2, R2 = default_system(2)
+K2, X2 = np.eye(2), np.ones(2)
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        pytest.param(
+            partial(lqr_math.check_system, np.ones((2, 3)), B2, Q2, R2),
+            "A must be a square",
+            id="A-not-square",
+        ),
+        pytest.param(
+            partial(lqr_math.check_system, A2, np.ones((3, 2)), Q2, R2),
+            "B must have shape",
+            id="B-shape",
+        ),
+        pytest.param(
+            partial(lqr_math.check_system, A2, B2, np.ones((3, 3)), R2),
+            "Q must have shape",
+            id="Q-shape",
+        ),
+        pytest.param(
+            partial(lqr_math.check_system, A2, B2, [[1, 1], [0, 1]], R2),
+            "Q must be symmetric",
+            id="Q-asymmetric",
+        ),
+        pytest.param(
+            partial(lqr_math.check_system, A2, B2, -np.eye(2), R2),
+            "Q must be positive semidefinite",
+            id="Q-indefinite",
+        ),
+        pytest.param(
+            partial(lqr_math.check_system, A2, B2, Q2, np.diag([1, 0])),
+            "R must be positive definite",
+            id="R-singular",
+        ),
+        pytest.param(
+            partial(lqr_math.check_system, [[np.nan, 0], [0, 1]], B2, Q2, R2),
+            "A must be finite",
+            id="A-nan",
+        ),
+        pytest.param(partial(lqr_math.riccati, A2, B2, Q2, R2, 0.0), "gamma", id="gamma-0"),
+        pytest.param(partial(lqr_math.riccati, A2, B2, Q2, R2, 1.5), "gamma", id="gamma-1.5"),
+        pytest.param(
+            partial(lqr_math.riccati, 2 * A2, 0 * B2, Q2, R2, 1.0),
+            "stabilizable",
+            id="not-stabilizable",
+        ),
+        pytest.param(
+            partial(lqr_math.expected_return, np.eye(3), A2, B2, Q2, R2, 0.9, 5, x0=X2),
+            "K must have",
+            id="K-shape",
+        ),
+        pytest.param(
+            partial(lqr_math.expected_return, K2, A2, B2, Q2, R2, 0.9, 0, x0=X2),
+            "horizon",
+            id="horizon-0",
+        ),
+        pytest.param(
+            partial(lqr_math.expected_return, K2, A2, B2, Q2, R2, 0.9, 5),
+            "exactly one of x0",
+            id="no-start",
+        ),
+        pytest.param(
+            partial(lqr_math.expected_return, K2, A2, B2, Q2, R2, 0.9, 5, X2, np.eye(2)),
+            "exactly one",
+            id="x0-and-Sigma0",
+        ),
+        pytest.param(
+            partial(lqr_math.expected_return, K2, A2, B2, Q2, R2, 0.9, 5, x0=np.ones(3)),
+            "x0 must",
+            id="x0-shape",
+        ),
+        pytest.param(
+            partial(lqr_math.expected_return, K2, A2, B2, Q2, R2, 0.9, 5, Sigma0=-A2),
+            "Sigma0 must",
+            id="Sigma0-indefinite",
+        ),
+    ],
+)
+def test_math_validation_errors(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
 
 
 # ---------------------------------------------------------------------------- env vs maths
@@ -301,43 +359,97 @@ def test_custom_system_via_make():
     assert np.array_equal(env.unwrapped.optimal_gain(), lqr_math.optimal_gain(A, B, Q, R, GAMMA))
 
 
-def test_check_env_only_accepted_warnings():
-    for kwargs in ({}, {"max_pos": 5.0, "episodic": True}, {"max_pos": 5.0, "max_action": 1.0}):
-        env = gym.make("ps_envs/LQR-v0", **kwargs).unwrapped
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            check_env(env)
-        accepted = ("infinity", "symmetric and normalized")
-        assert all(any(a in str(w.message) for a in accepted) for w in caught), caught
+LQR_WARNINGS = [  # conftest.py's names for Gymnasium's full warning texts
+    "observation low -inf",
+    "observation high inf",
+    "action low -inf",
+    "action high inf",
+    "action not normalized",
+]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "expected"),
+    [
+        pytest.param({}, LQR_WARNINGS, id="defaults"),
+        pytest.param({"max_pos": 5.0, "episodic": True}, LQR_WARNINGS, id="episodic"),
+        pytest.param({"max_pos": 5.0, "max_action": 1.0}, [], id="bounded"),
+    ],
+)
+def test_check_env_only_accepted_warnings(kwargs, expected, check_env_warnings):
+    env = gym.make("ps_envs/LQR-v0", **kwargs).unwrapped
+    assert sorted(check_env_warnings(env)) == sorted(expected)
+
+
+def test_no_render_modes():
     assert LQREnv.metadata["render_modes"] == [] == LQRVectorEnv.metadata["render_modes"]
 
 
-def test_env_validation_errors():
-    bad = [
-        ({"dim": 0}, "dim must be a positive integer"),
-        ({"dim": 2.5}, "dim must be a positive integer"),
-        ({"A": np.eye(2)}, "missing"),
-        ({"dim": 3, "A": np.eye(2), "B": np.eye(2), "Q": np.eye(2), "R": np.eye(2)}, "dim=3"),
-        ({"A": np.eye(2), "B": np.eye(3), "Q": np.eye(2), "R": np.eye(3)}, "B must have shape"),
-        ({"A": np.eye(2), "B": np.eye(2), "Q": -np.eye(2), "R": np.eye(2)}, "Q must be positive"),
-        ({"A": np.eye(2), "B": np.eye(2), "Q": np.eye(2), "R": [[1, 2], [0, 1]]}, "R must be sym"),
-        ({"A": np.full((2, 2), np.inf), "B": np.eye(2), "Q": np.eye(2), "R": np.eye(2)}, "finite"),
-        ({"max_pos": -1.0}, "max_pos must be a positive"),
-        ({"max_pos": np.nan}, "max_pos must be a positive"),
-        ({"max_action": 0.0}, "max_action must be a positive"),
-        ({"max_pos": 2.0, "random_init": True}, "max_pos must be >= 3"),
-    ]
-    for kwargs, match in bad:
-        with pytest.raises(ValueError, match=match):
-            gym.make("ps_envs/LQR-v0", **kwargs)
-    for cls in (LQREnv, LQRVectorEnv):  # LQR declares no render modes
-        with pytest.raises(ValueError, match="render_mode"):
-            cls(render_mode="rgb_array")
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        pytest.param({"dim": 0}, "dim must be a positive integer", id="dim-0"),
+        pytest.param({"dim": 2.5}, "dim must be a positive integer", id="dim-float"),
+        pytest.param({"A": np.eye(2)}, "missing", id="only-A"),
+        pytest.param(
+            {"dim": 3, "A": np.eye(2), "B": np.eye(2), "Q": np.eye(2), "R": np.eye(2)},
+            "dim=3",
+            id="dim-and-matrices",
+        ),
+        pytest.param(
+            {"A": np.eye(2), "B": np.eye(3), "Q": np.eye(2), "R": np.eye(3)},
+            "B must have shape",
+            id="B-shape",
+        ),
+        pytest.param(
+            {"A": np.eye(2), "B": np.eye(2), "Q": -np.eye(2), "R": np.eye(2)},
+            "Q must be positive",
+            id="Q-indefinite",
+        ),
+        pytest.param(
+            {"A": np.eye(2), "B": np.eye(2), "Q": np.eye(2), "R": [[1, 2], [0, 1]]},
+            "R must be sym",
+            id="R-asymmetric",
+        ),
+        pytest.param(
+            {"A": np.full((2, 2), np.inf), "B": np.eye(2), "Q": np.eye(2), "R": np.eye(2)},
+            "finite",
+            id="A-inf",
+        ),
+        pytest.param({"max_pos": -1.0}, "max_pos must be a positive", id="max_pos-negative"),
+        pytest.param({"max_pos": np.nan}, "max_pos must be a positive", id="max_pos-nan"),
+        pytest.param({"max_action": 0.0}, "max_action must be a positive", id="max_action-0"),
+        pytest.param(
+            {"max_pos": 2.0, "random_init": True}, "max_pos must be >= 3", id="max_pos-below-start"
+        ),
+    ],
+)
+def test_env_validation_errors(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("ps_envs/LQR-v0", **kwargs)
+
+
+@pytest.mark.parametrize("cls", [LQREnv, LQRVectorEnv])
+def test_render_mode_rejected(cls):
+    with pytest.raises(ValueError, match="render_mode"):
+        cls(render_mode="rgb_array")
+
+
+def test_start_state_outside_max_pos_rejected():
     env = gym.make("ps_envs/LQR-v0", dim=2, max_pos=5.0)
     with pytest.raises(ValueError, match="max_pos"):
         env.reset(options={"state": [6.0, 0.0]})
+
+
+@pytest.mark.parametrize(
+    ("action", "match"),
+    [
+        pytest.param(np.zeros(3), "shape", id="shape"),
+        pytest.param(np.array([np.nan, 0.0]), "finite", id="nan"),
+    ],
+)
+def test_bad_action_rejected(action, match):
+    env = gym.make("ps_envs/LQR-v0", dim=2, max_pos=5.0)
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="shape"):
-        env.step(np.zeros(3))
-    with pytest.raises(ValueError, match="finite"):
-        env.step(np.array([np.nan, 0.0]))
+    with pytest.raises(ValueError, match=match):
+        env.step(action)
