@@ -8,10 +8,24 @@ from gymnasium.vector import AutoresetMode
 import ps_envs
 
 ALL = sorted(ps_envs.TASKS) + ["ps_envs/LQR-v0"]
+SEED = 20240611
 
 
 def zeros(venv):
     return np.stack([np.zeros_like(venv.single_action_space.sample())] * venv.num_envs)
+
+
+def assert_finite_bounds_hold(space, obs):
+    """Each component of ``obs`` (a batch) with a finite bound in the Box ``space`` is within it.
+
+    Infinite bounds are skipped per component, not per space; NaN fails a finite bound.
+    """
+    for name, bound, inside in (
+        ("low", space.low, obs >= space.low),
+        ("high", space.high, obs <= space.high),
+    ):
+        bad = np.isfinite(bound) & ~inside
+        assert not bad.any(), f"[row, component] {np.argwhere(bad).tolist()} outside {name} {bound}"
 
 
 @pytest.mark.parametrize("env_id", ALL)
@@ -24,12 +38,22 @@ def test_make_vec_is_native_and_truncates(env_id):
         obs, rew, term, trunc, _ = venv.step(zeros(venv))
         assert obs.shape == (3, *venv.single_observation_space.shape)
         assert obs.dtype == np.float32 and rew.shape == (3,)
-        assert (
-            venv.observation_space.contains(obs)
-            or np.isinf(venv.single_observation_space.high).any()
-        )
+        assert_finite_bounds_hold(venv.single_observation_space, obs)
     assert np.all(trunc | term)
     assert np.all(trunc[~term])
+
+
+@pytest.mark.parametrize("env_id", ALL)
+def test_observations_within_finite_bounds(env_id):
+    """Random actions over two horizons (with autoresets) never leave a finite bound."""
+    venv = gym.make_vec(env_id, num_envs=8)
+    space = venv.single_action_space
+    space.seed(SEED)
+    obs, _ = venv.reset(seed=SEED)
+    assert_finite_bounds_hold(venv.single_observation_space, obs)
+    for _ in range(2 * gym.spec(env_id).max_episode_steps):
+        obs, *_ = venv.step(np.stack([space.sample() for _ in range(venv.num_envs)]))
+        assert_finite_bounds_hold(venv.single_observation_space, obs)
 
 
 def test_default_horizon_from_registry():
@@ -96,3 +120,41 @@ def test_reset_state_option_and_errors():
         gym.make_vec("ps_envs/Pendulum-v0", num_envs=2, autoreset_mode="sometimes")
     with pytest.raises(ValueError, match="num_envs"):
         gym.make_vec("ps_envs/Pendulum-v0", num_envs=0)
+
+
+# Fixed start and no noise (ps_envs.TASKS' `deterministic`, and LQR-v0's default x0 = 10 ones).
+DETERMINISTIC = {i for i, t in ps_envs.TASKS.items() if t.deterministic} | {"ps_envs/LQR-v0"}
+
+
+@pytest.mark.parametrize("horizon", ["registry", 8])
+@pytest.mark.parametrize("env_id", ALL)
+def test_next_step_autoreset_matches_sync_vector_env(env_id, horizon):
+    """Same episodes as Gymnasium's SyncVectorEnv over ``gym.make`` envs (autoreset NEXT_STEP).
+
+    Three horizons (at least 100 steps) of fixed actions give every sub-env several episodes, so
+    the flags show that each episode's step count restarts at its own reset; the short horizon
+    mixes truncated episodes with terminated ones that end at other steps. SyncVectorEnv seeds
+    sub-env i with seed + i while the native env has one generator: with a random start the
+    draws coincide only for one sub-env. The cart-pole runs without force noise (the native env
+    also draws it for a sub-env in its reset step).
+    """
+    kwargs = {"noise": 0.0} if env_id == "ps_envs/CartPole-v0" else {}
+    if horizon == "registry":
+        horizon = gym.spec(env_id).max_episode_steps
+    else:
+        kwargs["max_episode_steps"] = horizon
+    n = 3 if env_id in DETERMINISTIC else 1
+    native = gym.make_vec(env_id, num_envs=n, **kwargs)
+    sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id, **kwargs)] * n)
+    assert sync.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    space = native.single_action_space
+    space.seed(SEED)
+    np.testing.assert_array_equal(native.reset(seed=SEED)[0], sync.reset(seed=SEED)[0])
+    ends = np.zeros(n, dtype=int)
+    for t in range(max(3 * horizon, 100)):
+        actions = np.stack([space.sample() for _ in range(n)])
+        got, want = native.step(actions)[:4], sync.step(actions)[:4]
+        for name, x, y in zip(("obs", "reward", "terminated", "truncated"), got, want, strict=True):
+            np.testing.assert_array_equal(x, y, err_msg=f"{name} differ at step {t}")
+        ends += got[2] | got[3]
+    assert (ends >= 2).all(), ends  # episodes after an autoreset were compared
