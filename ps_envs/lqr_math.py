@@ -10,6 +10,7 @@ algebraic Riccati equation (DARE) of the scaled system.
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 import scipy.linalg
@@ -237,7 +238,7 @@ def _log_scale_return(
         top = max(s for _, s in parts)
         if top == -math.inf:  # everything is zero
             continue
-        Pn = sum(mat * math.exp(s - top) for mat, s in parts if s > -math.inf)
+        Pn = cast(np.ndarray, sum(mat * math.exp(s - top) for mat, s in parts if s > -math.inf))
         Pn, log_p = _normalized(Pn)
         log_p += top
     value = float(np.sum(Pn * S))
