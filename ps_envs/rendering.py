@@ -9,6 +9,7 @@ world coordinates with y pointing up; theta = 0 is upright everywhere.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from gymnasium.error import DependencyNotInstalled
@@ -43,8 +44,8 @@ class Window:
 
     def __init__(self, fps: int):
         self.fps = fps
-        self.window = None
-        self.clock = None
+        self.window: Any = None  # pygame.Surface once shown
+        self.clock: Any = None  # pygame.time.Clock once shown
 
     def show(self, frame: np.ndarray) -> None:
         """Displays an ``(h, w, 3)`` uint8 frame, opening the window on first use."""
