@@ -13,6 +13,7 @@ each has a native batched version for ``gymnasium.make_vec``::
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from gymnasium.envs.registration import register, registry
 
@@ -61,7 +62,7 @@ The one home of the horizons: the registry's ``max_episode_steps`` is taken from
 constructors default to no time limit and get it from ``gymnasium.make_vec``)."""
 
 
-_ENTRY = {
+_ENTRY: dict[str, tuple[str, str, dict[str, Any]]] = {
     "Pendulum": ("pendulum:PendulumEnv", "pendulum:PendulumVectorEnv", {}),
     "PendulumFixed": (
         "pendulum:PendulumEnv",
