@@ -308,6 +308,7 @@ class LQREnv(_LQROptimality, ControlEnv):
         -130.6136
     """
 
+    task: LQRTask
     metadata: dict[str, Any] = {"render_modes": [], "render_fps": 30}
 
     def __init__(
@@ -332,6 +333,7 @@ class LQREnv(_LQROptimality, ControlEnv):
 class LQRVectorEnv(_LQROptimality, ControlVectorEnv):
     """Native batched :class:`LQREnv`; its optimality methods use ``max_episode_steps``."""
 
+    task: LQRTask
     metadata: dict[str, Any] = {
         "render_modes": [],
         "render_fps": 30,
@@ -358,6 +360,6 @@ class LQRVectorEnv(_LQROptimality, ControlVectorEnv):
         super().__init__(task, num_envs, max_episode_steps, render_mode, autoreset_mode)
 
     @property
-    def horizon(self) -> int:
+    def horizon(self) -> int:  # type: ignore[override]  # read-only here: max_episode_steps
         """``max_episode_steps``, or 50 when the env does not truncate."""
         return LQR_HORIZON if self.max_episode_steps is None else self.max_episode_steps
