@@ -100,8 +100,11 @@ class Task(abc.ABC):
         self, state: np.ndarray, action: np.ndarray, rng: np.random.Generator | None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`transition` with noise drawn from ``rng`` (``None`` only for noise-free tasks)."""
-        noise = self.draw_noise(rng, len(state)) if self.noisy else None
-        return self.transition(state, action, noise)
+        if not self.noisy:
+            return self.transition(state, action, None)
+        if rng is None:
+            raise ValueError(f"{type(self).__name__} draws step noise: pass a np.random.Generator")
+        return self.transition(state, action, self.draw_noise(rng, len(state)))
 
     @abc.abstractmethod
     def observe(self, state: np.ndarray) -> np.ndarray:

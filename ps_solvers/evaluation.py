@@ -116,7 +116,7 @@ def evaluate(
     weights = policy.weights(thetas)
     m = len(weights)
     own = isinstance(env, str)
-    venv = make_batch_env(env, m) if own else env
+    venv = make_batch_env(env, m) if isinstance(env, str) else env
     try:
         if venv.num_envs != m:
             raise ValueError(f"the vector env has {venv.num_envs} sub-envs but got {m} parameters")
