@@ -1,13 +1,6 @@
 """The throughput, solver-speed and LQR-gap benchmark scripts run end to end on tiny budgets."""
 
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-
-import lqr_gaps  # noqa: E402
-import solver_speed  # noqa: E402
-import throughput  # noqa: E402
+from benchmarks import lqr_gaps, solver_speed, throughput
 
 
 def test_throughput_rows(capsys):

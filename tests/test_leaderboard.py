@@ -1,4 +1,7 @@
-"""benchmarks/leaderboard.py: tiny in-process runs, kill and resume, Dask, config checks, claims."""
+"""benchmarks.leaderboard: tiny in-process runs, kill and resume, Dask, config checks, claims.
+
+Signals, reruns and resume messages: tests/test_leaderboard_robustness.py.
+"""
 
 import json
 import os
@@ -12,19 +15,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
-sys.path.insert(0, str(BENCH))
+from benchmarks.leaderboard import claims, stats, store, table
+from benchmarks.leaderboard.cli import main
+from ps_solvers.protocol import ITERATIONS_PER_EPOCH
 
-import _leaderboard_io as lio  # noqa: E402
-import _leaderboard_report as rep  # noqa: E402
-import leaderboard  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
+BENCH = ROOT / "benchmarks"
 
 TINY = ["--episodes", "5", "--eval-episodes", "5", "--epochs", "2", "--quiet"]
 
 
 def _rows(out):
     """Result rows without wall times, sorted by (task, label, seed, epoch)."""
-    rows = lio.read_rows(os.path.join(out, lio.RESULTS))
+    rows = store.read_rows(os.path.join(out, store.RESULTS))
     drop = ("wall_time", "job_wall_time")
     rows = [{k: v for k, v in r.items() if k not in drop} for r in rows]
     return sorted(rows, key=lambda r: (r["task"], r["label"], r["seed"], r["epoch"]))
@@ -33,7 +36,7 @@ def _rows(out):
 def test_tiny_run_writes_results_tables_and_plots(tmp_path):
     out = str(tmp_path / "run")
     argv = ["--out", out, "--tasks", "LQR3", "PendulumFixed", "--solvers", "DMD", "ADMD-1"]
-    assert leaderboard.main([*argv, "--seeds", "2", "--jobs", "1", *TINY]) == 0
+    assert main([*argv, "--seeds", "2", "--jobs", "1", *TINY]) == 0
     rows = _rows(out)
     assert len(rows) == 2 * 2 * 2 * 2  # tasks x solvers x seeds x epochs
     assert {r["epoch"] for r in rows} == {1, 2}
@@ -42,7 +45,9 @@ def test_tiny_run_writes_results_tables_and_plots(tmp_path):
     text = Path(out, "leaderboard.md").read_text()
     assert "## Claims" in text and "final gap" in text and "git commit" in text
     assert text.count("HOLDS") + text.count("NOT TESTED") >= 5
-    run = json.loads(Path(out, lio.RUN).read_text())
+    run = json.loads(Path(out, store.RUN).read_text())
+    assert run["experiment"]["iterations_per_epoch"] == ITERATIONS_PER_EPOCH  # the one home
+    assert all(r["episodes"] == r["epoch"] * ITERATIONS_PER_EPOCH * 5 for r in rows)  # the runner's
     hp = {(r["task"], r["label"]): r["hp"] for r in run["experiment"]["runs"]}
     assert hp[("ps_envs/PendulumFixed-v0", "DMD")]["eta"] == 0.01  # the table's value
     assert hp[("ps_envs/LQR3-v0", "ADMD-1")]["v"] == 3.0
@@ -59,10 +64,11 @@ def test_kill_and_resume_equals_uninterrupted_run(tmp_path):
     args += ["--seeds-per-job", "1", "--jobs", "1", "--episodes", "20", "--eval-episodes", "20"]
     args += ["--epochs", "2", "--quiet"]
     ref, killed = str(tmp_path / "ref"), str(tmp_path / "killed")
-    assert leaderboard.main(["--out", ref, *args]) == 0
+    assert main(["--out", ref, *args]) == 0
     total = len(_rows(ref))
-    proc = subprocess.Popen([sys.executable, str(BENCH / "leaderboard.py"), "--out", killed, *args])
-    results = Path(killed, lio.RESULTS)
+    command = [sys.executable, "-m", "benchmarks.leaderboard", "--out", killed, *args]
+    proc = subprocess.Popen(command, cwd=ROOT)
+    results = Path(killed, store.RESULTS)
     deadline = time.monotonic() + 60
     while not (results.exists() and results.stat().st_size > 0) and time.monotonic() < deadline:
         time.sleep(0.002)
@@ -71,8 +77,8 @@ def test_kill_and_resume_equals_uninterrupted_run(tmp_path):
     assert 0 < len(_rows(killed)) < total  # really interrupted
     with open(results, "a") as f:
         f.write('{"task": "ps_envs/LQR3-v0", "lab')  # a torn last line, as from a kill mid-write
-    assert leaderboard.main(["--out", killed, *args]) == 2  # no --resume: refused
-    assert leaderboard.main(["--out", killed, "--resume", *args]) == 0
+    assert main(["--out", killed, *args]) == 2  # no --resume: refused
+    assert main(["--out", killed, "--resume", *args]) == 0
     assert _rows(killed) == _rows(ref)
 
 
@@ -80,13 +86,13 @@ def test_dask_and_process_pool_equal_in_process(tmp_path):
     distributed = pytest.importorskip("distributed")
     args = ["--tasks", "LQR3", "--solvers", "DMD", "ADMD-1", "--seeds", "3", "--seeds-per-job"]
     args += ["2", *TINY]
-    assert leaderboard.main(["--out", str(tmp_path / "one"), "--jobs", "1", *args]) == 0
-    assert leaderboard.main(["--out", str(tmp_path / "two"), "--jobs", "2", *args]) == 0
+    assert main(["--out", str(tmp_path / "one"), "--jobs", "1", *args]) == 0
+    assert main(["--out", str(tmp_path / "two"), "--jobs", "2", *args]) == 0
     with distributed.LocalCluster(
         n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster:
         sched = ["--scheduler", cluster.scheduler_address]
-        assert leaderboard.main(["--out", str(tmp_path / "dask"), *sched, *args]) == 0
+        assert main(["--out", str(tmp_path / "dask"), *sched, *args]) == 0
     reference = _rows(tmp_path / "one")
     assert len(reference) == 1 * 2 * 3 * 2
     assert _rows(tmp_path / "two") == reference
@@ -96,15 +102,15 @@ def test_dask_and_process_pool_equal_in_process(tmp_path):
 def test_refuses_existing_results_and_other_configurations(tmp_path, capsys):
     out = str(tmp_path / "run")
     args = ["--out", out, "--tasks", "LQR3", "--solvers", "DMD", "--seeds", "2", "--jobs", "1"]
-    assert leaderboard.main([*args, *TINY]) == 0
-    before = Path(out, lio.RESULTS).read_bytes()
-    assert leaderboard.main([*args, *TINY]) == 2
+    assert main([*args, *TINY]) == 0
+    before = Path(out, store.RESULTS).read_bytes()
+    assert main([*args, *TINY]) == 2
     assert "--resume" in capsys.readouterr().err
-    assert leaderboard.main([*args, *TINY, "--resume", "--seeds", "3"]) == 2
+    assert main([*args, *TINY, "--resume", "--seeds", "3"]) == 2
     assert "different configuration" in capsys.readouterr().err
-    assert Path(out, lio.RESULTS).read_bytes() == before
-    assert leaderboard.main([*args, *TINY, "--resume"]) == 0  # all done: nothing re-run
-    assert Path(out, lio.RESULTS).read_bytes() == before
+    assert Path(out, store.RESULTS).read_bytes() == before
+    assert main([*args, *TINY, "--resume"]) == 0  # all done: nothing re-run
+    assert Path(out, store.RESULTS).read_bytes() == before
 
 
 @pytest.mark.parametrize(
@@ -115,13 +121,13 @@ def test_refuses_existing_results_and_other_configurations(tmp_path, capsys):
         (["--preset", "huge"], "unknown preset 'huge'"),
         (["--epochs", "0"], "epochs must be >= 1"),
         (["--jobs", "0"], "jobs must be >= 1"),
-        (["--seeds", "two"], "invalid int value"),
-        ([], "--out DIR is required"),
+        (["--seeds", "two"], "Error parsing --seeds"),
+        ([], "Missing from python -m benchmarks.leaderboard"),
     ],
 )
 def test_cli_rejects_unknown_names(tmp_path, capsys, argv, message):
     out = [] if not argv else ["--out", str(tmp_path / "x")]
-    assert leaderboard.main([*out, *argv, "--quiet"]) == 2
+    assert main([*out, *argv, "--quiet"]) == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
 
@@ -155,15 +161,15 @@ PF = "ps_envs/PendulumFixed-v0"
 def test_config_file_validation(tmp_path, capsys, edit, error, message):
     path = _edited_table(tmp_path, edit)
     with pytest.raises(error, match=None) as info:
-        lio.load_table(path)
+        table.load_table(path)
     assert message in str(info.value)
     argv = ["--out", str(tmp_path / "x"), "--config", path, "--quiet"]
-    assert leaderboard.main(argv) == 2
+    assert main(argv) == 2
     assert message in capsys.readouterr().err
 
 
 def test_config_file_holds_the_issue_table():
-    tasks = lio.load_table(str(BENCH / "hyperparameters.json"))["tasks"]
+    tasks = table.load_table(str(BENCH / "hyperparameters.json"))["tasks"]
     assert len(tasks) == 8 and all(len(cells) == 6 for cells in tasks.values())
     assert tasks["ps_envs/CartPole-v0"]["ADMD-2"]["values"] == {
         "eta": 20.0, "v": 30.0, "gamma": 1.0, "restart": 50}  # fmt: skip
@@ -183,14 +189,14 @@ def test_sweep_writes_choice_and_results(tmp_path):
     shutil.copy(BENCH / "hyperparameters.json", config)
     argv = ["--sweep", "--tasks", "LQR3", "--seeds", "2", "--epochs", "1", "--jobs", "1"]
     argv += ["--episodes", "5", "--eval-episodes", "5", "--quiet", "--config", config]
-    assert leaderboard.main([*argv, "--out", str(tmp_path / "sweep")]) == 0
-    tasks = lio.load_table(config)["tasks"]
+    assert main([*argv, "--out", str(tmp_path / "sweep")]) == 0
+    tasks = table.load_table(config)["tasks"]
     for solver, name, grid in (("REPS", "epsilon", 4), ("PGPE", "eta", 3)):
         cell = tasks["ps_envs/LQR3-v0"][solver]
         assert cell["source"] == "sweep" and len(cell["sweep"]["results"]) == grid
         best = max(cell["sweep"]["results"], key=lambda r: r["final_mean"])
         assert cell["values"][name] == best["values"][name]
-    before = lio.load_table(str(BENCH / "hyperparameters.json"))["tasks"]
+    before = table.load_table(str(BENCH / "hyperparameters.json"))["tasks"]
     assert tasks["ps_envs/LQR5-v0"] == before["ps_envs/LQR5-v0"]  # not swept: unchanged
 
 
@@ -231,33 +237,33 @@ def _table(admd_shift, pend_gain, gap_dmd, pgpe_shift, reps_shift):
 
 def test_claims_all_hold_on_a_table_built_to_satisfy_them():
     rows = _table(admd_shift=0.0, pend_gain=10.0, gap_dmd=(1, 2, 3), pgpe_shift=-10, reps_shift=0)
-    verdicts = [c.verdict for c in rep.evaluate_claims(rows)]
+    verdicts = [c.verdict for c in claims.evaluate_claims(rows)]
     assert verdicts == ["HOLDS"] * 5
 
 
 def test_claims_fail_on_a_table_built_to_violate_them():
     rows = _table(admd_shift=-10.0, pend_gain=0.0, gap_dmd=(3, 2, 1), pgpe_shift=0, reps_shift=10)
-    claims = rep.evaluate_claims(rows)
-    assert [c.verdict for c in claims] == ["DOES NOT HOLD"] * 5
-    assert "p=" in claims[0].evidence and "advantage" in claims[2].evidence
+    found = claims.evaluate_claims(rows)
+    assert [c.verdict for c in found] == ["DOES NOT HOLD"] * 5
+    assert "p=" in found[0].evidence and "advantage" in found[2].evidence
 
 
 def test_claims_not_tested_without_data_and_exact_degenerate_tests():
     rows = [r for r in _table(0, 10, (1, 2, 3), -10, 0) if r["task"] == "ps_envs/LQR3-v0"]
-    verdicts = [c.verdict for c in rep.evaluate_claims(rows)]
+    verdicts = [c.verdict for c in claims.evaluate_claims(rows)]
     assert verdicts == ["HOLDS", "NOT TESTED", "NOT TESTED", "NOT TESTED", "HOLDS"]
-    assert [c.verdict for c in rep.evaluate_claims([])] == ["NOT TESTED"] * 5
+    assert [c.verdict for c in claims.evaluate_claims([])] == ["NOT TESTED"] * 5
     same = np.full(4, 300.0)
-    assert rep.welch_p(same, same, "two-sided") == 1.0
-    assert rep.welch_p(same, same - 1, "greater") == 0.0
-    assert rep.welch_p(same, same - 1, "less") == 1.0
+    assert stats.welch_p(same, same, "two-sided") == 1.0
+    assert stats.welch_p(same, same - 1, "greater") == 0.0
+    assert stats.welch_p(same, same - 1, "less") == 1.0
 
 
 def test_task_table_metrics_on_a_hand_made_curve():
     rows = _synthetic({("ps_envs/LQR3-v0", "A"): 10.0, ("ps_envs/LQR3-v0", "B"): 5.0}, {})
-    table = rep.task_table(rep.final_stats(rows), "ps_envs/LQR3-v0")
-    assert [r["label"] for r in table] == ["A", "B"]
-    a, b = table
+    ranked = stats.task_table(stats.final_stats(rows), "ps_envs/LQR3-v0")
+    assert [r["label"] for r in ranked] == ["A", "B"]
+    a, b = ranked
     assert a["final_mean"] == pytest.approx(10.0)  # NOISE sums to 0
     # t_{0.975,7} = 2.3646; sd of NOISE (ddof=1)
     assert a["final_ci95"] == pytest.approx(2.3646 * np.std(NOISE, ddof=1) / np.sqrt(8), rel=1e-4)

@@ -1,0 +1,42 @@
+"""Leaderboard: the source's policy-search comparison, reproducible, resumable and parallel.
+
+Every (task, solver) of a preset is run for several seeds with the protocol of
+:mod:`ps_solvers.runner` (an epoch = 2 iterations of 100 episodes, then the evaluation); the
+hyperparameters come from ``benchmarks/hyperparameters.json``. Output in ``--out DIR``:
+``results.jsonl`` (one row per task, label, seed and epoch), ``run.json``, ``leaderboard.md``
+(rankings, claims), one learning-curve PNG per task and ``overview.png``. From the repository
+root::
+
+    python -m benchmarks.leaderboard --preset quick --out results/quick   # < 3 min, 2 cores
+    python -m benchmarks.leaderboard --preset full --out results/full --resume
+    python -m benchmarks.leaderboard --help
+
+An *entry* is (task, label): a solver with its hyperparameters; the label is the solver plus
+ablation overrides, e.g. ``ADMD-1[init_cov=0.5]``. A *run* is one seed of an entry: what
+``--resume`` and the progress bar count. A *job* batches ``seeds_per_job`` seeds of one entry into
+one vector env (:func:`ps_solvers.runner.optimize_many`); the chunking is part of the
+configuration, so the numbers are the same with any ``--jobs``, on resume and on Dask. On a Dask
+cluster::
+
+    dask scheduler                                        # prints tcp://HOST:8786
+    OMP_NUM_THREADS=1 dask worker tcp://HOST:8786 --nworkers 8 --nthreads 1   # on each machine
+    python -m benchmarks.leaderboard --preset full --out results/full --scheduler tcp://HOST:8786
+
+Workers need this repository's packages installed (``pip install -e .``), not ``benchmarks/``
+(the job function is sent by value).
+
+Rerunning with ``--resume`` on a finished directory runs nothing and rewrites the report and plots
+from the stored rows. SIGTERM or Ctrl-C stops the local workers (or cancels the Dask futures),
+keeps every finished job's rows, prints the command that resumes, and exits 143 / 130.
+
+Diverged episodes (e.g. PGPE's mean drifting to an unstable LQR gain until the state overflows)
+do not abort a run: their training return is replaced by the worst finite return of the batch
+(``optimize_many(..., nonfinite="worst")``), and evaluation means keep ``-inf``.
+
+Modules: :mod:`.config` (options, presets), :mod:`.plan` (entries, runs, jobs), :mod:`.table`
+(the hyperparameter table), :mod:`.store` (``results.jsonl``, ``run.json``), :mod:`.execute` (in
+process, process pool, Dask), :mod:`.signals`, :mod:`.stats`, :mod:`.claims`, :mod:`.report`,
+:mod:`.plots`, :mod:`.sweep`, and the entry point :mod:`.cli` (``__main__``). This package's
+``__init__`` imports nothing, so that a spawned worker can set its thread variables
+(:mod:`.threads`) before numpy loads.
+"""

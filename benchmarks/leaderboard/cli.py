@@ -1,0 +1,119 @@
+"""The leaderboard's one entry point, ``main(argv)``: plan, run what is missing, report.
+
+Reads top to bottom: parse the options (:mod:`.config`), plan the experiment (:mod:`.plan`),
+open the output directory (:mod:`.store`), run the jobs whose runs are not all finished
+(:mod:`.execute`) while appending each job's rows, then write the report and plots from every
+stored row (:mod:`.report`). See the package docstring for the layout and the commands.
+"""
+
+from __future__ import annotations
+
+import os
+import shlex
+import sys
+import time
+from collections.abc import Sequence
+from typing import Any
+
+from tqdm.auto import tqdm
+
+from benchmarks.leaderboard import store, sweep
+from benchmarks.leaderboard.config import PROG, Config, parse
+from benchmarks.leaderboard.execute import execute
+from benchmarks.leaderboard.plan import Experiment, Run, finished, plan
+from benchmarks.leaderboard.report import write_report
+from benchmarks.leaderboard.signals import Interrupted, StopOnSignals
+from benchmarks.leaderboard.table import load_table
+
+
+def _key(row: dict[str, Any]) -> tuple[str, str, int, int]:
+    return row["task"], row["label"], row["seed"], row["epoch"]
+
+
+class _Results:
+    """The results file of a run: which runs are finished, and storing a job's new rows."""
+
+    def __init__(self, out: str, experiment: Experiment, rows: list[dict[str, Any]]):
+        self.path = os.path.join(out, store.RESULTS)
+        self.runs = set(experiment.runs())
+        self.finished = finished(rows, experiment.epochs) & self.runs
+        self._have = {_key(r) for r in rows}
+
+    def add(self, rows: list[dict[str, Any]]) -> int:
+        """Appends the rows not stored yet (one write); returns how many runs became finished."""
+        fresh = [r for r in rows if _key(r) not in self._have]
+        store.append_rows(self.path, fresh)
+        self._have.update(_key(r) for r in fresh)
+        new = {Run.of(r) for r in rows} - self.finished
+        self.finished |= new
+        return len(new)
+
+    def status(self) -> str:
+        """One line: how many of the runs are finished."""
+        k, n = len(self.finished), len(self.runs)
+        if k == 0:
+            return f"{n} runs to go"
+        if k == n:
+            return f"all {n} runs finished already; rewriting the report and plots from the rows"
+        return f"{k} of {n} runs finished, running the rest"
+
+
+def _run(cfg: Config, table: dict, experiment: Experiment, results: _Results, stop: Any) -> str:
+    """Runs the unfinished jobs, then writes the report; returns the path of leaderboard.md."""
+    start = time.perf_counter()
+    todo = [j for j in experiment.jobs() if not set(j.runs()) <= results.finished]
+    print(results.status(), flush=True)
+    bar = tqdm(
+        total=len(results.runs), initial=len(results.finished), unit="run", disable=cfg.quiet
+    )
+
+    def done(rows: list[dict[str, Any]]) -> None:
+        with stop.deferred():  # a signal waits until the rows are stored
+            bar.update(results.add(rows))
+
+    try:
+        execute(todo, done, cfg.jobs, cfg.scheduler)
+    finally:
+        bar.close()
+    rows = store.read_rows(results.path)
+    if cfg.sweep:
+        sweep.write_choice(cfg.config, table, experiment, rows)
+    return write_report(cfg.out, experiment, rows, time.perf_counter() - start)
+
+
+def resume_command(argv: Sequence[str]) -> str:
+    """The shell command that continues the run of ``argv``."""
+    args = list(argv) if "--resume" in argv else [*argv, "--resume"]
+    return f"{PROG} {shlex.join(args)}"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Runs the leaderboard; returns the exit status.
+
+    0: done (also when every run was finished before); 2: bad input (nothing run); 143 / 130:
+    stopped by SIGTERM / SIGINT (the finished runs are stored; the printed command resumes).
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        cfg = parse(argv)
+    except SystemExit as stop:  # --help (0) or bad syntax (2, message printed)
+        return stop.code if isinstance(stop.code, int) else 2
+    try:
+        table = load_table(cfg.config)
+        experiment = plan(cfg, table)
+        results = _Results(cfg.out, experiment, store.prepare_dir(cfg.out, experiment, cfg.resume))
+    except (ValueError, TypeError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    with StopOnSignals() as stop:
+        try:
+            path = _run(cfg, table, experiment, results, stop)
+        except Interrupted as signal:
+            print(
+                f"{signal.name}: stopped with {len(results.finished)} of {len(results.runs)} runs "
+                f"finished (kept in {results.path}); resume with: {resume_command(argv)}",
+                file=sys.stderr,
+            )
+            return signal.exit_status
+    print(f"wrote {path}")
+    return 0

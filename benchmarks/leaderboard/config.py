@@ -1,0 +1,116 @@
+"""The options of the leaderboard (one frozen dataclass, parsed by tyro) and its presets."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Annotated, Any
+
+import tyro
+
+import ps_envs
+from ps_solvers.protocol import EPISODES_PER_ITERATION
+from ps_solvers.registry import SOLVERS
+
+TABLE = str(Path(__file__).resolve().parents[1] / "hyperparameters.json")
+"""The hyperparameter table, ``benchmarks/hyperparameters.json``."""
+PROG = "python -m benchmarks.leaderboard"
+
+
+def _shown(default: str, metavar: str) -> Any:
+    """The default as --help shows it, for a field whose None or () stands for that default."""
+    return tyro.conf.arg(metavar=metavar, help_behavior_hint=f"(default: {default})")
+
+
+Names = Annotated[tuple[str, ...], _shown("the preset's", "NAME [NAME ...]")]
+FromPreset = Annotated[int | None, _shown("the preset's", "INT")]
+
+
+@dataclasses.dataclass(frozen=True)
+class Config:
+    """Leaderboard: every solver on every task over many seeds; tables, claims and plots."""
+
+    out: str
+    """Output directory (results.jsonl, run.json, leaderboard.md, PNGs)."""
+    preset: str = "quick"
+    """Which runs: quick, full, ablation-cov, ablation-eta, ablation-v, ablation-restart,
+    ablation-gamma."""
+    tasks: Names = ()
+    """Only these tasks (IDs or short names such as LQR3)."""
+    solvers: Names = ()
+    """Only these solvers (DMD ADMD-1 ADMD-2 REPS PGPE CMA-ES)."""
+    seeds: FromPreset = None
+    """Number of seeds per (task, label), seeds 0..N-1."""
+    epochs: FromPreset = None
+    """Epochs per run."""
+    seeds_per_job: Annotated[int | None, _shown("all seeds", "INT")] = None
+    """Seeds batched in one vector env per job (part of the numbers)."""
+    episodes: int = EPISODES_PER_ITERATION
+    """Episodes per iteration (the protocol's; smaller only for tests)."""
+    eval_episodes: int = EPISODES_PER_ITERATION
+    """Episodes of each of the two evaluations per epoch (the protocol's; smaller for tests)."""
+    jobs: int = os.cpu_count() or 1
+    """Local worker processes (1: run in this process)."""
+    scheduler: Annotated[str | None, _shown("none: local processes", "ADDRESS")] = None
+    """Address of a Dask distributed scheduler, e.g. tcp://host:8786 (replaces --jobs)."""
+    resume: bool = False
+    """Continue the run in --out: skip its finished runs (all finished: only rewrite the report)."""
+    sweep: bool = False
+    """Sweep the table cells not from the thesis (REPS, PGPE) and write the choice back."""
+    sweep_seeds: int = 3
+    """Seeds per grid value of --sweep."""
+    sweep_epochs: int = 20
+    """Epochs per run of --sweep."""
+    config: str = TABLE
+    """The hyperparameter table (JSON)."""
+    quiet: bool = False
+    """No progress bar."""
+
+
+def parse(argv: Sequence[str] | None) -> Config:
+    """A :class:`Config` from command-line arguments (exits 0 after --help, 2 on bad syntax)."""
+    return tyro.cli(Config, args=argv, prog=PROG, config=(tyro.conf.FlagCreatePairsOff,))
+
+
+@dataclasses.dataclass(frozen=True)
+class Study:
+    """Tasks x solvers x the product of a hyperparameter grid (overrides of the table)."""
+
+    tasks: tuple[str, ...]
+    solvers: tuple[str, ...]
+    grid: dict[str, tuple[Any, ...]] = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass(frozen=True)
+class Preset:
+    """Default seeds and epochs, and the studies of a preset."""
+
+    seeds: int
+    epochs: int
+    studies: tuple[Study, ...]
+
+
+ALL, PF, CP = tuple(ps_envs.TASKS), "ps_envs/PendulumFixed-v0", "ps_envs/CartPole-v0"
+COV, ETA = (0.005, 0.05, 0.5, 5.0), (0.001, 0.01, 0.1, 1.0)
+PRESETS = {
+    "quick": Preset(3, 10, (Study(ALL, tuple(SOLVERS)),)),
+    "full": Preset(25, 100, (Study(ALL, tuple(SOLVERS)),)),
+    "ablation-cov": Preset(
+        25,
+        100,
+        (
+            Study((PF,), ("DMD", "ADMD-1"), {"init_cov": COV}),
+            Study(("ps_envs/LQR5-v0",), ("ADMD-1",), {"init_cov": COV}),
+        ),
+    ),
+    "ablation-eta": Preset(25, 100, (Study((PF, CP), ("DMD", "ADMD-1"), {"eta": ETA}),)),
+    "ablation-v": Preset(25, 100, (Study((PF, CP), ("ADMD-1",), {"v": (3.0, 10.0, 30.0, 100.0)}),)),
+    "ablation-restart": Preset(
+        25, 100, (Study((CP,), ("ADMD-1",), {"v": (3.0, 30.0), "restart": (None, 5, 10, 25)}),)
+    ),
+    "ablation-gamma": Preset(
+        25, 100, (Study((PF,), ("ADMD-1",), {"eta": (0.001, 0.1), "gamma": (1.0, 2.0, 4.0, 8.0)}),)
+    ),
+}

@@ -1,0 +1,99 @@
+"""Running jobs: in this process, in a local pool of spawned processes, or on Dask.
+
+Each finished job's rows go to ``done`` in the parent (which stores them), in completion order.
+When anything interrupts the loop (an :class:`.signals.Interrupted`, an error), the local workers
+are terminated and joined, or the Dask futures cancelled, before the exception goes on: no process
+started here outlives the call.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import multiprocessing
+import multiprocessing.pool
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from benchmarks.leaderboard.plan import Job
+from benchmarks.leaderboard.threads import init_worker
+from ps_solvers.protocol import ITERATIONS_PER_EPOCH
+from ps_solvers.registry import make_solver
+from ps_solvers.runner import optimize_many
+
+Done = Callable[[list[dict[str, Any]]], None]
+
+
+def run_job(job: Job) -> list[dict[str, Any]]:
+    """Runs one job (all its seeds batched); returns its result rows. Picklable, for workers."""
+    import ps_envs  # noqa: F401  (registers the IDs in a fresh worker)
+
+    e = job.entry
+    start = time.perf_counter()
+    results = optimize_many(
+        make_solver(e.solver, **e.hp),
+        e.task,
+        list(job.seeds),
+        epochs=job.epochs,
+        iterations_per_epoch=ITERATIONS_PER_EPOCH,
+        episodes=job.episodes,
+        eval_episodes=job.eval_episodes,
+        nonfinite="worst",  # a diverged episode ranks last instead of aborting the whole job
+    )
+    wall = time.perf_counter() - start
+    keys = {"task": e.task, "label": e.label, "solver": e.solver}
+    return [
+        {**keys, "seed": r.seed, **dataclasses.asdict(rec), "job_wall_time": wall}
+        for r in results
+        for rec in r.history
+    ]
+
+
+def local_pool(workers: int) -> multiprocessing.pool.Pool:
+    """A pool of spawned processes: a fresh numpy with one thread each (:mod:`.threads`)."""
+    return multiprocessing.get_context("spawn").Pool(workers, initializer=init_worker)
+
+
+def _in_pool(workers: int, jobs: Sequence[Job], done: Done) -> None:
+    """The jobs in :func:`local_pool`; the workers are terminated if the loop is interrupted."""
+    pool = local_pool(workers)
+    try:
+        for rows in pool.imap_unordered(run_job, jobs):
+            done(rows)
+        pool.close()
+    except BaseException:
+        pool.terminate()  # SIGTERM to every worker; they are joined below
+        raise
+    finally:
+        pool.join()
+
+
+def _on_dask(address: str, jobs: Sequence[Job], done: Done) -> None:
+    """Futures on the Dask scheduler at ``address``; cancelled if the loop is interrupted."""
+    import cloudpickle
+    from distributed import Client, as_completed
+
+    import benchmarks.leaderboard as package
+
+    cloudpickle.register_pickle_by_value(package)  # workers need not have benchmarks/
+    with Client(address) as client:
+        futures = [client.submit(run_job, j, pure=False) for j in jobs]
+        try:
+            for fut in as_completed(futures):
+                done(fut.result())
+        except BaseException:
+            client.cancel(futures)
+            raise
+
+
+def execute(jobs: Sequence[Job], done: Done, workers: int, scheduler: str | None) -> None:
+    """Runs ``jobs`` on Dask (``scheduler``), in ``workers`` local processes, or here (1)."""
+    if not jobs:
+        return
+    if scheduler:
+        _on_dask(scheduler, jobs, done)
+    elif workers <= 1 or len(jobs) == 1:
+        for job in jobs:
+            done(run_job(job))
+    else:
+        _in_pool(min(workers, len(jobs)), jobs, done)

@@ -1,0 +1,38 @@
+"""One BLAS/OpenMP thread per process, set before numpy loads (it reads these at import).
+
+Nothing here imports numpy, and neither does this package's ``__init__``: a spawned pool worker
+unpickles :func:`init_worker` (importing this module) before any job, so the variables are in
+place when the job's first import loads numpy.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+from types import FrameType
+
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_thread_per_process() -> None:
+    """Sets each of :data:`THREAD_VARIABLES` that is unset to 1 (a value already set stays)."""
+    for name in THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
+
+
+def init_worker() -> None:
+    """Initializer of a local worker: one thread; Ctrl-C is the parent's; SIGTERM exits cleanly.
+
+    A terminal's Ctrl-C sends SIGINT to the whole process group; the workers ignore it (no
+    traceback per worker) and the parent stops them. SIGTERM (how the parent stops them) exits
+    through ``SystemExit``, so the worker's exit handlers run: multiprocessing unregisters the
+    worker's semaphores (e.g. tqdm's lock) and the resource tracker has no "leaked" warning.
+    """
+    one_thread_per_process()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _exit)
+
+
+def _exit(signum: int, frame: FrameType | None) -> None:
+    sys.exit(128 + signum)

@@ -1,0 +1,91 @@
+"""benchmarks.leaderboard as a package: its --help, its imports, and single-threaded workers."""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+from benchmarks.leaderboard.cli import main
+from benchmarks.leaderboard.execute import local_pool
+from benchmarks.leaderboard.threads import THREAD_VARIABLES
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _options(help_text):
+    """Option -> its help text (joined lines), from tyro's boxed --help."""
+    options, current = {}, None
+    for line in help_text.splitlines():
+        line = line.strip("│ ")
+        if line.startswith("--"):
+            current, _, line = line.partition(" ")
+            options[current] = ""
+        if current is not None:
+            options[current] = f"{options[current]} {line}".strip()
+    return {k: " ".join(v.split()) for k, v in options.items()}
+
+
+def test_help_shows_the_defaults_and_marks_out_required(capsys):
+    assert main(["--help"]) == 0
+    options = _options(capsys.readouterr().out)
+    assert options["--out"].startswith("STR") and options["--out"].endswith("(required)")
+    for option, default in [
+        ("--preset", "quick"),
+        ("--tasks", "the preset's"),
+        ("--seeds", "the preset's"),
+        ("--episodes", "100"),
+        ("--seeds-per-job", "all seeds"),
+        ("--resume", "False"),
+    ]:
+        assert options[option].endswith(f"(default: {default})"), options[option]
+
+
+def test_importing_the_package_writes_no_environment_variable():
+    code = """if True:
+        import importlib, json, os, pkgutil
+        before = dict(os.environ)
+        import benchmarks.leaderboard as package
+        for m in pkgutil.iter_modules(package.__path__):
+            if m.name != "__main__":
+                importlib.import_module(f"benchmarks.leaderboard.{m.name}")
+        print(json.dumps(dict(os.environ) == before))
+    """
+    env = {k: v for k, v in os.environ.items() if k not in THREAD_VARIABLES}
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, check=True
+    )
+    assert json.loads(out.stdout) is True
+
+
+def _worker_state():
+    """In a worker: its thread variables, OS threads after a numpy matmul, and SIGINT's handler."""
+    import numpy as np
+
+    a = np.ones((300, 300))
+    a @ a
+    status = Path("/proc/self/status").read_text() if Path("/proc/self").is_dir() else ""
+    threads = re.search(r"Threads:\s*(\d+)", status)
+    return (
+        {k: os.environ.get(k) for k in THREAD_VARIABLES},
+        int(threads.group(1)) if threads else None,
+        signal.getsignal(signal.SIGINT) == signal.SIG_IGN,
+    )
+
+
+def test_local_workers_run_numpy_on_one_thread_and_leave_ctrl_c_to_the_parent(monkeypatch):
+    for name in THREAD_VARIABLES:
+        monkeypatch.delenv(name, raising=False)  # only the workers' initializer sets them
+    with local_pool(1) as pool:
+        variables, threads, ignores_sigint = pool.apply(_worker_state)
+    assert variables == dict.fromkeys(THREAD_VARIABLES, "1")
+    assert threads in (1, None)  # an OpenBLAS pool would add threads (on a multi-core machine)
+    assert ignores_sigint
+
+
+def test_library_code_never_imports_from_benchmarks():
+    pattern = re.compile(r"^\s*(from|import)\s+benchmarks\b", re.MULTILINE)
+    sources = [p for pkg in ("ps_envs", "ps_solvers") for p in (ROOT / pkg).rglob("*.py")]
+    assert sources and not [p for p in sources if pattern.search(p.read_text())]

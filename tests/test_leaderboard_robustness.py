@@ -1,0 +1,185 @@
+"""Reruns, resume, SIGTERM / SIGINT of the leaderboard, and ps-solve's --out (issue 7, part 1)."""
+
+import json
+import os
+import re
+import shlex
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from benchmarks.leaderboard import store
+from benchmarks.leaderboard.cli import main
+from benchmarks.leaderboard.plan import Run, finished
+from ps_solvers import runner
+from ps_solvers.cli import main as ps_solve
+
+ROOT = Path(__file__).resolve().parents[1]
+EPOCHS = 2
+ARGS = ["--tasks", "LQR3", "PendulumFixed", "--solvers", "DMD", "REPS", "--seeds", "6"]
+ARGS += ["--seeds-per-job", "1", "--episodes", "10", "--eval-episodes", "10"]
+ARGS += ["--epochs", str(EPOCHS)]
+RUNS = 2 * 2 * 6  # tasks x solvers x seeds; with --seeds-per-job 1 also the number of jobs
+
+
+def _rows(out):
+    """Result rows without wall times, sorted by (task, label, seed, epoch)."""
+    rows = store.read_rows(os.path.join(out, store.RESULTS))  # raises on a torn line
+    drop = ("wall_time", "job_wall_time")
+    rows = [{k: v for k, v in r.items() if k not in drop} for r in rows]
+    return sorted(rows, key=lambda r: (r["task"], r["label"], r["seed"], r["epoch"]))
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """An uninterrupted in-process run of ARGS: (its directory, its rows)."""
+    out = tmp_path_factory.mktemp("reference") / "run"
+    assert main(["--out", str(out), *ARGS, "--jobs", "1", "--quiet"]) == 0
+    rows = _rows(out)
+    assert len(rows) == RUNS * EPOCHS
+    return out, rows
+
+
+def _copy(reference, tmp_path, keep=lambda row: True):
+    """A copy of the reference directory whose results.jsonl holds only the rows ``keep`` says."""
+    out = tmp_path / "copy"
+    shutil.copytree(reference[0], out)
+    rows = store.read_rows(str(out / store.RESULTS))
+    (out / store.RESULTS).write_text("".join(json.dumps(r) + "\n" for r in rows if keep(r)))
+    return out
+
+
+def test_rerun_on_a_finished_directory_only_rewrites_the_report(reference, tmp_path, capsys):
+    out = _copy(reference, tmp_path)
+    before = (out / store.RESULTS).read_bytes()
+    for name in ("leaderboard.md", "overview.png", "LQR3-v0.png"):
+        (out / name).unlink()
+    argv = ["--out", str(out), *ARGS, "--jobs", "2", "--resume", "--quiet"]  # 2: no empty pool
+    assert main(argv) == 0
+    assert f"all {RUNS} runs finished already" in capsys.readouterr().out
+    assert (out / store.RESULTS).read_bytes() == before
+    for name in ("leaderboard.md", "overview.png", "LQR3-v0.png"):
+        assert (out / name).stat().st_size > 0
+
+
+def test_resume_says_how_many_runs_are_finished_and_the_bar_starts_there(
+    reference, tmp_path, capsys
+):
+    out = _copy(reference, tmp_path, keep=lambda r: r["task"] == "ps_envs/LQR3-v0")
+    done = RUNS // 2
+    assert main(["--out", str(out), *ARGS, "--jobs", "1", "--resume"]) == 0
+    captured = capsys.readouterr()
+    assert f"{done} of {RUNS} runs finished, running the rest" in captured.out
+    counts = re.findall(rf"(\d+)/{RUNS} ", captured.err)  # tqdm's frames, first to last
+    assert counts[0] == str(done) and counts[-1] == str(RUNS)
+    assert _rows(out) == reference[1]
+
+
+def test_resume_reruns_a_run_that_lacks_its_last_epoch(reference, tmp_path, capsys):
+    def keep(r):
+        return not (r["task"] == "ps_envs/PendulumFixed-v0" and r["seed"] == 5)
+
+    rows = store.read_rows(str(reference[0] / store.RESULTS))
+    lacking = [r for r in rows if keep(r) or r["epoch"] < EPOCHS]
+    assert len(lacking) == len(rows) - 2  # DMD and REPS each lack the last epoch of seed 5
+    assert Run("ps_envs/PendulumFixed-v0", "DMD", 5) not in finished(lacking, EPOCHS)
+    assert len(finished(lacking, EPOCHS)) == RUNS - 2
+    out = _copy(reference, tmp_path, keep=lambda r: keep(r) or r["epoch"] < EPOCHS)
+    assert main(["--out", str(out), *ARGS, "--jobs", "1", "--resume", "--quiet"]) == 0
+    assert f"{RUNS - 2} of {RUNS} runs finished" in capsys.readouterr().out
+    assert _rows(out) == reference[1]
+
+
+def _session(sid):
+    """PIDs of the processes of session ``sid`` that are not zombies (from /proc)."""
+    pids = []
+    for name in os.listdir("/proc"):
+        try:
+            stat = Path("/proc", name, "stat").read_text()
+        except (OSError, ValueError):  # not a process, or it ended meanwhile
+            continue
+        state, _, _, session = stat[stat.rindex(")") + 2 :].split()[:4]
+        if int(session) == sid and state != "Z":
+            pids.append(int(name))
+    return pids
+
+
+def _wait(condition, seconds):
+    deadline = time.monotonic() + seconds
+    while not condition() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return condition()
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")
+@pytest.mark.parametrize(
+    ("signum", "to_group", "status"),
+    [(signal.SIGTERM, False, 143), (signal.SIGINT, True, 130)],
+    ids=["SIGTERM to the parent", "SIGINT to the group (Ctrl-C)"],
+)
+def test_a_signal_stops_every_process_and_resume_completes(
+    reference, tmp_path, signum, to_group, status
+):
+    out, err = tmp_path / "run", tmp_path / "stderr.txt"
+    argv = ["--out", str(out), *ARGS, "--jobs", "2", "--quiet"]
+    with open(err, "w") as stderr:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "benchmarks.leaderboard", *argv],
+            cwd=ROOT,
+            start_new_session=True,  # its own session and process group, pid = sid = pgid
+            stdout=subprocess.DEVNULL,
+            stderr=stderr,
+        )
+    results = out / store.RESULTS
+    assert _wait(lambda: results.exists() and results.stat().st_size > 0, 120)
+    (os.killpg if to_group else os.kill)(proc.pid, signum)
+    sent = time.monotonic()
+    assert proc.wait(timeout=10) == status
+    assert _wait(lambda: not _session(proc.pid), 10 - (time.monotonic() - sent)), _session(proc.pid)
+    (line,) = err.read_text().splitlines()  # one line (no traceback, no warning), then:
+    assert line.startswith(f"{signal.Signals(signum).name}: stopped with ")
+    command = shlex.split(line.split("resume with: ")[1])
+    assert command[:3] == ["python", "-m", "benchmarks.leaderboard"] and "--resume" in command
+    assert 0 < len(_rows(out)) < RUNS * EPOCHS  # interrupted mid-run, no torn line
+    assert main([*command[3:], "--jobs", "1"]) == 0  # the printed command (in this process)
+    assert _rows(out) == reference[1]
+
+
+# ---- ps-solve --out ------------------------------------------------------------------------
+
+SOLVE = ["ps_envs/LQR3-v0", "--solver", "REPS", "--epochs", "1"]
+
+
+def test_ps_solve_creates_the_missing_folders_of_out(tmp_path):
+    out = tmp_path / "a" / "b" / "result.json"
+    assert ps_solve([*SOLVE, "--out", str(out)]) == 0
+    assert len(json.loads(out.read_text())["history"]) == 1
+    assert os.listdir(out.parent) == ["result.json"]  # no temporary file left
+
+
+def test_ps_solve_refuses_an_unusable_out_before_any_work(tmp_path, capsys):
+    (tmp_path / "file").write_text("")
+    assert ps_solve([*SOLVE, "--out", str(tmp_path / "file" / "result.json")]) == 2
+    captured = capsys.readouterr()
+    assert "cannot create its folder" in captured.err and "epoch" not in captured.out
+    assert ps_solve([*SOLVE, "--out", str(tmp_path)]) == 2  # a folder
+    assert "not a writable file path" in capsys.readouterr().err
+
+
+def test_ps_solve_never_leaves_a_truncated_out(tmp_path, monkeypatch):
+    out = tmp_path / "result.json"
+    out.write_text('{"old": true}')
+
+    def half_serializable(self):  # json.dump writes '{"history": [1], "mean": ' then fails
+        return {"history": [1], "mean": object()}
+
+    monkeypatch.setattr(runner.Result, "to_dict", half_serializable)
+    with pytest.raises(TypeError):
+        ps_solve([*SOLVE, "--out", str(out)])
+    assert out.read_text() == '{"old": true}'
+    assert os.listdir(tmp_path) == ["result.json"]
