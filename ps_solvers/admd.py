@@ -23,8 +23,11 @@ size gamma * eta taken from x_k (the samples' distribution), as in Krichene et a
 
 Restarts (k <- 0 and z_{k+1} <- moment-matched x_{k+1}, applied after the update):
 
-* periodic: ``restart=R`` restarts after every ``R * iterations_per_epoch`` iterations (the
-  source counts restarts in epochs of 2 iterations); ``restart=None`` never.
+* periodic: ``restart=R`` restarts after every ``R * ITERATIONS_PER_EPOCH`` iterations, i.e.
+  every R epochs of the protocol (the source counts restarts in epochs;
+  :data:`ps_solvers.protocol.ITERATIONS_PER_EPOCH` is the one home of the epoch length, so a
+  runner with a different ``iterations_per_epoch`` leaves the period in iterations unchanged);
+  ``restart=None`` never.
 * ``adaptive_restart="function"`` (Krichene et al.'s function restart): restart when the
   self-normalized importance-sampling estimate of J(x_{k+1}) - J(x_k) from this iteration's
   samples is negative: ``sum_m w_m r_m - mean(r)``, ``log w_m = log x_{k+1}(theta_m) -
@@ -36,10 +39,11 @@ Restarts (k <- 0 and z_{k+1} <- moment-matched x_{k+1}, applied after the update
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ps_solvers.base import Algorithm, AskTell
 from ps_solvers.distributions import (
     Gaussian,
     GaussianMixture,
@@ -47,16 +51,12 @@ from ps_solvers.distributions import (
     normalized_weights,
     weighted_fit,
 )
-from ps_solvers.validation import (
-    check_dim,
-    check_n,
-    check_told,
-    require_choice,
-    require_int,
-    require_positive,
-)
+from ps_solvers.protocol import ITERATIONS_PER_EPOCH
+from ps_solvers.validation import require_choice, require_int, require_positive_fields
 
-VARIANTS = ("gaussian", "mixture")
+NAMES = {"gaussian": "ADMD-1", "mixture": "ADMD-2"}
+"""Solver name by ``variant``."""
+VARIANTS = tuple(NAMES)
 ADAPTIVE_RESTARTS = (None, "function", "speed")
 
 
@@ -68,27 +68,25 @@ class ADMDParams:
         eta: Mirror-descent step size, in 1 / return; > 0.
         v: Averaging constant of lambda_k = v / (v + k + 1) (Krichene et al.'s r); > 0.
         gamma: Scale of the y step (gamma * eta); > 0.
-        restart: Periodic restart every ``restart`` epochs (integer >= 1), or None for never.
+        restart: Periodic restart every ``restart`` epochs of ``ITERATIONS_PER_EPOCH``
+            iterations (integer >= 1), or None for never. The default 30 is ADMD-1's; the
+            registry's ADMD-2 sets None.
         variant: ``"gaussian"`` (ADMD-1, moment-matched x) or ``"mixture"`` (ADMD-2).
         adaptive_restart: None, ``"function"`` or ``"speed"`` (see the module docstring).
-        iterations_per_epoch: Iterations per epoch for ``restart``; integer >= 1.
         init_cov: Initial covariance c of N(0, c I); > 0.
     """
 
     eta: float = 0.1
     v: float = 3.0
     gamma: float = 1.0
-    restart: int | None = None
+    restart: int | None = 30
     variant: str = "gaussian"
     adaptive_restart: str | None = None
-    iterations_per_epoch: int = 2
     init_cov: float = 0.05
 
-    def __post_init__(self):
-        for name in ("eta", "v", "gamma", "init_cov"):
-            require_positive(name, getattr(self, name))
+    def __post_init__(self) -> None:
+        require_positive_fields(self, "eta", "v", "gamma", "init_cov")
         require_int("restart", self.restart, 1, allow_none=True)
-        require_int("iterations_per_epoch", self.iterations_per_epoch, 1)
         require_choice("variant", self.variant, VARIANTS)
         require_choice("adaptive_restart", self.adaptive_restart, ADAPTIVE_RESTARTS)
 
@@ -114,10 +112,18 @@ class ADMDState:
     last_kl: float = float("nan")
 
 
-def _restart_due(state, x_new, samples, returns, log_x, step_kl, params) -> bool:
+def _restart_due(
+    state: ADMDState,
+    x_new: Gaussian | GaussianMixture,
+    samples: np.ndarray,
+    returns: np.ndarray,
+    log_x: np.ndarray,
+    step_kl: float,
+    params: ADMDParams,
+) -> bool:
     """Whether any of the enabled restart rules fires after this update."""
     if params.restart is not None:
-        period = params.restart * params.iterations_per_epoch
+        period = params.restart * ITERATIONS_PER_EPOCH
         if (state.iteration + 1) % period == 0:
             return True
     if params.adaptive_restart == "function":
@@ -126,6 +132,11 @@ def _restart_due(state, x_new, samples, returns, log_x, step_kl, params) -> bool
     if params.adaptive_restart == "speed":
         return bool(step_kl < state.last_kl)  # False while last_kl is nan
     return False
+
+
+def admd_init(x0: Gaussian) -> ADMDState:
+    """z_0 = x_0."""
+    return ADMDState(x0, x0)
 
 
 def admd_update(
@@ -138,36 +149,33 @@ def admd_update(
     z = weighted_fit(samples, log_wz)
     y = weighted_fit(samples, params.gamma * params.eta * returns)  # Eq. (y)
     lam = params.v / (params.v + k + 1)  # Eq. (lam)
-    x = GaussianMixture(np.array([lam, 1.0 - lam]), (z, y))  # Eq. (x)
+    x: Gaussian | GaussianMixture = GaussianMixture(np.array([lam, 1.0 - lam]), (z, y))  # Eq. (x)
     if params.variant == "gaussian":
         x = x.moment_match()
     step_kl = kl_divergence(x.moment_match(), state.x.moment_match())
-    if _restart_due(state, x, samples, returns, log_x, step_kl, params):
-        return ADMDState(x, x.moment_match(), 0, state.iteration + 1, state.restarts + 1)
-    return ADMDState(x, z, k + 1, state.iteration + 1, state.restarts, step_kl)
+    iteration = state.iteration + 1
+    if _restart_due(state, x, samples, returns, log_x, step_kl, params):  # k <- 0, z <- x
+        return replace(
+            state,
+            x=x,
+            z=x.moment_match(),
+            k=0,
+            iteration=iteration,
+            restarts=state.restarts + 1,
+            last_kl=float("nan"),  # the step after a restart is not compared
+        )
+    return replace(state, x=x, z=z, k=k + 1, iteration=iteration, last_kl=step_kl)
 
 
-class ADMD:
-    """ADMD behind the ask/tell interface; ``name`` is "ADMD-1" or "ADMD-2" by variant."""
+class ADMD(AskTell[ADMDParams, ADMDState]):
+    """ADMD behind the ask/tell interface (samples x_k); ``name`` is "ADMD-1" or "ADMD-2".
 
-    def __init__(self, params: ADMDParams = ADMDParams()):
-        self.params = params
-        self.name = "ADMD-1" if params.variant == "gaussian" else "ADMD-2"
+    The name follows ``params.variant`` ("gaussian" or "mixture"). ``ADMD()`` is
+    ``make_solver("ADMD-1")``.
+    """
 
-    def init(self, dim: int) -> ADMDState:
-        """x_0 = z_0 = N(0, init_cov I)."""
-        x0 = Gaussian.isotropic(check_dim(dim), self.params.init_cov)
-        return ADMDState(x0, x0)
+    algorithm = Algorithm(ADMDParams, admd_init, admd_update, search=lambda state, _: state.x)
 
-    def ask(self, state: ADMDState, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` samples of x_k (mixture sampling for ADMD-2), shape ``(n, dim)``."""
-        return state.x.sample(rng, check_n(n, 2))
-
-    def tell(self, state: ADMDState, samples: np.ndarray, returns: np.ndarray) -> ADMDState:
-        """Validated :func:`admd_update`."""
-        samples, returns = check_told(samples, returns, state.z.dim)
-        return admd_update(state, samples, returns, self.params)
-
-    def mean(self, state: ADMDState) -> np.ndarray:
-        """Mean of x_k (the exact mixture mean for ADMD-2)."""
-        return np.array(state.x.mean, copy=True)
+    def __init__(self, params: ADMDParams | None = None) -> None:
+        super().__init__(params)
+        self.name = NAMES[self.params.variant]

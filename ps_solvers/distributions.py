@@ -169,7 +169,7 @@ class GaussianMixture:
     weights: np.ndarray
     components: tuple[Gaussian, ...]
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         w = np.asarray(self.weights, dtype=np.float64)
         if w.shape != (len(self.components),) or np.any(w < 0) or abs(w.sum() - 1) > 1e-12:
             raise ValueError(f"mixture weights must be K={len(self.components)} probabilities")

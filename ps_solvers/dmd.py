@@ -18,8 +18,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ps_solvers.base import Algorithm, AskTell
 from ps_solvers.distributions import Gaussian, weighted_fit
-from ps_solvers.validation import check_dim, check_n, check_told, require_positive
+from ps_solvers.validation import require_positive_fields
 
 
 @dataclass(frozen=True)
@@ -34,9 +35,8 @@ class DMDParams:
     eta: float = 0.1
     init_cov: float = 0.05
 
-    def __post_init__(self):
-        require_positive("eta", self.eta)
-        require_positive("init_cov", self.init_cov)
+    def __post_init__(self) -> None:
+        require_positive_fields(self, "eta", "init_cov")
 
 
 @dataclass(frozen=True)
@@ -60,27 +60,8 @@ def dmd_update(
     return replace(state, dist=weighted_fit(samples, log_w), iteration=state.iteration + 1)
 
 
-class DMD:
-    """DMD behind the ask/tell interface of :class:`ps_solvers.base.Solver`."""
+class DMD(AskTell[DMDParams, DMDState]):
+    """DMD behind the ask/tell interface of :class:`ps_solvers.base.Solver` (samples x_k)."""
 
     name = "DMD"
-
-    def __init__(self, params: DMDParams = DMDParams()):
-        self.params = params
-
-    def init(self, dim: int) -> DMDState:
-        """x_0 = N(0, init_cov I)."""
-        return DMDState(Gaussian.isotropic(check_dim(dim), self.params.init_cov))
-
-    def ask(self, state: DMDState, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` samples of x_k, shape ``(n, dim)``."""
-        return state.dist.sample(rng, check_n(n, 2))
-
-    def tell(self, state: DMDState, samples: np.ndarray, returns: np.ndarray) -> DMDState:
-        """Validated :func:`dmd_update`."""
-        samples, returns = check_told(samples, returns, state.dist.dim)
-        return dmd_update(state, samples, returns, self.params)
-
-    def mean(self, state: DMDState) -> np.ndarray:
-        """Mean of x_k."""
-        return state.dist.mean.copy()
+    algorithm = Algorithm(DMDParams, DMDState, dmd_update, search=lambda state, _: state.dist)

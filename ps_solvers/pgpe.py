@@ -25,12 +25,13 @@ previous value (so it stays positive; the step is then shorter than sqrt(eta)). 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ps_solvers.base import Algorithm, AskTell
 from ps_solvers.distributions import Gaussian
-from ps_solvers.validation import check_dim, check_n, check_told, require_positive
+from ps_solvers.validation import require_positive_fields
 
 
 @dataclass(frozen=True)
@@ -49,12 +50,11 @@ class PGPEParams:
     min_sigma_ratio: float = 0.1
     init_cov: float = 0.05
 
-    def __post_init__(self):
-        require_positive("eta", self.eta)
-        require_positive("init_cov", self.init_cov)
+    def __post_init__(self) -> None:
+        require_positive_fields(self, "eta", "init_cov")
         if not isinstance(self.symmetric, (bool, np.bool_)):
             raise ValueError(f"symmetric must be a bool, got {self.symmetric!r}")
-        require_positive("min_sigma_ratio", self.min_sigma_ratio)
+        require_positive_fields(self, "min_sigma_ratio")
         if self.min_sigma_ratio >= 1:
             raise ValueError(f"min_sigma_ratio must be in (0, 1), got {self.min_sigma_ratio!r}")
 
@@ -74,6 +74,37 @@ class PGPEState:
     iteration: int = 0
 
 
+@dataclass(frozen=True, eq=False)
+class PGPESearch:
+    """The search distribution N(mu, diag sigma^2), sampled in mirrored pairs if symmetric.
+
+    Attributes:
+        mean: The mean mu, shape ``(dim,)``.
+        sigma: Standard deviations, shape ``(dim,)``.
+        symmetric: ``sample`` returns ``[mu + eps; mu - eps]`` (then n must be even).
+    """
+
+    mean: np.ndarray
+    sigma: np.ndarray
+    symmetric: bool
+
+    @property
+    def dim(self) -> int:
+        """Dimension of the search space."""
+        return self.mean.size
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` samples of N(mu, diag sigma^2) (``[mu + eps; mu - eps]`` if symmetric)."""
+        mu = self.mean
+        noise = Gaussian(np.zeros(mu.size), np.diag(self.sigma))
+        if not self.symmetric:
+            return mu + noise.sample(rng, n)
+        if n % 2:
+            raise ValueError(f"symmetric PGPE needs an even n, got {n}")
+        eps = noise.sample(rng, n // 2)
+        return np.vstack((mu + eps, mu - eps))
+
+
 def _baselined(g: np.ndarray, r: np.ndarray) -> np.ndarray:
     """(1/M) sum_m g_m (r_m - b) with the per-component baseline of Eq. (b)."""
     g2 = g**2
@@ -82,7 +113,9 @@ def _baselined(g: np.ndarray, r: np.ndarray) -> np.ndarray:
     return np.mean(g * (r[:, None] - b), axis=0)  # Eq. (grad)
 
 
-def pgpe_gradient(state: PGPEState, samples: np.ndarray, returns: np.ndarray, symmetric: bool):
+def pgpe_gradient(
+    state: PGPEState, samples: np.ndarray, returns: np.ndarray, symmetric: bool
+) -> np.ndarray:
     """Estimated gradient of J with respect to (mu, sigma), shape ``(2 dim,)``."""
     mu, s = state.mu, state.sigma
     r = returns - np.mean(returns)
@@ -99,18 +132,6 @@ def pgpe_gradient(state: PGPEState, samples: np.ndarray, returns: np.ndarray, sy
     return np.concatenate((grad_mu, grad_sigma))
 
 
-def pgpe_update(
-    state: PGPEState, samples: np.ndarray, returns: np.ndarray, params: PGPEParams
-) -> PGPEState:
-    """One PGPE step of length sqrt(eta) (Eq. (step)) from samples and returns (maximized)."""
-    grad = pgpe_gradient(state, samples, returns, params.symmetric)
-    norm = np.linalg.norm(grad)
-    step = np.sqrt(params.eta) * grad / norm if norm > 0 else np.zeros_like(grad)
-    d = state.mu.size
-    sigma = np.maximum(state.sigma + step[d:], params.min_sigma_ratio * state.sigma)
-    return PGPEState(state.mu + step[:d], sigma, state.iteration + 1)
-
-
 def _check_symmetric(state: PGPEState, samples: np.ndarray) -> None:
     """Raises ``ValueError`` unless samples are [mu + eps; mu - eps] as ``ask`` returns them."""
     h, odd = divmod(len(samples), 2)
@@ -119,37 +140,37 @@ def _check_symmetric(state: PGPEState, samples: np.ndarray) -> None:
         raise ValueError("symmetric PGPE needs samples [mu + eps; mu - eps] as returned by ask")
 
 
-class PGPE:
+def pgpe_search(state: PGPEState, params: PGPEParams) -> PGPESearch:
+    """The search distribution N(mu, diag sigma^2) of ``state``."""
+    return PGPESearch(state.mu, state.sigma, params.symmetric)
+
+
+def pgpe_init(x0: Gaussian) -> PGPEState:
+    """The state at x_0 = N(0, init_cov I): mu = 0, sigma = sqrt(init_cov) in every coordinate."""
+    return PGPEState(x0.mean, np.diag(x0.chol).copy())
+
+
+def pgpe_update(
+    state: PGPEState, samples: np.ndarray, returns: np.ndarray, params: PGPEParams
+) -> PGPEState:
+    """One PGPE step of length sqrt(eta) (Eq. (step)) from samples and returns (maximized).
+
+    Raises:
+        ValueError: If ``params.symmetric`` and the samples are not the mirrored pairs
+            ``[mu + eps; mu - eps]`` of :meth:`PGPESearch.sample`.
+    """
+    if params.symmetric:
+        _check_symmetric(state, samples)
+    grad = pgpe_gradient(state, samples, returns, params.symmetric)
+    norm = np.linalg.norm(grad)
+    step = np.sqrt(params.eta) * grad / norm if norm > 0 else np.zeros_like(grad)
+    d = state.mu.size
+    sigma = np.maximum(state.sigma + step[d:], params.min_sigma_ratio * state.sigma)
+    return replace(state, mu=state.mu + step[:d], sigma=sigma, iteration=state.iteration + 1)
+
+
+class PGPE(AskTell[PGPEParams, PGPEState]):
     """PGPE behind the ask/tell interface of :class:`ps_solvers.base.Solver`."""
 
     name = "PGPE"
-
-    def __init__(self, params: PGPEParams = PGPEParams()):
-        self.params = params
-
-    def init(self, dim: int) -> PGPEState:
-        """Initial state: mu = 0, sigma = sqrt(init_cov) in every coordinate."""
-        dim = check_dim(dim)
-        return PGPEState(np.zeros(dim), np.full(dim, np.sqrt(self.params.init_cov)))
-
-    def ask(self, state: PGPEState, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` samples of N(mu, diag sigma^2) (``[mu + eps; mu - eps]`` if symmetric)."""
-        n = check_n(n, 2)
-        noise = Gaussian(np.zeros(state.mu.size), np.diag(state.sigma))
-        if not self.params.symmetric:
-            return state.mu + noise.sample(rng, n)
-        if n % 2:
-            raise ValueError(f"symmetric PGPE needs an even n, got {n}")
-        eps = noise.sample(rng, n // 2)
-        return np.vstack((state.mu + eps, state.mu - eps))
-
-    def tell(self, state: PGPEState, samples: np.ndarray, returns: np.ndarray) -> PGPEState:
-        """Validated :func:`pgpe_update`."""
-        samples, returns = check_told(samples, returns, state.mu.size)
-        if self.params.symmetric:
-            _check_symmetric(state, samples)
-        return pgpe_update(state, samples, returns, self.params)
-
-    def mean(self, state: PGPEState) -> np.ndarray:
-        """The mean mu."""
-        return state.mu.copy()
+    algorithm = Algorithm(PGPEParams, pgpe_init, pgpe_update, pgpe_search)

@@ -67,18 +67,17 @@ def default_policy(env_id: str, env: gym.Env | None = None) -> LinearPolicy:
     if env_id in _FOURIER:
         features, discrete = _FOURIER[env_id]
         return DiscretePolicy(features, 3) if discrete else LinearPolicy(features, 1)
-    own = env is None
-    env = gym.make(env_id) if own else env
+    probe = gym.make(env_id) if env is None else env
     try:
-        obs_space, act_space = env.observation_space, env.action_space
+        obs_space, act_space = probe.observation_space, probe.action_space
     finally:
-        if own:
-            env.close()
+        if env is None:
+            probe.close()
     if not (isinstance(obs_space, spaces.Box) and len(obs_space.shape) == 1):
         raise ValueError(f"{env_id}: need a 1-d Box observation space, got {obs_space}")
-    features = IdentityFeatures(obs_space.shape[0])
+    identity = IdentityFeatures(obs_space.shape[0])
     if isinstance(act_space, spaces.Discrete):
-        return DiscretePolicy(features, int(act_space.n))
+        return DiscretePolicy(identity, int(act_space.n))
     if isinstance(act_space, spaces.Box) and len(act_space.shape) == 1:
-        return LinearPolicy(features, act_space.shape[0])
+        return LinearPolicy(identity, act_space.shape[0])
     raise ValueError(f"{env_id}: need a 1-d Box or Discrete action space, got {act_space}")

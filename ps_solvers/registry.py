@@ -6,8 +6,9 @@ values raise the ``ValueError`` of the Params dataclass.
 
 Per-name defaults are the source's protocol: DMD eta 0.1; ADMD-1 eta 0.1, v 3, gamma 1,
 restart 30 epochs; ADMD-2 eta 0.1, v 3, gamma 1, no restart; REPS epsilon 0.5; PGPE eta 0.1;
-all with init_cov 0.05. The ADMD variant is fixed by the name ("ADMD-1" Gaussian, "ADMD-2"
-mixture) and is not a settable hyperparameter.
+all with init_cov 0.05. They are the Params dataclasses' defaults (so ``ADMD()`` is ADMD-1),
+except ADMD-2's ``restart=None``. The ADMD variant is fixed by the name ("ADMD-1" Gaussian,
+"ADMD-2" mixture) and is not a settable hyperparameter.
 """
 
 from __future__ import annotations
@@ -19,31 +20,35 @@ import typing
 from collections.abc import Callable
 from typing import Any
 
-from ps_solvers.admd import ADMD, ADMDParams
-from ps_solvers.base import Solver
-from ps_solvers.cmaes import CMAES, CMAESParams
-from ps_solvers.dmd import DMD, DMDParams
-from ps_solvers.pgpe import PGPE, PGPEParams
-from ps_solvers.reps import REPS, REPSParams
+from ps_solvers.admd import ADMD
+from ps_solvers.base import AskTell, Solver
+from ps_solvers.cmaes import CMAES
+from ps_solvers.dmd import DMD
+from ps_solvers.pgpe import PGPE
+from ps_solvers.reps import REPS
 
 
 @dataclasses.dataclass(frozen=True)
 class _Spec:
-    """How to build one named solver: its class, Params class, fixed and default fields."""
+    """How to build one named solver: its class, and the fields fixed or defaulted by the name."""
 
-    solver: type
-    params: type
+    solver: type[AskTell[Any, Any]]
     fixed: dict[str, Any] = dataclasses.field(default_factory=dict)
     defaults: dict[str, Any] = dataclasses.field(default_factory=dict)
 
+    @property
+    def params(self) -> type:
+        """The solver's Params dataclass."""
+        return self.solver.algorithm.params
+
 
 _SPECS: dict[str, _Spec] = {
-    "DMD": _Spec(DMD, DMDParams),
-    "ADMD-1": _Spec(ADMD, ADMDParams, {"variant": "gaussian"}, {"restart": 30}),
-    "ADMD-2": _Spec(ADMD, ADMDParams, {"variant": "mixture"}, {"restart": None}),
-    "REPS": _Spec(REPS, REPSParams),
-    "PGPE": _Spec(PGPE, PGPEParams),
-    "CMA-ES": _Spec(CMAES, CMAESParams),
+    "DMD": _Spec(DMD),
+    "ADMD-1": _Spec(ADMD, {"variant": "gaussian"}),
+    "ADMD-2": _Spec(ADMD, {"variant": "mixture"}, {"restart": None}),
+    "REPS": _Spec(REPS),
+    "PGPE": _Spec(PGPE),
+    "CMA-ES": _Spec(CMAES),
 }
 
 

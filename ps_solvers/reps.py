@@ -29,8 +29,9 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.special import logsumexp
 
+from ps_solvers.base import Algorithm, AskTell
 from ps_solvers.distributions import Gaussian, weighted_fit
-from ps_solvers.validation import check_dim, check_n, check_told, require_positive
+from ps_solvers.validation import require_positive_fields
 
 _LOG_ETA_BOUNDS = (np.log(1e-8), np.log(1e8))  # on eta / (max r - min r)
 
@@ -47,26 +48,8 @@ class REPSParams:
     epsilon: float = 0.5
     init_cov: float = 0.05
 
-    def __post_init__(self):
-        require_positive("epsilon", self.epsilon)
-        require_positive("init_cov", self.init_cov)
-
-
-@dataclass(frozen=True)
-class REPSState:
-    """Search state of REPS.
-
-    Attributes:
-        dist: Current Gaussian search distribution.
-        eta: Temperature eta* of the last update, in return units (nan before the first).
-        kl: Achieved KL(w || uniform) of the last update's weights, in nats (nan before).
-        iteration: Number of completed updates.
-    """
-
-    dist: Gaussian
-    eta: float = float("nan")
-    kl: float = float("nan")
-    iteration: int = 0
+    def __post_init__(self) -> None:
+        require_positive_fields(self, "epsilon", "init_cov")
 
 
 def reps_dual(log_eta: float, a: np.ndarray, epsilon: float) -> tuple[float, float]:
@@ -106,6 +89,23 @@ def weights_kl(log_weights: np.ndarray) -> float:
     return float(np.exp(log_w) @ (log_w + np.log(log_w.size)))
 
 
+@dataclass(frozen=True)
+class REPSState:
+    """Search state of REPS.
+
+    Attributes:
+        dist: Current Gaussian search distribution.
+        eta: Temperature eta* of the last update, in return units (nan before the first).
+        kl: Achieved KL(w || uniform) of the last update's weights, in nats (nan before).
+        iteration: Number of completed updates.
+    """
+
+    dist: Gaussian
+    eta: float = float("nan")
+    kl: float = float("nan")
+    iteration: int = 0
+
+
 def reps_update(
     state: REPSState, samples: np.ndarray, returns: np.ndarray, params: REPSParams
 ) -> REPSState:
@@ -121,27 +121,8 @@ def reps_update(
     )
 
 
-class REPS:
+class REPS(AskTell[REPSParams, REPSState]):
     """Episodic REPS behind the ask/tell interface of :class:`ps_solvers.base.Solver`."""
 
     name = "REPS"
-
-    def __init__(self, params: REPSParams = REPSParams()):
-        self.params = params
-
-    def init(self, dim: int) -> REPSState:
-        """N(0, init_cov I)."""
-        return REPSState(Gaussian.isotropic(check_dim(dim), self.params.init_cov))
-
-    def ask(self, state: REPSState, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` samples of the search distribution, shape ``(n, dim)``."""
-        return state.dist.sample(rng, check_n(n, 2))
-
-    def tell(self, state: REPSState, samples: np.ndarray, returns: np.ndarray) -> REPSState:
-        """Validated :func:`reps_update`."""
-        samples, returns = check_told(samples, returns, state.dist.dim)
-        return reps_update(state, samples, returns, self.params)
-
-    def mean(self, state: REPSState) -> np.ndarray:
-        """Mean of the search distribution."""
-        return state.dist.mean.copy()
+    algorithm = Algorithm(REPSParams, REPSState, reps_update, search=lambda state, _: state.dist)

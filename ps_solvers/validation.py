@@ -75,6 +75,12 @@ def require_positive(name: str, value: float) -> None:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
 
 
+def require_positive_fields(params: object, *names: str) -> None:
+    """:func:`require_positive` for each named field of a Params dataclass."""
+    for name in names:
+        require_positive(name, getattr(params, name))
+
+
 def require_choice(name: str, value: object, allowed: tuple) -> None:
     """Raises ``ValueError`` unless hyperparameter ``name`` is one of ``allowed``."""
     if value not in allowed:
@@ -85,7 +91,6 @@ def require_int(name: str, value: object, minimum: int, allow_none: bool = False
     """Raises ``ValueError`` unless ``name`` is an integer >= ``minimum`` (or None if allowed)."""
     if allow_none and value is None:
         return
-    ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-    if not ok or value < minimum:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         extra = " or None" if allow_none else ""
         raise ValueError(f"{name} must be an integer >= {minimum}{extra}, got {value!r}")

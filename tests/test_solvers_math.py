@@ -10,9 +10,11 @@ from scipy.stats import multivariate_normal as mvn
 
 from ps_solvers import registry
 from ps_solvers.admd import ADMD, ADMDParams, ADMDState
+from ps_solvers.base import Solver
 from ps_solvers.distributions import Gaussian, GaussianMixture
 from ps_solvers.dmd import DMD, DMDParams
 from ps_solvers.pgpe import PGPE, PGPEParams, PGPEState
+from ps_solvers.protocol import ITERATIONS_PER_EPOCH
 from ps_solvers.reps import REPS, REPSParams, solve_temperature
 
 X4 = np.array([[0.1, -0.2], [0.3, 0.0], [-0.1, 0.2], [0.0, 0.1]])
@@ -87,7 +89,7 @@ def test_admd_two_steps_hand_computed(variant):
 
 def test_admd_lambda_schedule_and_periodic_restart():
     v = 3.0
-    solver = ADMD(ADMDParams(v=v, variant="mixture", restart=2, iterations_per_epoch=2))
+    solver = ADMD(ADMDParams(v=v, variant="mixture", restart=2))
     rng = np.random.default_rng(0)
     state = solver.init(2)
     seen = []
@@ -97,13 +99,36 @@ def test_admd_lambda_schedule_and_periodic_restart():
         state = solver.tell(state, x, -np.sum(x**2, axis=1))
         seen.append((k, state.k, state.restarts))
         np.testing.assert_allclose(state.x.weights[0], v / (v + k + 1), rtol=1e-15)
-    # restart after every 2 epochs * 2 iterations = 4 iterations: k resets to 0 after the 4th
+    # restart after every 2 epochs * ITERATIONS_PER_EPOCH (2) = 4 iterations: k resets after the 4th
+    assert ITERATIONS_PER_EPOCH == 2
     assert seen == [(0, 1, 0), (1, 2, 0), (2, 3, 0), (3, 0, 1), (0, 1, 1)]
 
 
+def test_admd_restart_counts_protocol_epochs():
+    """restart=1: one restart every ITERATIONS_PER_EPOCH iterations (the protocol's one value)."""
+    solver = ADMD(ADMDParams(restart=1))
+    state, rng = solver.init(2), np.random.default_rng(0)
+    ks = []
+    for _ in range(2 * ITERATIONS_PER_EPOCH):
+        x = solver.ask(state, rng, 10)
+        state = solver.tell(state, x, -np.sum(x**2, axis=1))
+        ks.append(state.k)
+    assert ks == [(i + 1) % ITERATIONS_PER_EPOCH for i in range(2 * ITERATIONS_PER_EPOCH)]
+    assert state.restarts == 2
+
+
+def test_admd_defaults_are_admd1():
+    assert ADMD().params == registry.make_solver("ADMD-1").params
+    assert ADMD().name == "ADMD-1" and ADMD().params.restart == 30
+    assert registry.default_hyperparameters("ADMD-1") == {
+        f: getattr(ADMDParams(), f) for f in registry.hyperparameter_types("ADMD-1")
+    }
+
+
 def test_restart_sets_z_to_moment_matched_x():
-    solver = ADMD(ADMDParams(variant="mixture", restart=1, iterations_per_epoch=1))
-    state = solver.tell(solver.init(2), X5, R5)
+    solver = ADMD(ADMDParams(variant="mixture", restart=1))
+    last_of_epoch = dataclasses.replace(solver.init(2), iteration=ITERATIONS_PER_EPOCH - 1)
+    state = solver.tell(last_of_epoch, X5, R5)
     assert state.k == 0 and state.restarts == 1
     np.testing.assert_allclose(state.z.mean, state.x.mean, rtol=1e-14)
     np.testing.assert_allclose(state.z.cov, state.x.cov, rtol=1e-12)
@@ -276,6 +301,25 @@ def test_api_shapes_and_initial_distribution(name):
 
 
 @pytest.mark.parametrize("name", ALL)
+def test_protocol_and_evaluation_samples(name):
+    """Every solver is a ``Solver``; ``sample`` draws what ``ask`` would, without a tell.
+
+    (pycma's ``ask`` fixes the population to be told, so its evaluation draws are extra asks.)
+    """
+    solver = registry.make_solver(name)
+    assert isinstance(solver, Solver)
+    state = solver.init(3)
+    x = solver.ask(state, np.random.default_rng(0), 6)
+    state = solver.tell(state, x, sphere(x))
+    drawn = solver.sample(state, np.random.default_rng(1), 4)
+    assert drawn.shape == (4, 3)
+    if name != "CMA-ES":
+        np.testing.assert_array_equal(drawn, solver.ask(state, np.random.default_rng(1), 4))
+    with pytest.raises(TypeError, match=type(solver.params).__name__):
+        type(solver)(object())
+
+
+@pytest.mark.parametrize("name", ALL)
 def test_same_seed_gives_bit_identical_states(name):
     a = snapshot(run(name, seed=7)[1])
     b = snapshot(run(name, seed=7)[1])
@@ -339,7 +383,6 @@ def test_bad_told_input_raises(name):
         (ADMDParams, {"restart": 2.5}, "restart"),
         (ADMDParams, {"variant": "both"}, "variant"),
         (ADMDParams, {"adaptive_restart": "gradient"}, "adaptive_restart"),
-        (ADMDParams, {"iterations_per_epoch": 0}, "iterations_per_epoch"),
         (REPSParams, {"epsilon": 0.0}, "epsilon"),
         (PGPEParams, {"eta": -0.1}, "eta"),
         (PGPEParams, {"min_sigma_ratio": 1.0}, "min_sigma_ratio"),
