@@ -1,10 +1,17 @@
 """The convenience entry point: run a solver on a Gymnasium ID with the source's protocol.
 
-Protocol defaults (the accelerated policy search study): an epoch is 2 iterations of 100 episodes
-(one episode per sampled parameter vector); after each epoch, 100 episodes with parameters sampled
+Protocol defaults (the accelerated policy search study, :mod:`ps_solvers.protocol`): an epoch is
+``ITERATIONS_PER_EPOCH`` (2) iterations of ``EPISODES_PER_ITERATION`` (100) episodes (one
+episode per sampled parameter vector); after each epoch, 100 episodes with parameters sampled
 from the current search distribution (their mean undiscounted return is the plotted metric) and
 100 episodes with the mean parameters. Solvers maximize the discounted return with the task's
-discount from :data:`ps_envs.TASKS`.
+discount from :data:`ps_envs.TASKS`. ADMD's periodic restart counts epochs of the protocol's
+``ITERATIONS_PER_EPOCH`` iterations, whatever ``iterations_per_epoch`` a run uses.
+
+On a task that :data:`ps_envs.TASKS` declares ``deterministic`` (fixed start, no noise), made with
+its registered kwargs only, the mean-policy episodes are all the same: the runner runs one per
+seed and reports the mean of ``eval_episodes`` copies of its return, the number the full
+evaluation gives (a test checks this bit for bit).
 
 :func:`optimize_many` runs several seeds of one solver in lockstep and evaluates all their
 populations in ONE vector env (``len(seeds) * episodes`` sub-envs): each seed's solver is asked,
@@ -16,6 +23,7 @@ on which seeds share its batch (but are identical every time for the same call).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 from collections.abc import Callable, Sequence
@@ -26,9 +34,16 @@ import gymnasium as gym
 import numpy as np
 from tqdm.auto import tqdm
 
-from ps_solvers.evaluation import evaluate, make_batch_env
+import ps_envs
+from ps_solvers.base import Solver
+from ps_solvers.evaluation import EpisodeReturns, evaluate, make_batch_env
 from ps_solvers.policies import IdentityFeatures
-from ps_solvers.protocol import default_discount, default_policy
+from ps_solvers.protocol import (
+    EPISODES_PER_ITERATION,
+    ITERATIONS_PER_EPOCH,
+    default_discount,
+    default_policy,
+)
 
 __all__ = ["EpochRecord", "Result", "optimize", "optimize_many"]
 
@@ -91,30 +106,15 @@ class Result:
             json.dump(self.to_dict(), f, indent=1)
 
 
-def _lqr_reference(env: gym.Env, policy: Any) -> Any:
-    """The unwrapped env if it offers exact LQR returns for a linear state-feedback policy."""
-    env = env.unwrapped
-    if isinstance(policy.features, IdentityFeatures) and hasattr(env, "expected_return"):
-        return env
-    return None
-
-
-def _sample(solver: Any, state: Any, rng: np.random.Generator, n: int) -> np.ndarray:
-    """Samples for evaluation: ``solver.sample`` where asking prepares a tell (CMA-ES)."""
-    if hasattr(solver, "sample"):
-        return solver.sample(state, rng, n)
-    return solver.ask(state, rng, n)
-
-
 def optimize_many(
-    solver: Any,
+    solver: Solver,
     env_id: str,
     seeds: Sequence[int],
     *,
     epochs: int = 100,
-    iterations_per_epoch: int = 2,
-    episodes: int = 100,
-    eval_episodes: int = 100,
+    iterations_per_epoch: int = ITERATIONS_PER_EPOCH,
+    episodes: int = EPISODES_PER_ITERATION,
+    eval_episodes: int = EPISODES_PER_ITERATION,
     gamma: float | None = None,
     policy: Any = None,
     target: float | None = None,
@@ -126,21 +126,20 @@ def optimize_many(
     """Runs ``solver`` once per seed on ``env_id``, all seeds batched in one vector env.
 
     Args:
-        solver: an ask/tell solver (:mod:`ps_solvers.base`).
+        solver: an ask/tell solver (:class:`ps_solvers.base.Solver`).
         env_id: a registered Gymnasium ID.
         seeds: one run per seed (solver randomness: ``np.random.default_rng(seed)``).
         epochs: number of epochs.
-        iterations_per_epoch: solver updates per epoch.
+        iterations_per_epoch: solver updates per epoch (not ADMD's restart period, see above).
         episodes: samples (= episodes) per iteration.
         eval_episodes: episodes of each of the two evaluations after every epoch.
         gamma: discount the solver maximizes (default: the task's, see :data:`ps_envs.TASKS`).
         policy: the policy (default :func:`ps_solvers.protocol.default_policy`).
         target: stop a run once its ``eval_return`` reaches this value.
         env_kwargs: keyword arguments for the env (e.g. ``dim`` for ``ps_envs/LQR-v0``).
-        nonfinite: what to do with a non-finite training return (a diverged episode, see
-            :func:`ps_solvers.evaluation.evaluate`): ``"raise"`` lets the solver raise its
-            ``ValueError`` naming the samples; ``"worst"`` replaces it by the lowest finite return
-            of that run's batch (so the sample ranks last). Evaluation means keep ``-inf``.
+        nonfinite: for a non-finite training return (a diverged episode, see
+            :func:`ps_solvers.evaluation.evaluate`), ``"raise"`` (the solver's ``ValueError``) or
+            ``"worst"`` (the run's lowest finite return). Evaluation means keep ``-inf``.
         progress: show a tqdm bar over epochs.
         callback: called as ``callback(run_index, record)`` after every epoch of every run.
 
@@ -150,6 +149,51 @@ def optimize_many(
     Raises:
         ValueError: for non-positive budgets or an empty ``seeds``.
     """
+    _check_arguments(epochs, iterations_per_epoch, episodes, eval_episodes, seeds, nonfinite)
+    start = time.perf_counter()
+    with contextlib.ExitStack() as stack:  # the probe env, the batch envs and the bar
+        task = _Task.make(env_id, dict(env_kwargs or {}), gamma, policy, stack)
+        envs = _BatchEnvs.make(task, len(seeds), episodes, eval_episodes, stack)
+        desc = f"{solver.name} on {env_id}"
+        bar = stack.enter_context(tqdm(total=epochs, desc=desc, unit="epoch", disable=not progress))
+        runs = _Runs.start(solver, seeds, task.policy.n_params, episodes)
+        for epoch in range(1, epochs + 1):
+            for _ in range(iterations_per_epoch):
+                train = _train(solver, runs, task, envs.train, episodes, nonfinite)
+            evals = _evaluate(solver, runs, task, envs, eval_episodes)
+            used = episodes * iterations_per_epoch * epoch
+            for i in list(runs.running):
+                mean = solver.mean(runs.states[i])
+                record = _record(task, epoch, used, train[i], [e[i] for e in evals], mean, start)
+                runs.add(i, record, target, callback)
+            bar.update(1)
+            if not runs.running:
+                break
+    return _results(solver, task, seeds, runs, time.perf_counter() - start)
+
+
+def optimize(solver: Solver, env_id: str, *, seed: int = 0, **kwargs: Any) -> Result:
+    """Runs ``solver`` on ``env_id`` with the protocol defaults; see :func:`optimize_many`.
+
+    Example:
+        >>> import ps_envs
+        >>> from ps_solvers import make_solver, optimize
+        >>> result = optimize(make_solver("REPS", epsilon=0.5), "ps_envs/LQR3-v0", epochs=5)
+        >>> result.history[-1].gap < result.history[0].gap
+        True
+    """
+    return optimize_many(solver, env_id, [seed], **kwargs)[0]
+
+
+def _check_arguments(
+    epochs: int,
+    iterations_per_epoch: int,
+    episodes: int,
+    eval_episodes: int,
+    seeds: Sequence[int],
+    nonfinite: str,
+) -> None:
+    """Raises ``ValueError`` for a non-positive budget, no seeds or an unknown ``nonfinite``."""
     for name, value in [
         ("epochs", epochs),
         ("iterations_per_epoch", iterations_per_epoch),
@@ -162,92 +206,160 @@ def optimize_many(
         raise ValueError("seeds must not be empty")
     if nonfinite not in ("raise", "worst"):
         raise ValueError(f"nonfinite must be 'raise' or 'worst', got {nonfinite!r}")
-    env_kwargs = dict(env_kwargs or {})
-    gamma = default_discount(env_id) if gamma is None else float(gamma)
-    probe = gym.make(env_id, **env_kwargs)  # spaces for the policy, exact LQR returns
-    policy = default_policy(env_id, probe) if policy is None else policy
-    lqr = _lqr_reference(probe, policy)
-    j_star = float(lqr.optimal_return()) if lqr is not None else None
-    n_runs = len(seeds)
-    rngs = [np.random.default_rng(s) for s in seeds]
-    env_rng = np.random.default_rng(np.random.SeedSequence([int(s) for s in seeds]))
-    states = [solver.init(policy.n_params) for _ in seeds]
-    histories: list[list[EpochRecord]] = [[] for _ in seeds]
-    running = list(range(n_runs))
-    stops = ["epochs"] * n_runs
-    train_env = make_batch_env(env_id, n_runs * episodes, **env_kwargs)
-    eval_env = (
-        train_env
-        if eval_episodes == episodes
-        else make_batch_env(env_id, n_runs * eval_episodes, **env_kwargs)
-    )
-    start = time.perf_counter()
-    bar = tqdm(total=epochs, desc=f"{solver.name} on {env_id}", unit="epoch", disable=not progress)
 
-    def rollout(venv: Any, thetas: list[np.ndarray]) -> Any:
-        # Runs that stopped early still fill their slots (with their last thetas) to keep
-        # the batch size fixed; their returns are ignored.
-        seed = int(env_rng.integers(2**31 - 1))
-        return evaluate(venv, policy, np.concatenate(thetas), gamma=gamma, seed=seed)
 
-    last = [np.zeros((episodes, policy.n_params)) for _ in seeds]
-    for epoch in range(1, epochs + 1):
-        for _ in range(iterations_per_epoch):
-            for i in running:
-                last[i] = solver.ask(states[i], rngs[i], episodes)
-            train = np.split(rollout(train_env, last).discounted, n_runs)
-            if nonfinite == "worst":
-                train = [_worst_for_nonfinite(r) for r in train]
-            for i in running:
-                states[i] = solver.tell(states[i], last[i], train[i])
-        sampled = [_sample(solver, states[i], rngs[i], eval_episodes) for i in range(n_runs)]
-        means = [np.tile(solver.mean(states[i]), (eval_episodes, 1)) for i in range(n_runs)]
-        ev_s, ev_m = rollout(eval_env, sampled), rollout(eval_env, means)
-        evals = [
-            np.split(x, n_runs)
-            for x in (ev_s.undiscounted, ev_s.discounted, ev_m.undiscounted, ev_m.discounted)
-        ]
-        for i in list(running):
-            rec = _record(
-                epoch,
-                episodes * iterations_per_epoch * epoch,
-                train[i],
-                [e[i] for e in evals],
-                lqr,
-                j_star,
-                solver.mean(states[i]),
-                policy,
-                start,
-            )
-            histories[i].append(rec)
-            if callback is not None:
-                callback(i, rec)
-            if target is not None and rec.eval_return >= target:
-                stops[i] = "target"
-                running.remove(i)
-        bar.update(1)
-        if not running:
-            break
-    bar.close()
-    train_env.close()
-    eval_env.close()
-    wall = time.perf_counter() - start
-    hyper = asdict(solver.params)
-    return [
-        Result(
-            solver.name,
-            env_id,
-            int(seeds[i]),
-            hyper,
-            tuple(histories[i]),
-            np.asarray(solver.mean(states[i])),
-            histories[i][-1].episodes,
-            wall,
-            stops[i],
-            j_star,
+def _one_mean_episode(env_id: str, env_kwargs: dict[str, Any]) -> bool:
+    """Whether one episode per seed evaluates the mean policy exactly.
+
+    True for the IDs that :data:`ps_envs.TASKS` declares deterministic (fixed start, no noise)
+    made without extra kwargs (one such as ``random_start`` could make their episodes differ).
+    """
+    info = ps_envs.TASKS.get(env_id)
+    return info is not None and info.deterministic and not env_kwargs
+
+
+@dataclass(frozen=True)
+class _Task:
+    """What the epochs need to know about the task."""
+
+    env_id: str
+    env_kwargs: dict[str, Any]
+    policy: Any
+    gamma: float
+    lqr: Any
+    """The unwrapped env if it gives exact LQR returns of the (linear) policy, else None."""
+    j_star: float | None
+    """LQR only: the exact optimal expected discounted return J*."""
+    one_mean_episode: bool
+    """One mean-policy episode per seed instead of ``eval_episodes`` (:func:`_one_mean_episode`)."""
+
+    @classmethod
+    def make(
+        cls,
+        env_id: str,
+        env_kwargs: dict[str, Any],
+        gamma: float | None,
+        policy: Any,
+        stack: contextlib.ExitStack,
+    ) -> _Task:
+        """Reads the policy spaces and the LQR reference from a probe env closed by ``stack``."""
+        probe = stack.enter_context(contextlib.closing(gym.make(env_id, **env_kwargs)))
+        policy = default_policy(env_id, probe) if policy is None else policy
+        env = probe.unwrapped
+        exact = isinstance(policy.features, IdentityFeatures) and hasattr(env, "expected_return")
+        lqr: Any = env if exact else None
+        return cls(
+            env_id=env_id,
+            env_kwargs=env_kwargs,
+            policy=policy,
+            gamma=default_discount(env_id) if gamma is None else float(gamma),
+            lqr=lqr,
+            j_star=None if lqr is None else float(lqr.optimal_return()),
+            one_mean_episode=_one_mean_episode(env_id, env_kwargs),
         )
-        for i in range(n_runs)
-    ]
+
+
+@dataclass(frozen=True)
+class _BatchEnvs:
+    """The vector envs of a batch of runs (each one sub-env per episode)."""
+
+    train: gym.vector.VectorEnv
+    """``n_runs * episodes`` sub-envs."""
+    evaluation: gym.vector.VectorEnv
+    """``n_runs * eval_episodes`` sub-envs (``train`` itself when the sizes agree)."""
+    mean: gym.vector.VectorEnv | None
+    """``n_runs`` sub-envs for one mean-policy episode per run, if ``task.one_mean_episode``."""
+
+    @classmethod
+    def make(
+        cls,
+        task: _Task,
+        n_runs: int,
+        episodes: int,
+        eval_episodes: int,
+        stack: contextlib.ExitStack,
+    ) -> _BatchEnvs:
+        """Makes the envs; ``stack`` closes each once."""
+
+        def make(num_envs: int) -> gym.vector.VectorEnv:
+            env = make_batch_env(task.env_id, num_envs, **task.env_kwargs)
+            return stack.enter_context(contextlib.closing(env))
+
+        train = make(n_runs * episodes)
+        evaluation = train if eval_episodes == episodes else make(n_runs * eval_episodes)
+        return cls(train, evaluation, make(n_runs) if task.one_mean_episode else None)
+
+
+@dataclass
+class _Runs:
+    """The runs of one batch as the epoch loop advances them (mutable bookkeeping)."""
+
+    rngs: list[np.random.Generator]
+    """Solver randomness, ``np.random.default_rng(seed)`` per run."""
+    env_rng: np.random.Generator
+    """Seeds of the batch resets, one draw per rollout, from all the seeds together."""
+    states: list[Any]
+    last: list[np.ndarray]
+    """Each run's last asked samples (a stopped run keeps filling its batch slots with them)."""
+    histories: list[list[EpochRecord]]
+    stops: list[str]
+    running: list[int]
+    """Indices of the runs that have not reached ``target``."""
+
+    @classmethod
+    def start(cls, solver: Solver, seeds: Sequence[int], dim: int, episodes: int) -> _Runs:
+        """Initial solver states, one run per seed."""
+        n = len(seeds)
+        return cls(
+            rngs=[np.random.default_rng(s) for s in seeds],
+            env_rng=np.random.default_rng(np.random.SeedSequence([int(s) for s in seeds])),
+            states=[solver.init(dim) for _ in seeds],
+            last=[np.zeros((episodes, dim)) for _ in seeds],
+            histories=[[] for _ in seeds],
+            stops=["epochs"] * n,
+            running=list(range(n)),
+        )
+
+    def rollout(
+        self, task: _Task, venv: gym.vector.VectorEnv, thetas: list[np.ndarray]
+    ) -> EpisodeReturns:
+        """One episode per row of the concatenated ``thetas``, reset with the next seed."""
+        seed = int(self.env_rng.integers(2**31 - 1))
+        return evaluate(venv, task.policy, np.concatenate(thetas), gamma=task.gamma, seed=seed)
+
+    def add(
+        self,
+        i: int,
+        record: EpochRecord,
+        target: float | None,
+        callback: Callable[[int, EpochRecord], None] | None,
+    ) -> None:
+        """Appends run ``i``'s epoch record; stops the run if it reached ``target``."""
+        self.histories[i].append(record)
+        if callback is not None:
+            callback(i, record)
+        if target is not None and record.eval_return >= target:
+            self.stops[i] = "target"
+            self.running.remove(i)
+
+
+def _train(
+    solver: Solver,
+    runs: _Runs,
+    task: _Task,
+    venv: gym.vector.VectorEnv,
+    episodes: int,
+    nonfinite: str,
+) -> list[np.ndarray]:
+    """One iteration of every running run: ask, roll out together, tell; the returns per run."""
+    for i in runs.running:
+        runs.last[i] = solver.ask(runs.states[i], runs.rngs[i], episodes)
+    train = np.split(runs.rollout(task, venv, runs.last).discounted, len(runs.last))
+    if nonfinite == "worst":
+        train = [_worst_for_nonfinite(r) for r in train]
+    for i in runs.running:
+        runs.states[i] = solver.tell(runs.states[i], runs.last[i], train[i])
+    return train
 
 
 def _worst_for_nonfinite(returns: np.ndarray) -> np.ndarray:
@@ -260,31 +372,78 @@ def _worst_for_nonfinite(returns: np.ndarray) -> np.ndarray:
     return np.where(finite, returns, returns[finite].min())
 
 
-def _record(epoch, episodes, train, evals, lqr, j_star, mean, policy, start) -> EpochRecord:
+def _evaluate(
+    solver: Solver, runs: _Runs, task: _Task, envs: _BatchEnvs, eval_episodes: int
+) -> list[list[np.ndarray]]:
+    """Returns of sampled and of mean policies per run, ``eval_episodes`` of each.
+
+    Returns:
+        ``[sampled undiscounted, sampled discounted, mean undiscounted, mean discounted]``, each
+        a list of one ``(eval_episodes,)`` array per run.
+    """
+    n_runs = len(runs.states)
+    states, rngs = runs.states, runs.rngs
+    sampled = [solver.sample(states[i], rngs[i], eval_episodes) for i in range(n_runs)]
+    means = [solver.mean(states[i])[None] for i in range(n_runs)]
+    ev_s = runs.rollout(task, envs.evaluation, sampled)
+    if envs.mean is not None:  # every mean-policy episode is the same: run one, copy it
+        one = runs.rollout(task, envs.mean, means)
+        ev_m = [np.repeat(x, eval_episodes) for x in (one.undiscounted, one.discounted)]
+    else:
+        full = runs.rollout(task, envs.evaluation, [np.repeat(m, eval_episodes, 0) for m in means])
+        ev_m = [full.undiscounted, full.discounted]
+    return [np.split(x, n_runs) for x in (ev_s.undiscounted, ev_s.discounted, *ev_m)]
+
+
+def _record(
+    task: _Task,
+    epoch: int,
+    episodes: int,
+    train: np.ndarray,
+    evals: list[np.ndarray],
+    mean: np.ndarray,
+    start: float,
+) -> EpochRecord:
+    """One run's record of an epoch from its returns (and, on LQR, its exact mean return)."""
     expected = gap = None
-    if lqr is not None:
-        gain = -policy.weights(mean[None])[0]  # u = W x = -K x
-        expected = float(lqr.expected_return(gain))
-        gap = (j_star - expected) / abs(j_star)
+    if task.lqr is not None and task.j_star is not None:
+        gain = -task.policy.weights(mean[None])[0]  # u = W x = -K x
+        expected = float(task.lqr.expected_return(gain))
+        gap = (task.j_star - expected) / abs(task.j_star)
+    eval_return, eval_discounted, mean_return, mean_discounted = (float(np.mean(x)) for x in evals)
     return EpochRecord(
-        epoch,
-        episodes,
-        float(np.mean(train)),
-        *(float(np.mean(x)) for x in evals),
-        expected,
-        gap,
-        time.perf_counter() - start,
+        epoch=epoch,
+        episodes=episodes,
+        train_return=float(np.mean(train)),
+        eval_return=eval_return,
+        eval_discounted=eval_discounted,
+        mean_return=mean_return,
+        mean_discounted=mean_discounted,
+        expected_return=expected,
+        gap=gap,
+        wall_time=time.perf_counter() - start,
     )
 
 
-def optimize(solver: Any, env_id: str, *, seed: int = 0, **kwargs: Any) -> Result:
-    """Runs ``solver`` on ``env_id`` with the protocol defaults; see :func:`optimize_many`.
-
-    Example:
-        >>> import ps_envs
-        >>> from ps_solvers import make_solver, optimize
-        >>> result = optimize(make_solver("REPS", epsilon=0.5), "ps_envs/LQR3-v0", epochs=5)
-        >>> result.history[-1].gap < result.history[0].gap
-        True
-    """
-    return optimize_many(solver, env_id, [seed], **kwargs)[0]
+def _results(
+    solver: Solver, task: _Task, seeds: Sequence[int], runs: _Runs, wall: float
+) -> list[Result]:
+    """One :class:`Result` per run."""
+    hyper = asdict(solver.params)
+    return [
+        Result(
+            solver=solver.name,
+            env_id=task.env_id,
+            seed=int(seed),
+            hyperparameters=hyper,
+            history=tuple(history),
+            mean=np.asarray(solver.mean(state)),
+            episodes=history[-1].episodes,
+            wall_time=wall,
+            stop=stop,
+            optimal_return=task.j_star,
+        )
+        for seed, state, history, stop in zip(
+            seeds, runs.states, runs.histories, runs.stops, strict=True
+        )
+    ]

@@ -8,20 +8,16 @@ import numpy as np
 import pytest
 
 import ps_envs
-from ps_solvers import SOLVERS, make_solver, optimize, optimize_many
+from ps_solvers import SOLVERS, make_solver, optimize, optimize_many, runner
 from ps_solvers.cli import main as cli_main
 from ps_solvers.evaluation import evaluate, make_batch_env
 from ps_solvers.policies import DiscretePolicy, FourierFeatures, IdentityFeatures, LinearPolicy
 from ps_solvers.protocol import default_discount, default_policy
+from ps_solvers.registry import default_hyperparameters
 
-# Hyperparameters of the LQR tests (from the source).
-LQR_HYPER = {
-    "DMD": {"eta": 0.1},
-    "ADMD-1": {"eta": 0.1, "v": 3.0, "gamma": 1.0, "restart": 30},
-    "ADMD-2": {"eta": 0.1, "v": 3.0, "gamma": 1.0, "restart": None},
-    "REPS": {"epsilon": 0.5},
-    "CMA-ES": {},
-}
+# Hyperparameters of the LQR tests: the registry defaults are the source's LQR hyperparameters.
+LQR_HYPER = {n: default_hyperparameters(n) for n in ("DMD", "ADMD-1", "ADMD-2", "REPS", "CMA-ES")}
+DETERMINISTIC = sorted(t for t, info in ps_envs.TASKS.items() if info.deterministic)
 
 
 def test_fourier_features_by_hand():
@@ -119,15 +115,20 @@ def test_reps_reaches_five_percent_on_fixed_start_lqr():
     """REPS (eps 0.5) on LQR-v0 (dim 3, x0 = 10 ones): median final gap over seeds 0-4 < 5%.
 
     (Per seed the final gaps spread widely, 0.4%-10%, see docs/solvers.md; every seed shrinks
-    the initial gap of ~5.7 by more than 50-fold.)
+    the initial gap, that of the zero gain (~5.7), by more than 50-fold.)
     """
+    env = gym.make("ps_envs/LQR-v0").unwrapped
+    j_star = env.optimal_return()
+    initial_gap = (j_star - env.expected_return(np.zeros_like(env.optimal_gain()))) / abs(j_star)
+    assert 5 < initial_gap < 6  # the mean policy starts at theta = 0, the zero gain
     results = [
         optimize(make_solver("REPS", epsilon=0.5), "ps_envs/LQR-v0", seed=s, epochs=30)
         for s in range(5)
     ]
+    assert results[0].history[0].gap < initial_gap
     gaps = [r.history[-1].gap for r in results]
     assert np.median(gaps) < 0.05, gaps
-    assert max(gaps) < 5.74 / 50, gaps
+    assert max(gaps) < initial_gap / 50, gaps
 
 
 @pytest.mark.parametrize("env_id", sorted(ps_envs.TASKS))
@@ -225,3 +226,95 @@ def test_nonfinite_option():
         _worst_for_nonfinite(np.array([np.nan, -np.inf]))
     with pytest.raises(ValueError, match="nonfinite"):
         optimize(make_solver("DMD"), "ps_envs/LQR3-v0", epochs=1, nonfinite="ignore")
+
+
+def _hand_rollout(env_id, theta):
+    """Undiscounted and discounted return of one episode of ``theta``, one step at a time."""
+    policy, gamma = default_policy(env_id), default_discount(env_id)
+    weights = policy.weights(theta[None])
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=0)
+    total = disc = 0.0
+    t, done = 0, False
+    while not done:
+        obs, r, term, trunc, _ = env.step(policy.act(weights, obs[None])[0])
+        total += r
+        disc += gamma**t * r
+        t, done = t + 1, term or trunc
+    env.close()
+    return total, disc
+
+
+@pytest.mark.parametrize("one_episode", [True, False])
+def test_mean_policy_return_is_that_of_the_mean(monkeypatch, one_episode):
+    """mean_return is the return of solver.mean (not of a sampled vector), on a fixed-start task."""
+    env_id = "ps_envs/PendulumFixed-v0"
+    assert ps_envs.TASKS[env_id].deterministic  # one episode is the exact return
+    if not one_episode:
+        monkeypatch.setattr(runner, "_one_mean_episode", lambda env_id, kwargs: False)
+    for name in ("DMD", "CMA-ES"):
+        r = optimize(make_solver(name), env_id, seed=0, epochs=1, episodes=10, eval_episodes=10)
+        total, disc = _hand_rollout(env_id, r.mean)
+        assert r.history[0].mean_return == pytest.approx(total, rel=1e-12), name
+        assert r.history[0].mean_discounted == pytest.approx(disc, rel=1e-12), name
+
+
+@pytest.mark.parametrize("env_id", DETERMINISTIC)
+def test_one_mean_episode_equals_the_full_mean_evaluation(monkeypatch, env_id):
+    """The deterministic-task lever gives the numbers of eval_episodes mean-policy episodes."""
+    assert runner._one_mean_episode(env_id, {})
+    assert not runner._one_mean_episode(env_id, {"random_start": True})
+
+    def run(name, eval_episodes):
+        hp = {"restart": 1} if name == "ADMD-1" else {}
+        results = optimize_many(
+            make_solver(name, **hp),
+            env_id,
+            [0, 1, 2],
+            epochs=2,
+            episodes=6,
+            eval_episodes=eval_episodes,
+        )
+        return [[dataclasses.replace(h, wall_time=0.0) for h in r.history] for r in results]
+
+    cases = [(name, n) for name in ("ADMD-1", "CMA-ES") for n in (6, 9)]
+    fast = [run(*case) for case in cases]
+    monkeypatch.setattr(runner, "_one_mean_episode", lambda env_id, kwargs: False)
+    full = [run(*case) for case in cases]
+    assert fast == full  # every field, bit for bit (dataclass equality of floats)
+
+
+def test_envs_and_bar_are_closed_when_a_run_fails(monkeypatch):
+    """The probe env, the batch envs and the progress bar are closed even if a solver raises."""
+    opened, closed = [], []
+
+    def tracked(make):
+        def make_tracked(*args, **kwargs):
+            obj = make(*args, **kwargs)
+            close = obj.close
+            obj.close = lambda: (closed.append(obj), close())
+            opened.append(obj)
+            return obj
+
+        return make_tracked
+
+    class Failing:
+        name, params = "failing", None
+
+        def __init__(self):
+            self.inner = make_solver("DMD")
+
+        def __getattr__(self, attr):
+            return getattr(self.inner, attr)
+
+        def tell(self, state, samples, returns):
+            raise RuntimeError("solver failed")
+
+    monkeypatch.setattr(gym, "make", tracked(gym.make))
+    monkeypatch.setattr(runner, "make_batch_env", tracked(runner.make_batch_env))
+    monkeypatch.setattr(runner, "tqdm", tracked(runner.tqdm))
+    with pytest.raises(RuntimeError, match="solver failed"):
+        optimize_many(Failing(), "ps_envs/Segway-v0", [0, 1], epochs=1, episodes=4, eval_episodes=3)
+    # probe, train, evaluation, one mean-policy episode per run (Segway is deterministic), bar
+    assert len(opened) == 5
+    assert sorted(map(id, closed)) == sorted(map(id, opened))
