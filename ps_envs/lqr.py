@@ -11,7 +11,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 
 from ps_envs import LQR_DISCOUNT, LQR_HORIZON, lqr_math
-from ps_envs.core import ControlEnv, ControlVectorEnv, Task
+from ps_envs.core import RENDER_SIZE, ControlEnv, ControlVectorEnv, Task
 
 
 @dataclass(frozen=True)
@@ -71,6 +71,9 @@ class LQRTask(Task):
         episodic: terminate (True) or clip the state (False) beyond ``+-max_pos``.
         random_init: start from ``U(-3, 3)^d`` instead of the fixed :attr:`x0`.
         x0: the fixed start state (read-only).
+        state_scale: the value of a full state bar in the rendered frame: max_pos, or where
+            that is infinite the start's extent (3 for ``random_init``, else 10, the fixed x0).
+        action_scale: the same for the action bars: max_action, or where infinite state_scale.
     """
 
     render_fps = 30
@@ -114,6 +117,13 @@ class LQRTask(Task):
         start = params.init_value if math.isinf(self.max_pos) else params.init_fraction * max_pos
         self.x0 = np.full(d, start)  # the fixed start state (used unless random_init)
         self.x0.flags.writeable = False
+        # Rendering: bars against the bounds; unbounded, against the start's extent.
+        if math.isinf(self.max_pos):
+            self.state_scale = params.init_half_width if self.random_init else params.init_value
+        else:
+            self.state_scale = self.max_pos
+        finite_action = not math.isinf(self.max_action)
+        self.action_scale = self.max_action if finite_action else self.state_scale
         # Terminal observations of the episodic task lie outside +-max_pos: declare inf there.
         high = self.max_pos
         if self.episodic or high > np.finfo(np.float32).max:
@@ -180,6 +190,12 @@ class LQRTask(Task):
         """The state as float32 (``inf`` beyond the float32 range)."""
         with np.errstate(over="ignore"):
             return state.astype(np.float32)
+
+    def draw(self, state: np.ndarray, size: int, action: np.ndarray | None = None) -> np.ndarray:
+        """Bars of the state and of the last action (None: none yet), see ``draw_lqr``."""
+        from ps_envs.rendering import draw_lqr
+
+        return draw_lqr(state, action, size, self.state_scale, self.action_scale)
 
 
 class _LQROptimality:
@@ -283,7 +299,7 @@ class LQREnv(_LQROptimality, ControlEnv):
     ## Arguments
     | Argument | Default | Meaning |
     |---|---|---|
-    | ``render_mode`` | None | no render modes (``metadata["render_modes"] == []``) |
+    | ``render_mode`` | None | ``"human"`` or ``"rgb_array"`` (needs pygame-ce), see Rendering |
     | ``dim`` | 3 | state = action dimension of the default system |
     | ``A, B, Q, R`` | None | a custom system (all four; Q PSD, R PD, symmetric, finite) |
     | ``max_pos`` | inf | state bound of the clipping / termination rule |
@@ -292,6 +308,23 @@ class LQREnv(_LQROptimality, ControlEnv):
     | ``random_init`` | False | x0 ~ U(-3, 3)^d instead of the fixed start |
 
     ``check_env`` warns about the infinite default bounds; that is accepted.
+
+    The default ``max_action = inf`` is the source's: its LQR has unbounded actions, and the
+    exact optimum (:meth:`optimal_gain`, :meth:`expected_return`) holds only where no bound acts.
+    Stable-Baselines3 needs a finite action box (its ``check_env`` refuses an infinite one, and
+    its Gaussian policies squash or clip to the bounds): pass a finite ``max_action``, e.g.
+    ``gym.make("ps_envs/LQR3-v0", max_action=10.0)``. The optimal gain of the default system is
+    diagonal with entries below 0.9, so the optimal actions stay below 2.7 in magnitude from the
+    ``LQR3/5/7-v0`` starts (``|x0| <= 3``) and below 9 from ``LQR-v0``'s ``x0 = 10 ones``: a
+    bound of 10 never acts on the optimal controller, and J* is unchanged.
+
+    ## Rendering
+    There is no physical picture: the frame shows one bar per state component (upper half)
+    and per component of the last action (lower half), up for positive values. A full state bar
+    is ``max_pos``, or where that is infinite the start's extent (3 for ``random_init``, else 10,
+    the fixed start); a full action bar is ``max_action``, or where infinite the state's scale.
+    Values beyond the scale are drawn as full red bars; each half is labelled with its scale.
+    The vector env renders ``"rgb_array"`` only, one frame per sub-env.
 
     ## Source
     MushroomRL ``LQR`` (Tosatto et al.), as used in accelerated mirror descent policy search.
@@ -309,7 +342,6 @@ class LQREnv(_LQROptimality, ControlEnv):
     """
 
     task: LQRTask
-    metadata: dict[str, Any] = {"render_modes": [], "render_fps": 30}
 
     def __init__(
         self,
@@ -328,17 +360,42 @@ class LQREnv(_LQROptimality, ControlEnv):
         super().__init__(task, render_mode)
         self.horizon = LQR_HORIZON
         """Horizon of the optimality methods (the registered max_episode_steps)."""
+        self.last_action: np.ndarray | None = None
+        """The action of the last step as applied (clipped), for rendering; None after a reset
+        and when ``render_mode`` is None."""
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Starts an episode (see :class:`ControlEnv`); forgets the last action."""
+        self.last_action = None
+        return super().reset(seed=seed, options=options)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """One step of the dynamics; when rendering, remembers the action for the frame."""
+        if self.render_mode is not None and self.state is not None:
+            self.last_action = self.task.validate_action(action, None)
+        return super().step(action)
+
+    def render(self) -> np.ndarray | None:
+        """The frame of :class:`ControlEnv`, with the last action drawn as well."""
+        if self.render_mode is None or self.state is None:
+            return super().render()  # warns, or raises ResetNeeded
+        frame = self.task.draw(self.state, RENDER_SIZE, self.last_action)
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._window is None:
+            from ps_envs.rendering import Window
+
+            self._window = Window(self.task.render_fps)
+        self._window.show(frame)
+        return None
 
 
 class LQRVectorEnv(_LQROptimality, ControlVectorEnv):
     """Native batched :class:`LQREnv`; its optimality methods use ``max_episode_steps``."""
 
     task: LQRTask
-    metadata: dict[str, Any] = {
-        "render_modes": [],
-        "render_fps": 30,
-        "autoreset_mode": AutoresetMode.NEXT_STEP,
-    }
 
     def __init__(
         self,
@@ -358,6 +415,44 @@ class LQRVectorEnv(_LQROptimality, ControlVectorEnv):
     ):
         task = LQRTask(dim, A, B, Q, R, max_pos, max_action, episodic, random_init)
         super().__init__(task, num_envs, max_episode_steps, render_mode, autoreset_mode)
+        self.last_action = np.full((self.num_envs, task.action_dim), np.nan)
+        """Each sub-env's last applied (clipped) action, for rendering; NaN rows for sub-envs
+        that have not acted since their reset. Only kept when ``render_mode`` is set."""
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Resets as :class:`ControlVectorEnv`; the reset sub-envs forget their last action."""
+        first = self.state is None
+        out = super().reset(seed=seed, options=options)
+        mask = None if first or options is None else options.get("reset_mask")
+        self.last_action[slice(None) if mask is None else mask] = np.nan
+        return out
+
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Steps as :class:`ControlVectorEnv`; when rendering, remembers the applied actions."""
+        if self.render_mode is None:
+            return super().step(actions)
+        ignored = self.prev_done.copy()  # reset (NEXT_STEP) or frozen (DISABLED): action unused
+        out = super().step(actions)
+        acted = ~ignored
+        self.last_action[acted] = self.task.validate_action(actions, self.num_envs)[acted]
+        if self.autoreset_mode is AutoresetMode.NEXT_STEP:
+            self.last_action[ignored] = np.nan  # they start a new episode
+        elif self.autoreset_mode is AutoresetMode.SAME_STEP:
+            self.last_action[out[2] | out[3]] = np.nan  # already reset to a new episode
+        return out
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One RGB frame per sub-env (``render_mode="rgb_array"``): its state and last action."""
+        if self.render_mode is None or self.state is None:
+            return None
+        return tuple(
+            self.task.draw(s, RENDER_SIZE, a)
+            for s, a in zip(self.state, self.last_action, strict=True)
+        )
 
     @property
     def horizon(self) -> int:  # type: ignore[override]  # read-only here: max_episode_steps

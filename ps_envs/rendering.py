@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
-__all__ = ["draw_cartpole", "draw_pendulum", "draw_segway", "draw_ship"]
+__all__ = ["draw_cartpole", "draw_lqr", "draw_pendulum", "draw_segway", "draw_ship"]
 
 WHITE = (255, 255, 255)
 BLACK = (0, 0, 0)
@@ -24,6 +24,10 @@ AXLE = (129, 132, 203)
 WATER = (215, 232, 250)
 GATE = (0, 160, 0)
 SHIP = (30, 30, 120)
+GRID = (170, 170, 170)
+STATE_BAR = AXLE
+ACTION_BAR = POLE
+OFF_SCALE = ROD  # a bar clipped at the edge of its scale
 
 
 def _pygame():
@@ -109,6 +113,15 @@ class _Canvas:
     def line(self, p0, p1, color, width: int = 1) -> None:
         """A straight line of ``width`` pixels between world points."""
         self.pygame.draw.line(self.surf, color, self.px(*p0), self.px(*p1), width)
+
+    def text(self, x: float, y: float, message: str, pixels: int, centered: bool = False) -> None:
+        """Black text ``pixels`` high below a world point: its top-left or top-middle corner."""
+        if not self.pygame.font.get_init():
+            self.pygame.font.init()
+        font = self.pygame.font.Font(None, max(1, int(pixels)))
+        image = font.render(message, True, BLACK)
+        px, py = self.px(x, y)
+        self.surf.blit(image, (px - image.get_width() / 2 if centered else px, py))
 
     def frame(self) -> np.ndarray:
         """The picture as a ``(size, size, 3)`` uint8 array (rows top to bottom)."""
@@ -228,3 +241,77 @@ def draw_segway(state: np.ndarray, size: int) -> np.ndarray:
     if bar != 0.0:
         c.rod((0.0, -0.3), (bar, -0.3), 0.02, AXLE)
     return c.frame()
+
+
+def draw_lqr(
+    state: np.ndarray,
+    action: np.ndarray | None,
+    size: int,
+    state_scale: float,
+    action_scale: float,
+) -> np.ndarray:
+    """Draws the state components and the last action as bars (the LQR has no physical picture).
+
+    The upper half shows one bar per state component x_i, the lower half one per action
+    component u_j, each from its panel's zero line, up for positive values; a full-height bar
+    (the grey lines) is ``+-state_scale`` or ``+-action_scale``. A value beyond its scale is
+    drawn clipped to the full height, in red. Each panel is labelled with its scale.
+
+    Args:
+        state: ``(d,)`` state x.
+        action: ``(m,)`` last action u, or None (or NaN) when no action was taken since the
+            reset: the lower panel then shows no bars.
+        size: frame side in pixels.
+        state_scale: the value of a full-height state bar (> 0).
+        action_scale: the value of a full-height action bar (> 0).
+
+    Returns:
+        A ``(size, size, 3)`` uint8 RGB frame.
+
+    Raises:
+        DependencyNotInstalled: pygame-ce is missing.
+    """
+    c = _Canvas(size, (0.0, 0.0), 1.0)
+    x = np.asarray(state, dtype=np.float64).reshape(-1)
+    u = None if action is None else np.asarray(action, dtype=np.float64).reshape(-1)
+    if u is not None and not np.all(np.isfinite(u)):
+        u = None
+    _bar_panel(c, x, 0.45, state_scale, STATE_BAR, f"state x (full bar: ±{state_scale:g})")
+    label = f"last action u (full bar: ±{action_scale:g})" if u is not None else "no action yet"
+    _bar_panel(c, u, -0.5, action_scale, ACTION_BAR, label)
+    return c.frame()
+
+
+def _bar_panel(
+    c: _Canvas, values: np.ndarray | None, zero: float, scale: float, color, label: str
+) -> None:
+    """One row of bars around the zero line at height ``zero`` (full height 0.35 world units).
+
+    The bars are numbered from 1 under the panel while there is room for the numbers.
+    """
+    half = 0.35
+    c.text(-0.95, zero + half + 0.12, label, c.size // 22)
+    for level in (zero - half, zero + half):
+        c.line((-0.9, level), (0.9, level), GRID)
+    c.line((-0.9, zero), (0.9, zero), BLACK)
+    if values is None or len(values) == 0:
+        return
+    slot = 1.8 / len(values)
+    if len(values) <= 20:
+        for i in range(len(values)):
+            c.text(-0.9 + (i + 0.5) * slot, zero - half - 0.015, str(i + 1), c.size // 30, True)
+    for i, v in enumerate(values):
+        ratio = v / scale
+        off = not abs(ratio) <= 1.0  # beyond the scale, inf or NaN (an overflowed state)
+        height = half * (math.copysign(1.0, ratio) if off else ratio)
+        if height == 0.0:
+            continue
+        mid = -0.9 + (i + 0.5) * slot
+        w = 0.3 * slot
+        corners = [
+            (mid - w, zero),
+            (mid + w, zero),
+            (mid + w, zero + height),
+            (mid - w, zero + height),
+        ]
+        c.polygon(corners, OFF_SCALE if off else color)

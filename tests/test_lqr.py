@@ -381,8 +381,23 @@ def test_check_env_only_accepted_warnings(kwargs, expected, check_env_warnings):
     assert sorted(check_env_warnings(env)) == sorted(expected)
 
 
-def test_no_render_modes():
-    assert LQREnv.metadata["render_modes"] == [] == LQRVectorEnv.metadata["render_modes"]
+def test_render_modes_declared():
+    assert LQREnv.metadata["render_modes"] == ["human", "rgb_array"]
+    assert LQRVectorEnv.metadata["render_modes"] == ["rgb_array"]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "state_scale", "action_scale"),
+    [
+        pytest.param({"dim": 2}, 10.0, 10.0, id="unbounded-fixed-start"),
+        pytest.param({"dim": 2, "random_init": True}, 3.0, 3.0, id="unbounded-random-start"),
+        pytest.param({"dim": 2, "max_pos": 5.0, "max_action": 2.0}, 5.0, 2.0, id="bounded"),
+        pytest.param({"dim": 2, "max_action": 2.0}, 10.0, 2.0, id="bounded-action"),
+    ],
+)
+def test_render_scales(kwargs, state_scale, action_scale):
+    task = LQRTask(**kwargs)
+    assert (task.state_scale, task.action_scale) == (state_scale, action_scale)
 
 
 @pytest.mark.parametrize(
@@ -429,10 +444,13 @@ def test_env_validation_errors(kwargs, match):
         gym.make("ps_envs/LQR-v0", **kwargs)
 
 
-@pytest.mark.parametrize("cls", [LQREnv, LQRVectorEnv])
-def test_render_mode_rejected(cls):
+@pytest.mark.parametrize(
+    ("cls", "mode"),
+    [(LQREnv, "rgb"), (LQRVectorEnv, "rgb"), (LQRVectorEnv, "human")],
+)
+def test_render_mode_rejected(cls, mode):
     with pytest.raises(ValueError, match="render_mode"):
-        cls(render_mode="rgb_array")
+        cls(render_mode=mode)
 
 
 def test_start_state_outside_max_pos_rejected():
