@@ -10,17 +10,19 @@ each has a native batched version for ``gymnasium.make_vec``::
     envs = gym.make_vec("ps_envs/Pendulum-v0", num_envs=1000)
 """
 
-from __future__ import annotations
+# Imports under private names: dir(ps_envs) shows only the public names of __all__ (and the
+# submodules).
+from dataclasses import dataclass as _dataclass
+from typing import Any as _Any
 
-from dataclasses import dataclass
-from typing import Any
-
-from gymnasium.envs.registration import register, registry
+from gymnasium.envs.registration import register as _register_id
+from gymnasium.envs.registration import registry as _registry
 
 __version__ = "0.1.0"
+"""The distribution's version (its one source: pyproject.toml reads it from here)."""
 
 
-@dataclass(frozen=True)
+@_dataclass(frozen=True)
 class TaskInfo:
     """One benchmark task of the policy-search protocol."""
 
@@ -62,7 +64,7 @@ The one home of the horizons: the registry's ``max_episode_steps`` is taken from
 constructors default to no time limit and get it from ``gymnasium.make_vec``)."""
 
 
-_ENTRY: dict[str, tuple[str, str, dict[str, Any]]] = {
+_ENTRY: dict[str, tuple[str, str, dict[str, _Any]]] = {
     "Pendulum": ("pendulum:PendulumEnv", "pendulum:PendulumVectorEnv", {}),
     "PendulumFixed": (
         "pendulum:PendulumEnv",
@@ -80,9 +82,9 @@ _ENTRY: dict[str, tuple[str, str, dict[str, Any]]] = {
 
 def _register(name: str, entry: str, vector_entry: str, kwargs: dict, steps: int) -> None:
     env_id = f"ps_envs/{name}-v0"
-    if env_id in registry:
+    if env_id in _registry:
         return
-    register(
+    _register_id(
         id=env_id,
         entry_point=f"ps_envs.{entry}",
         vector_entry_point=f"ps_envs.{vector_entry}",
