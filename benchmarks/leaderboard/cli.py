@@ -58,7 +58,9 @@ class _Results:
         return f"{k} of {n} runs finished, running the rest"
 
 
-def _run(cfg: Config, table: dict, experiment: Experiment, results: _Results, stop: Any) -> str:
+def _run(
+    cfg: Config, table: dict, experiment: Experiment, results: _Results, stop: StopOnSignals
+) -> str:
     """Runs the unfinished jobs, then writes the report; returns the path of leaderboard.md."""
     start = time.perf_counter()
     todo = [j for j in experiment.jobs() if not set(j.runs()) <= results.finished]
