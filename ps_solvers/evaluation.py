@@ -115,37 +115,47 @@ def evaluate(
         raise ValueError(f"gamma must be in [0, 1], got {gamma}")
     weights = policy.weights(thetas)
     m = len(weights)
-    own = isinstance(env, str)
     venv = make_batch_env(env, m) if isinstance(env, str) else env
     try:
         if venv.num_envs != m:
             raise ValueError(f"the vector env has {venv.num_envs} sub-envs but got {m} parameters")
-        obs, _ = venv.reset(seed=seed)
-        disc, undisc = np.zeros(m), np.zeros(m)
-        lengths = np.zeros(m, dtype=np.int64)
-        active = np.ones(m, dtype=bool)
-        diverged = np.zeros(m, dtype=bool)
-        actor = _Actor(policy, weights)
-        scale, t = 1.0, 0
-        with np.errstate(over="ignore", invalid="ignore"):
-            while active.any() and (max_steps is None or t < max_steps):
-                actions = actor(obs, active)
-                if not np.isfinite(actions).all():
-                    bad = ~np.isfinite(actions.reshape(m, -1)).all(axis=1)
-                    diverged |= bad & active
-                    active &= ~bad
-                    actions[bad] = 0
-                obs, reward, terminated, truncated, _ = venv.step(actions)
-                r = np.where(active, reward, 0.0)
-                undisc += r
-                disc += scale * r
-                lengths += active
-                active &= ~(np.asarray(terminated) | np.asarray(truncated))
-                scale *= gamma
-                t += 1
-        diverged |= np.isnan(disc) | np.isnan(undisc)
-        disc[diverged] = undisc[diverged] = -np.inf
+        return _episodes(venv, _Actor(policy, weights), gamma, seed, max_steps)
     finally:
-        if own:
+        if isinstance(env, str):
             venv.close()
+
+
+def _episodes(
+    venv: gym.vector.VectorEnv,
+    actor: _Actor,
+    gamma: float,
+    seed: int | None,
+    max_steps: int | None,
+) -> EpisodeReturns:
+    """The batch loop of :func:`evaluate`: reset, then step until every episode has ended."""
+    m = venv.num_envs
+    obs, _ = venv.reset(seed=seed)
+    disc, undisc = np.zeros(m), np.zeros(m)
+    lengths = np.zeros(m, dtype=np.int64)
+    active = np.ones(m, dtype=bool)
+    diverged = np.zeros(m, dtype=bool)
+    scale, t = 1.0, 0
+    with np.errstate(over="ignore", invalid="ignore"):
+        while active.any() and (max_steps is None or t < max_steps):
+            actions = actor(obs, active)
+            if not np.isfinite(actions).all():  # a diverged policy: its episode ends here
+                bad = ~np.isfinite(actions.reshape(m, -1)).all(axis=1)
+                diverged |= bad & active
+                active &= ~bad
+                actions[bad] = 0
+            obs, reward, terminated, truncated, _ = venv.step(actions)
+            r = np.where(active, reward, 0.0)
+            undisc += r
+            disc += scale * r
+            lengths += active
+            active &= ~(np.asarray(terminated) | np.asarray(truncated))
+            scale *= gamma
+            t += 1
+    diverged |= np.isnan(disc) | np.isnan(undisc)
+    disc[diverged] = undisc[diverged] = -np.inf
     return EpisodeReturns(disc, undisc, lengths)
