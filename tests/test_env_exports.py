@@ -1,6 +1,9 @@
-"""The packages' public surface: only public names in dir() and a correct __all__."""
+"""The packages' public surface: only public names in dir(), a correct __all__, one version,
+py.typed."""
 
 import importlib
+import importlib.metadata
+import importlib.resources
 import pkgutil
 import types
 
@@ -43,3 +46,17 @@ def test_all_names_exist_once(name):
     namespace: dict = {}
     exec(f"from {name} import *", namespace)
     assert sorted(k for k in namespace if k != "__builtins__") == sorted(package.__all__)
+
+
+def test_version_has_one_source():
+    import ps_envs
+
+    # pyproject.toml takes the version from ps_envs.__version__ ([tool.setuptools.dynamic])
+    assert importlib.metadata.version("policy-search-gym") == ps_envs.__version__, (
+        "the installed metadata differs from ps_envs.__version__: reinstall (pip install -e .)"
+    )
+
+
+@pytest.mark.parametrize("name", PACKAGES)
+def test_packages_are_marked_typed(name):
+    assert importlib.resources.files(name).joinpath("py.typed").is_file()
