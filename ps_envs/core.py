@@ -268,7 +268,7 @@ class ControlEnv(gym.Env):
             return None
         if self.state is None:
             raise gym.error.ResetNeeded("call reset() before render()")
-        frame = self.task.draw(self.state, RENDER_SIZE)
+        frame = self._frame()
         if self.render_mode == "human":
             if self._window is None:
                 from ps_envs.rendering import Window
@@ -277,6 +277,11 @@ class ControlEnv(gym.Env):
             self._window.show(frame)
             return None
         return frame
+
+    def _frame(self) -> np.ndarray:
+        """The RGB frame of the current state (a hook for envs that draw more than the state)."""
+        assert self.state is not None
+        return self.task.draw(self.state, RENDER_SIZE)
 
     def close(self) -> None:
         """Closes the render window, if any."""

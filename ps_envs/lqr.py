@@ -377,19 +377,10 @@ class LQREnv(_LQROptimality, ControlEnv):
             self.last_action = self.task.validate_action(action, None)
         return super().step(action)
 
-    def render(self) -> np.ndarray | None:
+    def _frame(self) -> np.ndarray:
         """The frame of :class:`ControlEnv`, with the last action drawn as well."""
-        if self.render_mode is None or self.state is None:
-            return super().render()  # warns, or raises ResetNeeded
-        frame = self.task.draw(self.state, RENDER_SIZE, self.last_action)
-        if self.render_mode == "rgb_array":
-            return frame
-        if self._window is None:
-            from ps_envs.rendering import Window
-
-            self._window = Window(self.task.render_fps)
-        self._window.show(frame)
-        return None
+        assert self.state is not None
+        return self.task.draw(self.state, RENDER_SIZE, self.last_action)
 
 
 class LQRVectorEnv(_LQROptimality, ControlVectorEnv):
