@@ -4,6 +4,9 @@ Example::
 
     ps-solve ps_envs/LQR3-v0 --solver REPS --set epsilon=0.5 --epochs 20 --out result.json
 
+``--help`` lists every solver's hyperparameters with their defaults and meanings, read from the
+Params docstrings (:func:`ps_solvers.registry.hyperparameter_docs`); ``--list`` the task IDs.
+
 ``--out``'s missing parent folders are created before the run starts; the JSON is written to a
 temporary file in the same folder and renamed over ``--out``, so an interrupted write never
 leaves a truncated file.
@@ -14,14 +17,24 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
+import shutil
 import sys
+import textwrap
 from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
 
-import ps_envs  # noqa: F401  (registers the IDs)
-from ps_solvers.registry import SOLVERS, make_solver, parse_assignments
+import ps_envs
+from ps_solvers.protocol import EPISODES_PER_ITERATION, ITERATIONS_PER_EPOCH, default_discount
+from ps_solvers.registry import (
+    SOLVERS,
+    default_hyperparameters,
+    hyperparameter_docs,
+    make_solver,
+    parse_assignments,
+)
 from ps_solvers.runner import EpochRecord, optimize
 
 __all__ = ["main"]
@@ -60,23 +73,109 @@ def _write_json(path: str, doc: Any) -> None:
             os.unlink(tmp)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``ps-solve``; returns the exit status (2 for bad input)."""
-    parser = argparse.ArgumentParser(prog="ps-solve", description=__doc__.splitlines()[0])
-    parser.add_argument("env_id", help="a registered Gymnasium ID, e.g. ps_envs/LQR3-v0")
-    parser.add_argument("--solver", required=True, choices=sorted(SOLVERS))
+def _plain(text: str) -> str:
+    """``text`` without reST markup: ``x`` and :role:`x` become x."""
+    return re.sub(r"(?::[\w:]+:)?`+~?([^`]+)`+", r"\1", text)
+
+
+def _first_sentence(text: str) -> str:
+    """The first sentence of ``text`` (up to a period before a capital letter)."""
+    return re.split(r"(?<=\.)\s+(?=[A-Z])", text.strip(), maxsplit=1)[0]
+
+
+def _wrap(text: str, width: int, indent: str, hang: int) -> list[str]:
+    """``text`` wrapped after ``indent``; never breaks around ``=``, ``>``, ``/``, ``*``."""
+    glued = re.sub(r" ([<>=/*]=?) ", "\xa0\\1\xa0", text)
+    glued = re.sub(r"\((\S+), (\S+)\)", "(\\1,\xa0\\2)", glued)
+    lines = textwrap.wrap(glued, width, initial_indent=indent, subsequent_indent=" " * hang)
+    return [line.replace("\xa0", " ") for line in lines] or [indent.rstrip()]
+
+
+def _solvers_help(width: int) -> str:
+    """Every solver's hyperparameters: ``name = default`` and the first sentence of its doc."""
+    lines = ["solvers and their hyperparameters (--set NAME=VALUE; shown with the default):"]
+    for name in SOLVERS:
+        docs = hyperparameter_docs(name)
+        lines.append(f"  {name}")
+        for field, default in default_hyperparameters(name).items():
+            meaning = _plain(_first_sentence(docs.get(field, "")))
+            lines += _wrap(meaning, width, f"    {f'{field} = {default!r}':<26} ", 31)
+    lines += [
+        "  CMA-ES also takes any pycma option (cma.CMAOptions) as --set cma.NAME=VALUE, e.g.",
+        "    --set cma.CMA_diagonal=True (Python literals; other text is pycma's to evaluate)",
+    ]
+    return "\n".join(lines)
+
+
+def _task_list() -> str:
+    """The registered ``ps_envs`` IDs with horizon (the registry's time limit) and discount."""
+    ids = [k for k in gym.registry if k.startswith("ps_envs/")]
+    rows = [f"{'ID':<26} {'horizon':>7} {'discount':>8}  summary"]
+    for env_id in ids:
+        info = ps_envs.TASKS.get(env_id)
+        summary = info.summary if info else "LQR of any size: gym.make(ID, dim=...)"
+        horizon = gym.registry[env_id].max_episode_steps
+        rows.append(f"{env_id:<26} {horizon!s:>7} {default_discount(env_id)!s:>8}  {summary}")
+    return "\n".join(rows)
+
+
+def _example() -> str:
+    """The example command of the module docstring."""
+    return next(line.strip() for line in __doc__.splitlines() if line.startswith("    ps-solve"))
+
+
+def _parser() -> argparse.ArgumentParser:
+    width = min(max(shutil.get_terminal_size().columns, 60), 100) - 2
+    parser = argparse.ArgumentParser(
+        prog="ps-solve",
+        description=_plain(__doc__.splitlines()[0]),
+        epilog=f"{_solvers_help(width)}\n\nexample:\n  {_example()}",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "env_id", nargs="?", help="a registered Gymnasium ID, e.g. ps_envs/LQR3-v0 (see --list)"
+    )
+    parser.add_argument("--list", action="store_true", help="list the task IDs and exit")
+    parser.add_argument(
+        "--solver", choices=list(SOLVERS), help="the solver (hyperparameters listed below)"
+    )
     parser.add_argument(
         "--set",
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="a solver hyperparameter (repeatable)",
+        help="a solver hyperparameter, or cma.NAME=VALUE for a pycma option (repeatable)",
     )
-    parser.add_argument("--epochs", type=int, default=100, help="epochs of 2 x 100 episodes")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the run")
+    parser.add_argument(
+        "--epochs",
+        type=int,
+        default=100,
+        help=f"epochs of {ITERATIONS_PER_EPOCH} iterations of --episodes episodes "
+        "(default: %(default)s)",
+    )
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=EPISODES_PER_ITERATION,
+        help="episodes per iteration, the population size of every solver (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, help="seed of the run (default: %(default)s)"
+    )
     parser.add_argument("--out", help="write the Result as JSON here (missing folders are created)")
     parser.add_argument("--progress", action="store_true", help="show a progress bar")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``ps-solve``; returns the exit status (2 for bad input)."""
+    parser = _parser()
     args = parser.parse_args(argv)
+    if args.list:
+        print(_task_list())
+        return 0
+    if args.env_id is None or args.solver is None:
+        parser.error("the following arguments are required: env_id, --solver (or use --list)")
     try:
         if args.env_id not in gym.registry:
             raise ValueError(
@@ -85,6 +184,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
         if args.epochs < 1:
             raise ValueError(f"--epochs must be >= 1, got {args.epochs}")
+        if args.episodes < 2:
+            raise ValueError(f"--episodes must be >= 2, got {args.episodes}")
         if args.out:
             _prepare_out(args.out)
         solver = make_solver(args.solver, **parse_assignments(args.solver, args.set))
@@ -97,6 +198,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.env_id,
             seed=args.seed,
             epochs=args.epochs,
+            episodes=args.episodes,
             progress=args.progress,
             callback=lambda _, r: print(_row(r)),
         )

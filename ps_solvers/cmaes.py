@@ -7,13 +7,24 @@ pycma (https://github.com/CMA-ES/pycma). Not re-implemented here.
 Wrapper choices:
 
 * x0 = 0, sigma0 = sqrt(init_cov), so the initial search distribution is N(0, init_cov I) as for
-  every other solver; the population size is the ``n`` of the first ``ask`` (later asks must use
-  the same n).
+  every other solver. ``sigma0`` may be given instead of ``init_cov``, which then becomes
+  sigma0**2 (pycma gets ``sigma0`` itself). Giving both is an error, except that ``init_cov`` at
+  its default counts as not given (callers such as the leaderboard fill in every default) and
+  ``init_cov == sigma0**2`` agrees (the Params rebuilt from ``Result.hyperparameters``).
+* The population size is the ``n`` of the first ``ask``, i.e. the episodes per iteration
+  (``optimize(..., episodes=N)``, ``ps-solve --episodes N``); later asks must use the same n. A
+  ``popsize`` (or ``popsize_factor``) option that gives pycma another population is an error.
+* Any other pycma option by its ``cma.CMAOptions`` name in ``options`` (unknown names raise
+  ``TypeError`` with close matches). Values are JSON values, so ``Result.hyperparameters`` stays
+  JSON; a string is left to pycma, which evaluates option strings such as ``"3 * N"`` itself
+  (see :mod:`ps_solvers.cmaes_options`; nothing here evaluates strings).
 * pycma minimizes, so ``tell`` passes ``-returns``.
 * No global randomness: the option ``seed=np.nan`` stops pycma from calling ``np.random.seed``,
   and its ``randn`` option is an adapter that draws from the Generator passed to the current
-  ``ask`` (``randn(lam, N) -> rng.standard_normal((lam, N))``). Output is silenced
-  (``verbose=-9``, no log files, no signals file).
+  ``ask`` (``randn(lam, N) -> rng.standard_normal((lam, N))``). So the options ``seed`` and
+  ``randn`` are refused (the run's seed is the Generator's: ``optimize(seed=...)``,
+  ``ps-solve --seed``). Output is silenced (``verbose=-9``, no log files, no signals file)
+  unless ``options`` say otherwise.
 * Evaluation samples (``sample``) are extra pycma asks that are never told; pycma's update only
   uses the population it is told.
 
@@ -24,13 +35,17 @@ in place (the returned state shares the object with the old one). Use each state
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import cma
 import numpy as np
 
 from ps_solvers.base import Algorithm, AskTell
+from ps_solvers.cmaes_options import check_options, evaluated_by_pycma
 from ps_solvers.distributions import Gaussian
-from ps_solvers.validation import require_positive_fields
+from ps_solvers.validation import require_positive, require_positive_fields
+
+_INIT_COV = 0.05
 
 
 @dataclass(frozen=True)
@@ -38,13 +53,30 @@ class CMAESParams:
     """Hyperparameters of the CMA-ES wrapper.
 
     Attributes:
-        init_cov: Initial covariance c; pycma's sigma0 = sqrt(c) with x0 = 0; > 0.
+        init_cov: Initial covariance c of N(0, c I); pycma's sigma0 = sqrt(c) with x0 = 0; > 0.
+        sigma0: pycma's initial step size, instead of init_cov (which becomes sigma0**2); > 0,
+            or None for sqrt(init_cov).
+        options: Other pycma options by name, e.g. {"CMA_diagonal": True} (see cma.CMAOptions;
+            JSON values; seed and randn refused; popsize must be the episodes per iteration).
     """
 
-    init_cov: float = 0.05
+    init_cov: float = _INIT_COV
+    sigma0: float | None = None
+    options: dict[str, Any] = field(default_factory=dict, hash=False)
 
     def __post_init__(self) -> None:
         require_positive_fields(self, "init_cov")
+        if self.sigma0 is not None:
+            require_positive("sigma0", self.sigma0)
+            sigma0 = float(self.sigma0)
+            if self.init_cov not in (_INIT_COV, sigma0**2):
+                raise ValueError(
+                    f"give sigma0 or init_cov, not both: sigma0={sigma0!r} means init_cov="
+                    f"{sigma0**2!r}, got init_cov={self.init_cov!r}"
+                )
+            object.__setattr__(self, "sigma0", sigma0)
+            object.__setattr__(self, "init_cov", sigma0**2)
+        object.__setattr__(self, "options", check_options(self.options))
 
 
 class _GeneratorRandn:
@@ -119,7 +151,12 @@ def cmaes_search(state: CMAESState, params: CMAESParams) -> _PycmaSearch:
 
 
 def _create(state: CMAESState, n: int, params: CMAESParams) -> cma.CMAEvolutionStrategy:
-    """The pycma object for population size ``n`` (see the module docstring for the options)."""
+    """The pycma object for population size ``n`` (see the module docstring for the options).
+
+    Raises:
+        ValueError: If the options give pycma a population other than ``n``, or pycma could not
+            evaluate an option string.
+    """
     opts = {
         "popsize": n,
         "seed": np.nan,
@@ -128,9 +165,21 @@ def _create(state: CMAESState, n: int, params: CMAESParams) -> cma.CMAEvolutionS
         "verb_disp": 0,
         "verb_log": 0,
         "signals_filename": "",
+        **params.options,
     }
-    sigma0 = float(np.sqrt(params.init_cov))
-    return cma.CMAEvolutionStrategy(np.zeros(state.dim), sigma0, opts)
+    sigma0 = float(np.sqrt(params.init_cov)) if params.sigma0 is None else params.sigma0
+    es = cma.CMAEvolutionStrategy(np.zeros(state.dim), sigma0, opts)
+    if es.popsize != n:
+        given = {k: v for k, v in params.options.items() if k.startswith("popsize")}
+        raise ValueError(
+            f"CMA-ES: pycma's population is {es.popsize} (options {given}), but {n} samples per "
+            "ask were requested; the population is the episodes per iteration "
+            "(optimize(..., episodes=N), ps-solve --episodes N), so drop popsize from the options"
+        )
+    for name, value in params.options.items():
+        if isinstance(value, str) and evaluated_by_pycma(name) and isinstance(es.opts[name], str):
+            raise ValueError(f"CMA-ES option {name}={value!r}: pycma could not evaluate it")
+    return es
 
 
 def cmaes_init(x0: Gaussian) -> CMAESState:

@@ -9,12 +9,21 @@ restart 30 epochs; ADMD-2 eta 0.1, v 3, gamma 1, no restart; REPS epsilon 0.5; P
 all with init_cov 0.05. They are the Params dataclasses' defaults (so ``ADMD()`` is ADMD-1),
 except ADMD-2's ``restart=None``. The ADMD variant is fixed by the name ("ADMD-1" Gaussian,
 "ADMD-2" mixture) and is not a settable hyperparameter.
+
+CMA-ES also takes pycma's options, as ``make_solver("CMA-ES", options={"CMA_diagonal": True})``
+or, in :func:`parse_assignments` (the CLI's ``--set``), one at a time as ``cma.CMA_diagonal=True``
+(see :mod:`ps_solvers.cmaes_options`).
+
+Each hyperparameter's meaning is documented once, in the ``Attributes:`` section of its Params
+docstring; :func:`hyperparameter_docs` reads it from there (for ``ps-solve --help``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import inspect
+import re
 import types
 import typing
 from collections.abc import Callable
@@ -23,6 +32,7 @@ from typing import Any
 from ps_solvers.admd import ADMD
 from ps_solvers.base import AskTell, Solver
 from ps_solvers.cmaes import CMAES
+from ps_solvers.cmaes_options import check_options, parse_option
 from ps_solvers.dmd import DMD
 from ps_solvers.pgpe import PGPE
 from ps_solvers.reps import REPS
@@ -35,6 +45,8 @@ class _Spec:
     solver: type[AskTell[Any, Any]]
     fixed: dict[str, Any] = dataclasses.field(default_factory=dict)
     defaults: dict[str, Any] = dataclasses.field(default_factory=dict)
+    option_prefix: str | None = None
+    """``PREFIX.NAME=VALUE`` assignments set pycma's ``options[NAME]`` (CMA-ES: ``cma``)."""
 
     @property
     def params(self) -> type:
@@ -48,7 +60,7 @@ _SPECS: dict[str, _Spec] = {
     "ADMD-2": _Spec(ADMD, {"variant": "mixture"}, {"restart": None}),
     "REPS": _Spec(REPS),
     "PGPE": _Spec(PGPE),
-    "CMA-ES": _Spec(CMAES),
+    "CMA-ES": _Spec(CMAES, option_prefix="cma"),
 }
 
 
@@ -97,6 +109,27 @@ def make_solver(name: str, **hyperparameters: Any) -> Solver:
     return spec.solver(params)
 
 
+def hyperparameter_docs(name: str) -> dict[str, str]:
+    """Meaning of each settable hyperparameter of solver ``name``, from its Params docstring.
+
+    The text of the field's entry in the ``Attributes:`` section (Google style, continuation
+    lines joined), markup included; a field without an entry is missing from the result.
+    """
+    doc = inspect.getdoc(_spec(name).params) or ""
+    section = re.search(r"^Attributes:\n((?:[ \t]+\S.*\n?|\n)+)", doc, re.MULTILINE)
+    docs: dict[str, str] = {}
+    field = None
+    for line in section.group(1).splitlines() if section else []:
+        entry = re.match(r"    (\w+): (.*)", line)
+        if entry:
+            field = entry.group(1)
+            docs[field] = entry.group(2).strip()
+        elif field is not None and line.startswith("     "):
+            docs[field] += " " + line.strip()
+    settable = hyperparameter_types(name)
+    return {k: v for k, v in docs.items() if k in settable}
+
+
 SOLVERS: dict[str, Callable[..., Solver]] = {n: functools.partial(make_solver, n) for n in _SPECS}
 
 _TRUE, _FALSE = ("true", "1", "yes", "on"), ("false", "0", "no", "off")
@@ -138,6 +171,9 @@ def parse_hyperparameter(name: str, field: str, text: str) -> Any:
         raise TypeError(
             f"unknown hyperparameter {field!r} for {name}; allowed: {', '.join(types_)}"
         )
+    prefix = _spec(name).option_prefix
+    if prefix is not None and field == "options":
+        raise ValueError(f"set {name}'s options one at a time, as {prefix}.NAME=VALUE")
     try:
         return _parse(types_[field], text)
     except ValueError as err:
@@ -145,11 +181,30 @@ def parse_hyperparameter(name: str, field: str, text: str) -> Any:
 
 
 def parse_assignments(name: str, assignments: list[str]) -> dict[str, Any]:
-    """Parses ``["eta=0.1", "restart=none"]`` into keyword arguments for :func:`make_solver`."""
-    out = {}
+    """Parses ``["eta=0.1", "restart=none"]`` into keyword arguments for :func:`make_solver`.
+
+    For CMA-ES, ``cma.NAME=VALUE`` is pycma's option NAME, collected in ``options`` (the value
+    parsed by :func:`ps_solvers.cmaes_options.parse_option`, the name and value checked by
+    :func:`ps_solvers.cmaes_options.check_options`).
+
+    Raises:
+        TypeError: Unknown hyperparameter, or an option prefix the solver does not take.
+        ValueError: Not ``name=value``, or a value that does not parse.
+    """
+    out: dict[str, Any] = {}
+    prefix = _spec(name).option_prefix
     for item in assignments:
         field, sep, text = item.partition("=")
         if not sep:
             raise ValueError(f"expected name=value, got {item!r}")
-        out[field.strip()] = parse_hyperparameter(name, field.strip(), text)
+        head, dot, option = field.strip().partition(".")
+        if not dot:
+            out[head] = parse_hyperparameter(name, head, text)
+        elif head == prefix and option:
+            out.setdefault("options", {})[option] = parse_option(option, text)
+        else:
+            hint = f"only {prefix}.NAME" if prefix else "no NAME.OPTION assignments"
+            raise TypeError(f"{name} takes {hint}, got {field.strip()!r}")
+    if "options" in out:
+        out["options"] = check_options(out["options"])
     return out
