@@ -82,17 +82,51 @@ def test_kill_and_resume_equals_uninterrupted_run(tmp_path):
     assert _rows(killed) == _rows(ref)
 
 
-def test_dask_and_process_pool_equal_in_process(tmp_path):
-    distributed = pytest.importorskip("distributed")
+CLUSTER = """
+import importlib.util, sys
+from distributed import LocalCluster
+
+if __name__ == "__main__":
+    assert importlib.util.find_spec("benchmarks") is None  # like a worker on another machine
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None) as cluster:
+        print(cluster.scheduler_address, flush=True)
+        sys.stdin.read()  # until the test closes stdin
+"""
+
+
+@pytest.fixture
+def cluster_without_benchmarks(tmp_path):
+    """The address of a Dask cluster whose scheduler and worker cannot import benchmarks/."""
+    pytest.importorskip("distributed")
+    folder = tmp_path / "cluster"
+    folder.mkdir()
+    (folder / "cluster.py").write_text(CLUSTER)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    proc = subprocess.Popen(
+        [sys.executable, "cluster.py"],
+        cwd=folder,
+        env=env,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    try:
+        address = proc.stdout.readline().strip()
+        assert address.startswith("tcp://"), "the cluster did not start"
+        yield address
+    finally:
+        proc.stdin.close()
+        proc.wait(timeout=60)
+
+
+def test_dask_and_process_pool_equal_in_process(tmp_path, cluster_without_benchmarks):
     args = ["--tasks", "LQR3", "--solvers", "DMD", "ADMD-1", "--seeds", "3", "--seeds-per-job"]
     args += ["2", *TINY]
     assert main(["--out", str(tmp_path / "one"), "--jobs", "1", *args]) == 0
     assert main(["--out", str(tmp_path / "two"), "--jobs", "2", *args]) == 0
-    with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
-    ) as cluster:
-        sched = ["--scheduler", cluster.scheduler_address]
-        assert main(["--out", str(tmp_path / "dask"), *sched, *args]) == 0
+    sched = ["--scheduler", cluster_without_benchmarks]
+    assert main(["--out", str(tmp_path / "dask"), *sched, *args]) == 0  # jobs sent by value
     reference = _rows(tmp_path / "one")
     assert len(reference) == 1 * 2 * 3 * 2
     assert _rows(tmp_path / "two") == reference

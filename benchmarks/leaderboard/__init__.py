@@ -23,7 +23,7 @@ cluster::
     python -m benchmarks.leaderboard --preset full --out results/full --scheduler tcp://HOST:8786
 
 Workers need this repository's packages installed (``pip install -e .``), not ``benchmarks/``
-(the job function is sent by value).
+(the jobs and the job function are sent by value).
 
 Rerunning with ``--resume`` on a finished directory runs nothing and rewrites the report and plots
 from the stored rows. SIGTERM or Ctrl-C stops the local workers (or cancels the Dask futures),

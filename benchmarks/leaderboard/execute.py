@@ -68,6 +68,26 @@ def _in_pool(workers: int, jobs: Sequence[Job], done: Done) -> None:
         pool.join()
 
 
+class _ByValue:
+    """Wraps a job or the job function so that even the standard pickle sends it by value.
+
+    Dask pickles a task graph with the standard pickle first, which sends functions and classes
+    of ``benchmarks`` by reference, and Dask workers do not have ``benchmarks/``. Unpickling
+    calls ``cloudpickle.loads`` (installed with distributed) and gives back the object itself.
+    """
+
+    def __init__(self, obj: Any):
+        self.obj = obj
+
+    def __call__(self, *args: Any) -> Any:
+        return self.obj(*args)
+
+    def __reduce__(self) -> tuple[Any, tuple[bytes]]:
+        import cloudpickle
+
+        return cloudpickle.loads, (cloudpickle.dumps(self.obj),)
+
+
 def _on_dask(address: str, jobs: Sequence[Job], done: Done) -> None:
     """Futures on the Dask scheduler at ``address``; cancelled if the loop is interrupted."""
     import cloudpickle
@@ -75,9 +95,10 @@ def _on_dask(address: str, jobs: Sequence[Job], done: Done) -> None:
 
     import benchmarks.leaderboard as package
 
-    cloudpickle.register_pickle_by_value(package)  # workers need not have benchmarks/
+    cloudpickle.register_pickle_by_value(package)  # its functions and classes, by value
+    task = _ByValue(run_job)
     with Client(address) as client:
-        futures = [client.submit(run_job, j, pure=False) for j in jobs]
+        futures = [client.submit(task, _ByValue(j), pure=False) for j in jobs]
         try:
             for fut in as_completed(futures):
                 done(fut.result())
