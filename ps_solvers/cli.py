@@ -15,14 +15,12 @@ leaves a truncated file.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import re
 import shutil
 import sys
 import textwrap
 from collections.abc import Sequence
-from typing import Any
 
 import gymnasium as gym
 
@@ -57,20 +55,6 @@ def _prepare_out(path: str) -> None:
         raise ValueError(f"--out {path}: cannot create its folder: {e}") from None
     if os.path.isdir(path) or not os.access(folder, os.W_OK):
         raise ValueError(f"--out {path}: not a writable file path")
-
-
-def _write_json(path: str, doc: Any) -> None:
-    """Writes ``doc`` as JSON atomically: a temporary file beside ``path``, then a rename."""
-    tmp = f"{path}.{os.getpid()}.tmp"
-    try:
-        with open(tmp, "w") as f:
-            json.dump(doc, f, indent=1)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def _plain(text: str) -> str:
@@ -207,7 +191,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     print(f"stop: {result.stop}; {result.episodes} episodes in {result.wall_time:.1f} s")
     if args.out:
-        _write_json(args.out, result.to_dict())
+        result.to_json(args.out)
         print(f"wrote {args.out}")
     return 0
 

@@ -24,7 +24,6 @@ on which seeds share its batch (but are identical every time for the same call).
 from __future__ import annotations
 
 import contextlib
-import json
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -37,6 +36,7 @@ from tqdm.auto import tqdm
 import ps_envs
 from ps_solvers.base import Solver
 from ps_solvers.evaluation import EpisodeReturns, evaluate, make_batch_env
+from ps_solvers.io import write_json_atomic
 from ps_solvers.policies import IdentityFeatures
 from ps_solvers.protocol import (
     EPISODES_PER_ITERATION,
@@ -101,9 +101,8 @@ class Result:
         return d
 
     def to_json(self, path: str) -> None:
-        """Writes :meth:`to_dict` as JSON to ``path``."""
-        with open(path, "w") as f:
-            json.dump(self.to_dict(), f, indent=1)
+        """Writes :meth:`to_dict` as JSON to ``path``, atomically (temporary file + rename)."""
+        write_json_atomic(path, self.to_dict())
 
 
 def optimize_many(

@@ -202,6 +202,17 @@ def test_config_file_validation(tmp_path, capsys, edit, error, message):
     assert message in capsys.readouterr().err
 
 
+def test_config_file_takes_pycma_options(tmp_path):
+    def edit(d):
+        d["tasks"][PF]["CMA-ES"]["values"]["options"] = {"CMA_diagonal": True}
+
+    cells = table.load_table(_edited_table(tmp_path, edit))["tasks"][PF]
+    assert cells["CMA-ES"]["values"]["options"] == {"CMA_diagonal": True}
+    bad = _edited_table(tmp_path, lambda d: d["tasks"][PF]["CMA-ES"]["values"].update(options=[1]))
+    with pytest.raises(TypeError, match="options"):
+        table.load_table(bad)
+
+
 def test_config_file_holds_the_issue_table():
     tasks = table.load_table(str(BENCH / "hyperparameters.json"))["tasks"]
     assert len(tasks) == 8 and all(len(cells) == 6 for cells in tasks.values())

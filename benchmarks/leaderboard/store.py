@@ -15,6 +15,8 @@ import sys
 from importlib import metadata
 from typing import TYPE_CHECKING, Any
 
+from ps_solvers.io import write_json_atomic
+
 if TYPE_CHECKING:
     from benchmarks.leaderboard.plan import Experiment
 
@@ -22,18 +24,8 @@ RESULTS, RUN = "results.jsonl", "run.json"
 PACKAGES = ("numpy", "gymnasium", "scipy", "cma", "policy-search-gym")
 
 
-def write_json(path: str, doc: Any, indent: int = 1) -> None:
-    """Writes ``doc`` as JSON atomically: a temporary file in the same folder, then a rename."""
-    tmp = f"{path}.{os.getpid()}.tmp"
-    try:
-        with open(tmp, "w") as f:
-            f.write(json.dumps(doc, indent=indent) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+write_json = write_json_atomic
+"""Writes JSON atomically (the library's writer, :func:`ps_solvers.io.write_json_atomic`)."""
 
 
 def versions() -> dict[str, str]:

@@ -34,6 +34,8 @@ def _type_ok(value: Any, kind: Any) -> bool:
             return True
         if t is float and isinstance(value, (int, float)):
             return True
+        if (t is dict or typing.get_origin(t) is dict) and isinstance(value, dict):
+            return True  # e.g. CMA-ES options; the Params class checks the entries
     return False
 
 
