@@ -35,6 +35,14 @@ Restarts (k <- 0 and z_{k+1} <- moment-matched x_{k+1}, applied after the update
 * ``adaptive_restart="speed"``: restart when KL(x_{k+1} || x_k) < KL(x_k || x_{k-1}); mixtures are
   compared through their moment-matched Gaussians (closed-form KL). The first step after a
   restart (or the first step overall) is never compared.
+
+Options (this project's extension, not the source's; defaults are the source's formulas):
+``covariance="diagonal"`` makes z and y diagonal fits, so ADMD-2's mixture components are
+diagonal, and ADMD-1's x and every restart's z the diagonal moment match;
+``returns="standardized"`` or ``"rank"`` replaces r_m in Eq. (z) and Eq. (y) by its
+batch-standardized value or the normal score of its rank (:mod:`ps_solvers.weights`), making
+eta dimensionless and keeping the y weights from degenerating on raw returns. The function
+restart's estimate of J(x_{k+1}) - J(x_k) always uses the raw returns.
 """
 
 from __future__ import annotations
@@ -45,14 +53,15 @@ import numpy as np
 
 from ps_solvers.base import Algorithm, AskTell
 from ps_solvers.distributions import (
+    COVARIANCES,
     Gaussian,
     GaussianMixture,
     kl_divergence,
-    normalized_weights,
     weighted_fit,
 )
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH
 from ps_solvers.validation import require_choice, require_int, require_positive_fields
+from ps_solvers.weights import RETURNS, normalized_weights, scores
 
 NAMES = {"gaussian": "ADMD-1", "mixture": "ADMD-2"}
 """Solver name by ``variant``."""
@@ -74,6 +83,10 @@ class ADMDParams:
         variant: ``"gaussian"`` (ADMD-1, moment-matched x) or ``"mixture"`` (ADMD-2).
         adaptive_restart: None, ``"function"`` or ``"speed"`` (see the module docstring).
         init_cov: Initial covariance c of N(0, c I); > 0.
+        covariance: ``"full"`` or ``"diagonal"`` fits of z and y (extension; the source's
+            reading is open).
+        returns: What the exponents of the z and y weights see: ``"raw"`` returns (the source),
+            ``"standardized"`` returns or ``"rank"`` normal scores (extension; eta dimensionless).
     """
 
     eta: float = 0.1
@@ -83,12 +96,16 @@ class ADMDParams:
     variant: str = "gaussian"
     adaptive_restart: str | None = None
     init_cov: float = 0.05
+    covariance: str = "full"
+    returns: str = "raw"
 
     def __post_init__(self) -> None:
         require_positive_fields(self, "eta", "v", "gamma", "init_cov")
         require_int("restart", self.restart, 1, allow_none=True)
         require_choice("variant", self.variant, VARIANTS)
         require_choice("adaptive_restart", self.adaptive_restart, ADAPTIVE_RESTARTS)
+        require_choice("covariance", self.covariance, COVARIANCES)
+        require_choice("returns", self.returns, RETURNS)
 
 
 @dataclass(frozen=True)
@@ -143,22 +160,22 @@ def admd_update(
     state: ADMDState, samples: np.ndarray, returns: np.ndarray, params: ADMDParams
 ) -> ADMDState:
     """One ADMD step from samples of ``state.x`` and their returns (maximized)."""
-    k = state.k
+    k, q, diagonal = state.k, scores(returns, params.returns), params.covariance == "diagonal"
     log_x = state.x.log_pdf(samples)
-    log_wz = state.z.log_pdf(samples) - log_x + (k + 1) * params.eta / params.v * returns  # Eq. (z)
-    z = weighted_fit(samples, log_wz)
-    y = weighted_fit(samples, params.gamma * params.eta * returns)  # Eq. (y)
+    log_wz = state.z.log_pdf(samples) - log_x + (k + 1) * params.eta / params.v * q  # Eq. (z)
+    z = weighted_fit(samples, log_wz, diagonal)
+    y = weighted_fit(samples, params.gamma * params.eta * q, diagonal)  # Eq. (y)
     lam = params.v / (params.v + k + 1)  # Eq. (lam)
     x: Gaussian | GaussianMixture = GaussianMixture(np.array([lam, 1.0 - lam]), (z, y))  # Eq. (x)
     if params.variant == "gaussian":
-        x = x.moment_match()
+        x = x.moment_match(diagonal)
     step_kl = kl_divergence(x.moment_match(), state.x.moment_match())
     iteration = state.iteration + 1
     if _restart_due(state, x, samples, returns, log_x, step_kl, params):  # k <- 0, z <- x
         return replace(
             state,
             x=x,
-            z=x.moment_match(),
+            z=x.moment_match(diagonal),
             k=0,
             iteration=iteration,
             restarts=state.restarts + 1,

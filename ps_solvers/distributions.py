@@ -21,6 +21,13 @@ per-coordinate spread of the samples, i.e. of the sampling distribution) plus
 ``FLOOR_ABS * I`` is added, so a fit on a single sample keeps 1% of the search variance instead of
 collapsing. Any covariance is symmetrized, and if its Cholesky factorization still fails
 (round-off) a jitter ``1e-12 * mean(diag) * 10^i * I`` (i = 0..8) is added.
+
+Diagonal fit (``diagonal=True``, the solvers' ``covariance="diagonal"``, this project's
+extension): only the per-coordinate variances ``factor * sum_m w_m (theta_mj - mu_j)^2``, with
+the same factor, the same degeneracy test n_eff < d + 1 and the same floor. The source fixes a
+diagonal *initial* covariance but does not say whether the fitted one is full or diagonal
+(MushroomRL offers both), so both readings are available; a diagonal fit needs far fewer
+effective samples per parameter than a full one (d instead of d (d + 1) / 2 entries).
 """
 
 from __future__ import annotations
@@ -31,9 +38,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import logsumexp
 
+from ps_solvers.weights import effective_sample_size, normalized_weights
+
 FLOOR_REL = 1e-2  # fraction of the samples' per-coordinate variance added to degenerate fits
 FLOOR_ABS = 1e-12  # absolute variance added to degenerate fits (all samples identical)
 _LOG_2PI = np.log(2.0 * np.pi)
+COVARIANCES = ("full", "diagonal")
+"""Allowed values of the solvers' ``covariance`` hyperparameter (``diagonal=`` of the fits)."""
 
 
 def cholesky_psd(cov: np.ndarray) -> np.ndarray:
@@ -109,9 +120,19 @@ class Gaussian:
         """Differential entropy ``0.5 log det(2 pi e Sigma)`` in nats."""
         return float(0.5 * self.dim * (1.0 + _LOG_2PI) + np.sum(np.log(np.diag(self.chol))))
 
-    def moment_match(self) -> Gaussian:
-        """The Gaussian itself (so Gaussians and mixtures share this interface)."""
-        return self
+    @property
+    def log_std(self) -> float:
+        """Mean log standard deviation ``log det(Sigma) / (2 d)`` (``log(c) / 2`` for c I)."""
+        return float(np.mean(np.log(np.diag(self.chol))))
+
+    def moment_match(self, diagonal: bool = False) -> Gaussian:
+        """The Gaussian itself, or with ``diagonal`` its per-coordinate variances only."""
+        return diagonal_part(self) if diagonal else self
+
+
+def diagonal_part(g: Gaussian) -> Gaussian:
+    """N(mean, diag(Sigma)): the diagonal Gaussian closest to ``g`` in KL(g || .)."""
+    return Gaussian(g.mean, cholesky_psd(np.diag(np.diag(g.cov))))
 
 
 def kl_divergence(p: Gaussian, q: Gaussian) -> float:
@@ -125,25 +146,11 @@ def kl_divergence(p: Gaussian, q: Gaussian) -> float:
     return float(max(0.5 * (np.sum(a**2) + b @ b - p.dim + logdet), 0.0))
 
 
-def normalized_weights(log_weights: np.ndarray) -> np.ndarray:
-    """Self-normalized weights ``exp(l - logsumexp(l))`` (sum to 1), max subtracted first."""
-    log_weights = np.asarray(log_weights, dtype=np.float64)
-    if not np.all(np.isfinite(log_weights)):
-        bad = np.flatnonzero(~np.isfinite(log_weights))[:10].tolist()
-        raise ValueError(f"log-weights must be finite, got non-finite values at indices {bad}")
-    shifted = log_weights - np.max(log_weights)  # exact: max becomes 0 (no absorption of 1e23)
-    return np.exp(shifted - logsumexp(shifted))
-
-
-def effective_sample_size(weights: np.ndarray) -> float:
-    """Kish's effective sample size ``1 / sum w^2`` of normalized weights."""
-    return float(1.0 / np.sum(weights**2))
-
-
-def weighted_fit(samples: np.ndarray, log_weights: np.ndarray) -> Gaussian:
+def weighted_fit(samples: np.ndarray, log_weights: np.ndarray, diagonal: bool = False) -> Gaussian:
     """Gaussian fit of ``samples`` (n, d) under the self-normalized weights ``exp(log_weights)``.
 
-    See the module docstring for the unbiased-covariance convention and the covariance floor.
+    See the module docstring for the unbiased-covariance convention, the covariance floor and
+    the ``diagonal`` fit (per-coordinate variances only, same factor and floor).
     """
     w = normalized_weights(log_weights)
     mean = w @ samples
@@ -151,7 +158,10 @@ def weighted_fit(samples: np.ndarray, log_weights: np.ndarray) -> Gaussian:
     d = samples.shape[1]
     n_eff = effective_sample_size(w)
     factor = n_eff / (n_eff - 1.0) if n_eff >= d + 1 else (d + 1.0) / d
-    cov = factor * ((dev * w[:, None]).T @ dev)
+    if diagonal:
+        cov = np.diag(factor * (w @ dev**2))
+    else:
+        cov = factor * ((dev * w[:, None]).T @ dev)
     if n_eff < d + 1:
         cov = cov + np.diag(FLOOR_REL * np.var(samples, axis=0) + FLOOR_ABS)
     return Gaussian(mean, cholesky_psd(cov))
@@ -195,9 +205,10 @@ class GaussianMixture:
             cov += w * (c.cov + np.outer(dev, dev))
         return cov
 
-    def moment_match(self) -> Gaussian:
-        """The Gaussian with the mixture's exact mean and covariance."""
-        return Gaussian(self.mean, cholesky_psd(self.cov))
+    def moment_match(self, diagonal: bool = False) -> Gaussian:
+        """The Gaussian with the mixture's exact mean and covariance (its diagonal if asked)."""
+        matched = Gaussian(self.mean, cholesky_psd(self.cov))
+        return diagonal_part(matched) if diagonal else matched
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` draws: a component label per draw, then ``mu_k + L_k z``, shape ``(n, d)``."""

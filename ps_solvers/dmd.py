@@ -10,6 +10,13 @@ With samples theta_m ~ x_k, the importance weights of x_{k+1} relative to x_k ar
 ``log w_m = eta r_m`` (Eq. (DMD-w)); the new Gaussian is their weighted fit (weighted mean,
 unbiased weighted covariance), see :func:`ps_solvers.distributions.weighted_fit`. eta is an
 inverse temperature in units of 1 / return, so it must be chosen for the scale of the returns.
+
+Options (this project's extension, not the source's; defaults are the source's formulas):
+``covariance="diagonal"`` fits per-coordinate variances only (the source leaves full vs diagonal
+open, see :mod:`ps_solvers.distributions`); ``returns="standardized"`` or ``"rank"`` replaces
+r_m in Eq. (DMD-w) by its batch-standardized value or the normal score of its rank, which makes
+eta dimensionless and keeps the weights from degenerating on raw returns of large scale (see
+:mod:`ps_solvers.weights`).
 """
 
 from __future__ import annotations
@@ -19,8 +26,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ps_solvers.base import Algorithm, AskTell
-from ps_solvers.distributions import Gaussian, weighted_fit
-from ps_solvers.validation import require_positive_fields
+from ps_solvers.distributions import COVARIANCES, Gaussian, weighted_fit
+from ps_solvers.validation import require_choice, require_positive_fields
+from ps_solvers.weights import RETURNS, scores
 
 
 @dataclass(frozen=True)
@@ -30,13 +38,21 @@ class DMDParams:
     Attributes:
         eta: Step size (inverse temperature) of the mirror-descent step, in 1 / return; > 0.
         init_cov: Initial covariance c of N(0, c I); > 0.
+        covariance: ``"full"`` or ``"diagonal"`` fitted covariance (extension; the source's
+            reading is open).
+        returns: What the weights' exponent sees: ``"raw"`` returns (the source),
+            ``"standardized"`` returns or ``"rank"`` normal scores (extension; eta dimensionless).
     """
 
     eta: float = 0.1
     init_cov: float = 0.05
+    covariance: str = "full"
+    returns: str = "raw"
 
     def __post_init__(self) -> None:
         require_positive_fields(self, "eta", "init_cov")
+        require_choice("covariance", self.covariance, COVARIANCES)
+        require_choice("returns", self.returns, RETURNS)
 
 
 @dataclass(frozen=True)
@@ -56,8 +72,9 @@ def dmd_update(
     state: DMDState, samples: np.ndarray, returns: np.ndarray, params: DMDParams
 ) -> DMDState:
     """One DMD step from samples of ``state.dist`` and their returns (maximized)."""
-    log_w = params.eta * returns  # Eq. (DMD-w)
-    return replace(state, dist=weighted_fit(samples, log_w), iteration=state.iteration + 1)
+    log_w = params.eta * scores(returns, params.returns)  # Eq. (DMD-w)
+    dist = weighted_fit(samples, log_w, diagonal=params.covariance == "diagonal")
+    return replace(state, dist=dist, iteration=state.iteration + 1)
 
 
 class DMD(AskTell[DMDParams, DMDState]):

@@ -19,6 +19,11 @@ u = log(eta / s), where s = max(r) - min(r) scales returns to a unit range (g(et
 g_1(eta / s) + r_max, so the minimizer is unchanged), with bounds u in [log 1e-8, log 1e8]. This
 makes the solve scale-free (returns of 1e24 work) and keeps eta > 0. If all returns are equal,
 eta* = inf and the weights are uniform.
+
+Option (this project's extension, not the source's): ``covariance="diagonal"`` fits
+per-coordinate variances only (the source leaves full vs diagonal open; MushroomRL offers both,
+see :mod:`ps_solvers.distributions`). The KL bound already makes REPS's weights scale-free, so it
+has no ``returns`` option.
 """
 
 from __future__ import annotations
@@ -30,8 +35,8 @@ from scipy.optimize import minimize
 from scipy.special import logsumexp
 
 from ps_solvers.base import Algorithm, AskTell
-from ps_solvers.distributions import Gaussian, weighted_fit
-from ps_solvers.validation import require_positive_fields
+from ps_solvers.distributions import COVARIANCES, Gaussian, weighted_fit
+from ps_solvers.validation import require_choice, require_positive_fields
 
 _LOG_ETA_BOUNDS = (np.log(1e-8), np.log(1e8))  # on eta / (max r - min r)
 
@@ -43,13 +48,17 @@ class REPSParams:
     Attributes:
         epsilon: KL bound between the sample weights and uniform weights, in nats; > 0.
         init_cov: Initial covariance c of N(0, c I); > 0.
+        covariance: ``"full"`` or ``"diagonal"`` fitted covariance (extension; the source's
+            reading is open).
     """
 
     epsilon: float = 0.5
     init_cov: float = 0.05
+    covariance: str = "full"
 
     def __post_init__(self) -> None:
         require_positive_fields(self, "epsilon", "init_cov")
+        require_choice("covariance", self.covariance, COVARIANCES)
 
 
 def reps_dual(log_eta: float, a: np.ndarray, epsilon: float) -> tuple[float, float]:
@@ -114,7 +123,7 @@ def reps_update(
     log_w = (returns - np.max(returns)) / eta  # Eq. (w); all zeros if eta = inf
     return replace(
         state,
-        dist=weighted_fit(samples, log_w),
+        dist=weighted_fit(samples, log_w, diagonal=params.covariance == "diagonal"),
         eta=eta,
         kl=weights_kl(log_w),
         iteration=state.iteration + 1,

@@ -9,12 +9,11 @@ from ps_solvers.distributions import (
     FLOOR_REL,
     Gaussian,
     GaussianMixture,
-    effective_sample_size,
     kl_divergence,
-    normalized_weights,
     weighted_fit,
 )
 from ps_solvers.validation import check_told
+from ps_solvers.weights import effective_sample_size, normalized_weights
 
 COV3 = np.array([[0.5, 0.1, -0.2], [0.1, 0.3, 0.05], [-0.2, 0.05, 0.8]])
 MEAN3 = np.array([0.3, -1.0, 2.0])
