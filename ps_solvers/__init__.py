@@ -2,6 +2,7 @@
 
 from ps_solvers.admd import ADMD, ADMDParams, ADMDState
 from ps_solvers.cmaes import CMAES, CMAESParams, CMAESState
+from ps_solvers.diagnostics import Diagnostics
 from ps_solvers.distributions import Gaussian, GaussianMixture, kl_divergence, weighted_fit
 from ps_solvers.dmd import DMD, DMDParams, DMDState
 from ps_solvers.pgpe import PGPE, PGPEParams, PGPEState
@@ -20,6 +21,7 @@ __all__ = [
     "DMD",
     "DMDParams",
     "DMDState",
+    "Diagnostics",
     "EpochRecord",
     "Gaussian",
     "GaussianMixture",

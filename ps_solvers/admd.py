@@ -52,6 +52,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ps_solvers.base import Algorithm, AskTell
+from ps_solvers.diagnostics import ADMD_KEYS, Diagnostics
 from ps_solvers.distributions import (
     COVARIANCES,
     Gaussian,
@@ -61,7 +62,7 @@ from ps_solvers.distributions import (
 )
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH
 from ps_solvers.validation import require_choice, require_int, require_positive_fields
-from ps_solvers.weights import RETURNS, normalized_weights, scores
+from ps_solvers.weights import RETURNS, log_weights_ess, normalized_weights, scores
 
 NAMES = {"gaussian": "ADMD-1", "mixture": "ADMD-2"}
 """Solver name by ``variant``."""
@@ -119,6 +120,8 @@ class ADMDState:
         iteration: Number of completed updates.
         restarts: Number of restarts so far.
         last_kl: KL(x_k || x_{k-1}) of the last step (nan before the first / after a restart).
+        diagnostics: Search diagnostics of the last update (ess: of the y weights; ess_z and
+            ess_y of both; kl_step also across a restart).
     """
 
     x: Gaussian | GaussianMixture
@@ -127,6 +130,7 @@ class ADMDState:
     iteration: int = 0
     restarts: int = 0
     last_kl: float = float("nan")
+    diagnostics: Diagnostics = Diagnostics()
 
 
 def _restart_due(
@@ -163,25 +167,26 @@ def admd_update(
     k, q, diagonal = state.k, scores(returns, params.returns), params.covariance == "diagonal"
     log_x = state.x.log_pdf(samples)
     log_wz = state.z.log_pdf(samples) - log_x + (k + 1) * params.eta / params.v * q  # Eq. (z)
-    z = weighted_fit(samples, log_wz, diagonal)
-    y = weighted_fit(samples, params.gamma * params.eta * q, diagonal)  # Eq. (y)
+    log_wy = params.gamma * params.eta * q  # Eq. (y)
+    z, y = weighted_fit(samples, log_wz, diagonal), weighted_fit(samples, log_wy, diagonal)
     lam = params.v / (params.v + k + 1)  # Eq. (lam)
     x: Gaussian | GaussianMixture = GaussianMixture(np.array([lam, 1.0 - lam]), (z, y))  # Eq. (x)
     if params.variant == "gaussian":
         x = x.moment_match(diagonal)
-    step_kl = kl_divergence(x.moment_match(), state.x.moment_match())
-    iteration = state.iteration + 1
-    if _restart_due(state, x, samples, returns, log_x, step_kl, params):  # k <- 0, z <- x
-        return replace(
-            state,
-            x=x,
-            z=x.moment_match(diagonal),
-            k=0,
-            iteration=iteration,
-            restarts=state.restarts + 1,
-            last_kl=float("nan"),  # the step after a restart is not compared
-        )
-    return replace(state, x=x, z=z, k=k + 1, iteration=iteration, last_kl=step_kl)
+    new, old = x.moment_match(), state.x.moment_match()
+    step_kl = kl_divergence(new, old)
+    ess_z, ess_y = log_weights_ess(log_wz), log_weights_ess(log_wy)
+    restart = _restart_due(state, x, samples, returns, log_x, step_kl, params)  # k <- 0, z <- x
+    return replace(
+        state,
+        x=x,
+        z=x.moment_match(diagonal) if restart else z,
+        k=0 if restart else k + 1,
+        iteration=state.iteration + 1,
+        restarts=state.restarts + int(restart),
+        last_kl=float("nan") if restart else step_kl,  # the step after a restart is not compared
+        diagnostics=Diagnostics(new.log_std, ess_y, step_kl, ess_z, ess_y),
+    )
 
 
 class ADMD(AskTell[ADMDParams, ADMDState]):
@@ -191,7 +196,9 @@ class ADMD(AskTell[ADMDParams, ADMDState]):
     ``make_solver("ADMD-1")``.
     """
 
-    algorithm = Algorithm(ADMDParams, admd_init, admd_update, search=lambda state, _: state.x)
+    algorithm = Algorithm(
+        ADMDParams, admd_init, admd_update, lambda state, _: state.x, diagnostics=ADMD_KEYS
+    )
 
     def __init__(self, params: ADMDParams | None = None) -> None:
         super().__init__(params)

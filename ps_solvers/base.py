@@ -11,6 +11,7 @@ dataclass returned by ``init`` and ``tell``; randomness comes in as an explicit 
         state = solver.tell(state, thetas, returns)
     solver.mean(state)                                # the current mean parameters
     solver.sample(state, rng, 100)                    # evaluation samples, never told
+    solver.diagnostics(state)                         # {"log_std": ..., "ess": ..., ...}
 
 The caller owns evaluation, so batching and parallelism stay outside the algorithm. All solvers
 **maximize** the returns they are told (pycma minimizes; the CMA-ES wrapper flips the sign).
@@ -24,7 +25,8 @@ class only names them::
         algorithm = Algorithm(DMDParams, DMDState, dmd_update, search=lambda state, _: state.dist)
 
 :class:`AskTell` builds every solver's start N(0, init_cov I) (each Params has ``init_cov``),
-validates every input, samples the state's search distribution and reads its mean, so no solver
+validates every input, samples the state's search distribution, reads its mean and the search
+diagnostics that each update stores in its state (:mod:`ps_solvers.diagnostics`), so no solver
 repeats that code.
 """
 
@@ -36,6 +38,7 @@ from typing import Any, ClassVar, Generic, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
+from ps_solvers.diagnostics import KEYS, Diagnostics
 from ps_solvers.distributions import Gaussian
 from ps_solvers.validation import check_dim, check_n, check_told
 
@@ -48,8 +51,16 @@ class Params(Protocol):
         """Initial covariance c of the start N(0, c I)."""
 
 
+class State(Protocol):
+    """What :class:`AskTell` needs of a State dataclass (beyond being frozen)."""
+
+    @property
+    def diagnostics(self) -> Diagnostics:
+        """Search diagnostics of the last update (all None before the first)."""
+
+
 P = TypeVar("P", bound=Params)
-S = TypeVar("S")
+S = TypeVar("S", bound=State)
 
 
 @runtime_checkable
@@ -73,6 +84,12 @@ class Solver(Protocol):
 
     def mean(self, state: Any) -> np.ndarray:
         """Mean parameter vector of the current search distribution, shape ``(dim,)``."""
+
+    def diagnostics(self, state: Any) -> dict[str, float | None]:
+        """Search diagnostics of the last update: ``log_std``, ``ess``, ``kl_step`` (and more).
+
+        See :mod:`ps_solvers.diagnostics`; None where not applicable or before the first update.
+        """
 
 
 class SearchDistribution(Protocol):
@@ -105,6 +122,8 @@ class Algorithm(Generic[P, S]):
             draws from it too unless ``ask`` is given.
         ask: ``ask(state, rng, n, params) -> samples``, for an algorithm whose ``ask`` is not
             a plain draw from the search distribution (pycma's fixes the population to tell).
+        diagnostics: The names of the :class:`ps_solvers.diagnostics.Diagnostics` fields that
+            the algorithm reports (``update`` stores them in ``state.diagnostics``).
     """
 
     params: type[P]
@@ -112,6 +131,7 @@ class Algorithm(Generic[P, S]):
     update: Callable[[S, np.ndarray, np.ndarray, P], S]
     search: Callable[[S, P], SearchDistribution]
     ask: Callable[[S, np.random.Generator, int, P], np.ndarray] | None = None
+    diagnostics: tuple[str, ...] = KEYS
 
 
 class AskTell(Generic[P, S]):
@@ -171,3 +191,7 @@ class AskTell(Generic[P, S]):
     def mean(self, state: S) -> np.ndarray:
         """Mean of the search distribution, a fresh float64 array of shape ``(dim,)``."""
         return np.array(self._search(state).mean, dtype=np.float64, copy=True)
+
+    def diagnostics(self, state: S) -> dict[str, float | None]:
+        """The last update's diagnostics named by ``algorithm.diagnostics`` (None before it)."""
+        return {key: getattr(state.diagnostics, key) for key in self.algorithm.diagnostics}

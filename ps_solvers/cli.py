@@ -4,6 +4,10 @@ Example::
 
     ps-solve ps_envs/LQR3-v0 --solver REPS --set epsilon=0.5 --epochs 20 --out result.json
 
+The table shows, per epoch, the mean returns of sampled and of mean policies, the search
+diagnostics of the epoch's last update (``log_std``, ``ess``: "-" for solvers without weights,
+``kl_step``; see :mod:`ps_solvers.diagnostics`), the time and, on LQR, the optimality gap.
+
 ``--help`` lists every solver's hyperparameters with their defaults and meanings, read from the
 Params docstrings (:func:`ps_solvers.registry.hyperparameter_docs`); ``--list`` the task IDs.
 
@@ -38,11 +42,20 @@ from ps_solvers.runner import EpochRecord, optimize
 __all__ = ["main"]
 
 
+_HEADER = (
+    f"{'epoch':>5} {'episodes':>8} {'sampled_ret':>14} {'mean_ret':>14} {'log_std':>7} "
+    f"{'ess':>6} {'kl_step':>8} {'time_s':>8} {'lqr_gap':>10}"
+)
+
+
 def _row(rec: EpochRecord) -> str:
     gap = "" if rec.gap is None else f"{rec.gap:10.4f}"
+    ess = "-" if rec.ess is None else f"{rec.ess:.1f}"
+    log_std = "-" if rec.log_std is None else f"{rec.log_std:.3f}"
+    kl_step = "-" if rec.kl_step is None else f"{rec.kl_step:.2e}"
     return (
         f"{rec.epoch:5d} {rec.episodes:8d} {rec.eval_return:14.6g} {rec.mean_return:14.6g} "
-        f"{rec.wall_time:8.2f} {gap}"
+        f"{log_std:>7} {ess:>6} {kl_step:>8} {rec.wall_time:8.2f} {gap}"
     )
 
 
@@ -173,10 +186,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.out:
             _prepare_out(args.out)
         solver = make_solver(args.solver, **parse_assignments(args.solver, args.set))
-        print(
-            f"{'epoch':>5} {'episodes':>8} {'sampled_ret':>14} {'mean_ret':>14} "
-            f"{'time_s':>8} {'lqr_gap':>10}"
-        )
+        print(_HEADER)
         result = optimize(
             solver,
             args.env_id,

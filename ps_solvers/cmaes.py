@@ -28,6 +28,11 @@ Wrapper choices:
 * Evaluation samples (``sample``) are extra pycma asks that are never told; pycma's update only
   uses the population it is told.
 
+Diagnostics (:mod:`ps_solvers.diagnostics`): pycma's search distribution is
+N(m, sigma^2 S C S), with S = diag of pycma's ``sigma_vec`` (1 unless options such as
+``CMA_diagonal`` use it), taken in pycma's genotype space (the parameters themselves unless
+options such as ``scaling_of_variables`` are given); pycma has no weights to report (ess None).
+
 Not pure: pycma's strategy object is mutable, so ``CMAESState`` holds it and ``tell`` updates it
 in place (the returned state shares the object with the old one). Use each state once, in order.
 """
@@ -42,6 +47,7 @@ import numpy as np
 
 from ps_solvers.base import Algorithm, AskTell
 from ps_solvers.cmaes_options import check_options, evaluated_by_pycma
+from ps_solvers.diagnostics import Diagnostics, step_diagnostics
 from ps_solvers.distributions import Gaussian
 from ps_solvers.validation import require_positive, require_positive_fields
 
@@ -107,11 +113,13 @@ class CMAESState:
         dim: Dimension of the search space.
         strategy: Holder of the pycma strategy (None until the first ``ask``).
         iteration: Number of completed updates.
+        diagnostics: Search diagnostics of the last update (no weights: ess is None).
     """
 
     dim: int
     strategy: _Strategy
     iteration: int = 0
+    diagnostics: Diagnostics = Diagnostics()
 
 
 @dataclass(frozen=True, eq=False)
@@ -204,6 +212,14 @@ def cmaes_ask(
     return np.array(holder.es.ask(n), dtype=np.float64)
 
 
+def pycma_gaussian(es: cma.CMAEvolutionStrategy) -> Gaussian:
+    """The current search distribution of pycma, N(m, sigma^2 S C S) (see the module doc)."""
+    cov = es.sm.covariance_matrix
+    cov = np.diag(es.sm.variances) if cov is None else np.asarray(cov, dtype=np.float64)
+    s = es.sigma * np.broadcast_to(es.sigma_vec.scaling, es.mean.shape)
+    return Gaussian.from_cov(np.array(es.mean, dtype=np.float64), cov * np.outer(s, s))
+
+
 def cmaes_update(
     state: CMAESState, samples: np.ndarray, returns: np.ndarray, params: CMAESParams
 ) -> CMAESState:
@@ -211,8 +227,10 @@ def cmaes_update(
     es = state.strategy.es
     if es is None or len(samples) != es.popsize:
         raise ValueError("CMA-ES tell needs the popsize samples of the preceding ask")
+    old = pycma_gaussian(es)
     es.tell(list(samples), list(-returns))
-    return replace(state, iteration=state.iteration + 1)
+    diagnostics = step_diagnostics(pycma_gaussian(es), old)
+    return replace(state, iteration=state.iteration + 1, diagnostics=diagnostics)
 
 
 class CMAES(AskTell[CMAESParams, CMAESState]):

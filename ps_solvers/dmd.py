@@ -26,9 +26,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ps_solvers.base import Algorithm, AskTell
+from ps_solvers.diagnostics import Diagnostics, step_diagnostics
 from ps_solvers.distributions import COVARIANCES, Gaussian, weighted_fit
 from ps_solvers.validation import require_choice, require_positive_fields
-from ps_solvers.weights import RETURNS, scores
+from ps_solvers.weights import RETURNS, log_weights_ess, scores
 
 
 @dataclass(frozen=True)
@@ -62,10 +63,12 @@ class DMDState:
     Attributes:
         dist: Current Gaussian search distribution x_k.
         iteration: Number of completed updates k.
+        diagnostics: Search diagnostics of the last update (ess: of the weights w).
     """
 
     dist: Gaussian
     iteration: int = 0
+    diagnostics: Diagnostics = Diagnostics()
 
 
 def dmd_update(
@@ -74,7 +77,8 @@ def dmd_update(
     """One DMD step from samples of ``state.dist`` and their returns (maximized)."""
     log_w = params.eta * scores(returns, params.returns)  # Eq. (DMD-w)
     dist = weighted_fit(samples, log_w, diagonal=params.covariance == "diagonal")
-    return replace(state, dist=dist, iteration=state.iteration + 1)
+    diagnostics = step_diagnostics(dist, state.dist, ess=log_weights_ess(log_w))
+    return replace(state, dist=dist, iteration=state.iteration + 1, diagnostics=diagnostics)
 
 
 class DMD(AskTell[DMDParams, DMDState]):

@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ps_solvers.base import Algorithm, AskTell
+from ps_solvers.diagnostics import Diagnostics, step_diagnostics
 from ps_solvers.distributions import Gaussian
 from ps_solvers.validation import require_positive_fields
 
@@ -67,11 +68,18 @@ class PGPEState:
         mu: Mean, shape ``(dim,)``.
         sigma: Standard deviations, shape ``(dim,)``, positive.
         iteration: Number of completed updates.
+        diagnostics: Search diagnostics of the last update (no weights: ess is None).
     """
 
     mu: np.ndarray
     sigma: np.ndarray
     iteration: int = 0
+    diagnostics: Diagnostics = Diagnostics()
+
+    @property
+    def gaussian(self) -> Gaussian:
+        """The search distribution N(mu, diag sigma^2) as a :class:`Gaussian`."""
+        return Gaussian(self.mu, np.diag(self.sigma))
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,7 +174,8 @@ def pgpe_update(
     step = np.sqrt(params.eta) * grad / norm if norm > 0 else np.zeros_like(grad)
     d = state.mu.size
     sigma = np.maximum(state.sigma + step[d:], params.min_sigma_ratio * state.sigma)
-    return replace(state, mu=state.mu + step[:d], sigma=sigma, iteration=state.iteration + 1)
+    new = replace(state, mu=state.mu + step[:d], sigma=sigma, iteration=state.iteration + 1)
+    return replace(new, diagnostics=step_diagnostics(new.gaussian, state.gaussian))
 
 
 class PGPE(AskTell[PGPEParams, PGPEState]):

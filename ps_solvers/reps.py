@@ -35,8 +35,10 @@ from scipy.optimize import minimize
 from scipy.special import logsumexp
 
 from ps_solvers.base import Algorithm, AskTell
+from ps_solvers.diagnostics import Diagnostics, step_diagnostics
 from ps_solvers.distributions import COVARIANCES, Gaussian, weighted_fit
 from ps_solvers.validation import require_choice, require_positive_fields
+from ps_solvers.weights import log_weights_ess
 
 _LOG_ETA_BOUNDS = (np.log(1e-8), np.log(1e8))  # on eta / (max r - min r)
 
@@ -107,12 +109,14 @@ class REPSState:
         eta: Temperature eta* of the last update, in return units (nan before the first).
         kl: Achieved KL(w || uniform) of the last update's weights, in nats (nan before).
         iteration: Number of completed updates.
+        diagnostics: Search diagnostics of the last update (ess: of the weights of Eq. (w)).
     """
 
     dist: Gaussian
     eta: float = float("nan")
     kl: float = float("nan")
     iteration: int = 0
+    diagnostics: Diagnostics = Diagnostics()
 
 
 def reps_update(
@@ -121,12 +125,14 @@ def reps_update(
     """One episodic REPS step from samples of ``state.dist`` and their returns (maximized)."""
     eta = solve_temperature(returns, params.epsilon)
     log_w = (returns - np.max(returns)) / eta  # Eq. (w); all zeros if eta = inf
+    dist = weighted_fit(samples, log_w, diagonal=params.covariance == "diagonal")
     return replace(
         state,
-        dist=weighted_fit(samples, log_w, diagonal=params.covariance == "diagonal"),
+        dist=dist,
         eta=eta,
         kl=weights_kl(log_w),
         iteration=state.iteration + 1,
+        diagnostics=step_diagnostics(dist, state.dist, ess=log_weights_ess(log_w)),
     )
 
 

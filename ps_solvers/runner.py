@@ -13,6 +13,12 @@ its registered kwargs only, the mean-policy episodes are all the same: the runne
 seed and reports the mean of ``eval_episodes`` copies of its return, the number the full
 evaluation gives (a test checks this bit for bit).
 
+Every record also carries the search diagnostics of the epoch's last update (``log_std``,
+``ess``, ``kl_step``; ADMD also ``ess_z``, ``ess_y``; see :mod:`ps_solvers.diagnostics`), None
+where a solver does not report one. :meth:`Result.to_dict` (``ps-solve --out``) leaves out the
+ADMD-only keys of other solvers; ``dataclasses.asdict`` of a record (the leaderboard's rows) keeps
+them as None, so every row has the same columns.
+
 :func:`optimize_many` runs several seeds of one solver in lockstep and evaluates all their
 populations in ONE vector env (``len(seeds) * episodes`` sub-envs): each seed's solver is asked,
 the concatenated populations are rolled out together, and each solver is told its own returns.
@@ -26,7 +32,7 @@ from __future__ import annotations
 import contextlib
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import gymnasium as gym
@@ -72,6 +78,21 @@ class EpochRecord:
     """LQR only: optimality gap ``(J* - J) / |J*|`` of the mean policy."""
     wall_time: float
     """Seconds since the start of the run."""
+    log_std: float | None = None
+    """Search diagnostics of the epoch's last update (:mod:`ps_solvers.diagnostics`): the mean
+    log standard deviation ``log det(Sigma) / (2 d)`` of the search distribution."""
+    ess: float | None = None
+    """Kish's effective sample size of the update's weights (ADMD: y weights; None without)."""
+    kl_step: float | None = None
+    """KL(x_{k+1} || x_k) of the update, in nats, between moment-matched Gaussians."""
+    ess_z: float | None = None
+    """ADMD only (else None, and left out of :meth:`Result.to_dict`): the z weights' ESS."""
+    ess_y: float | None = None
+    """ADMD only (else None, and left out of :meth:`Result.to_dict`): the y weights' ESS."""
+
+
+_ADMD_ONLY = ("ess_z", "ess_y")
+"""Record fields that :meth:`Result.to_dict` leaves out where they are None."""
 
 
 @dataclass(frozen=True)
@@ -95,9 +116,13 @@ class Result:
     """LQR only: exact optimal expected discounted return J*."""
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-serializable dict (the mean as a list)."""
+        """A JSON-serializable dict (the mean as a list; ADMD-only record fields only if set)."""
         d = asdict(self)
         d["mean"] = self.mean.tolist()
+        for rec in d["history"]:
+            for key in _ADMD_ONLY:
+                if rec[key] is None:
+                    del rec[key]
         return d
 
     def to_json(self, path: str) -> None:
@@ -164,7 +189,8 @@ def optimize_many(
             for i in list(runs.running):
                 mean = solver.mean(runs.states[i])
                 record = _record(task, epoch, used, train[i], [e[i] for e in evals], mean, start)
-                runs.add(i, record, target, callback)
+                diagnostics: dict[str, Any] = solver.diagnostics(runs.states[i])
+                runs.add(i, replace(record, **diagnostics), target, callback)
             bar.update(1)
             if not runs.running:
                 break

@@ -195,7 +195,9 @@ def test_cli_writes_json_and_rejects_bad_input(tmp_path, capsys):
     data = json.loads(out.read_text())
     assert data["solver"] == "REPS" and len(data["history"]) == 2
     assert data["hyperparameters"]["epsilon"] == 0.5
-    assert "lqr_gap" in capsys.readouterr().out
+    header = capsys.readouterr().out.splitlines()[0].split()
+    assert header[4:7] == ["log_std", "ess", "kl_step"] and header[-1] == "lqr_gap"
+    assert "ess_z" not in data["history"][0] and data["history"][0]["ess"] > 1  # ADMD adds ess_z
     assert cli_main(["ps_envs/LQR3-v0", "--solver", "REPS", "--set", "eps=1"]) == 2
     assert "unknown hyperparameter 'eps'" in capsys.readouterr().err
     assert cli_main(["ps_envs/LQR3-v0", "--solver", "DMD", "--set", "eta=abc"]) == 2

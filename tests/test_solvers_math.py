@@ -286,6 +286,8 @@ def snapshot(obj):
         return np.concatenate([snapshot(getattr(obj, f.name)) for f in dataclasses.fields(obj)])
     if isinstance(obj, tuple):
         return np.concatenate([snapshot(o) for o in obj])
+    if obj is None:  # a diagnostic the solver does not report
+        return np.zeros(0)
     return np.atleast_1d(np.asarray(obj, dtype=np.float64)).ravel()
 
 
