@@ -44,19 +44,22 @@ def test_tiny_run_writes_results_tables_and_plots(tmp_path):
         assert os.path.getsize(os.path.join(out, name)) > 0
     text = Path(out, "leaderboard.md").read_text()
     assert "## Claims" in text and "final gap" in text and "git commit" in text
-    assert text.count("HOLDS") + text.count("NOT TESTED") >= 5
+    verdicts = [line.split("**")[1] for line in text.splitlines() if line.startswith("### ")]
+    assert verdicts == ["not tested (n seeds < 10)"] + ["not tested (missing results)"] * 4
     run = json.loads(Path(out, store.RUN).read_text())
     assert run["experiment"]["iterations_per_epoch"] == ITERATIONS_PER_EPOCH  # the one home
     assert all(r["episodes"] == r["epoch"] * ITERATIONS_PER_EPOCH * 5 for r in rows)  # the runner's
     hp = {(r["task"], r["label"]): r["hp"] for r in run["experiment"]["runs"]}
     assert hp[("ps_envs/PendulumFixed-v0", "DMD")]["eta"] == 0.01  # the table's value
     assert hp[("ps_envs/LQR3-v0", "ADMD-1")]["v"] == 3.0
-    # ranking: the table lists final means in decreasing order
-    section = text.split("## ps_envs/PendulumFixed-v0")[1].split("##")[0]
-    ranked = [line for line in section.splitlines() if line[:3] in ("| 1", "| 2")]
-    finals = [float(line.split("|")[3].split("±")[0]) for line in ranked]
-    assert len(finals) == 2
-    assert finals == sorted(finals, reverse=True)
+    # ranking: final returns in decreasing order; on LQR the final gaps in increasing order
+    for task, order in (("PendulumFixed-v0", True), ("LQR3-v0", False)):
+        section = text.split(f"## ps_envs/{task}")[1].split("##")[0]
+        ranked = [line for line in section.splitlines() if line[:3] in ("| 1", "| 2")]
+        values = [float(line.split("|")[3].split("[")[0]) for line in ranked]
+        assert len(values) == 2
+        assert values == sorted(values, reverse=order)
+    assert "| rank | solver | final gap (95% CI) | final return (95% CI) |" in text
 
 
 def test_kill_and_resume_equals_uninterrupted_run(tmp_path):
@@ -247,7 +250,7 @@ def test_sweep_writes_choice_and_results(tmp_path):
 
 # ---- claims on synthetic results -------------------------------------------------------------
 
-NOISE = np.array([0.3, -0.2, 0.5, -0.4, 0.1, -0.3, 0.2, -0.2])
+NOISE = np.array([0.3, -0.2, 0.5, -0.4, 0.1, -0.3, 0.2, -0.2, 0.4, -0.4])  # 10 seeds: tested
 ALL = [f"ps_envs/{n}-v0" for n in ("Pendulum", "PendulumFixed", "CartPole", "ShipSteering")]
 ALL += [f"ps_envs/{n}-v0" for n in ("Segway", "LQR3", "LQR5", "LQR7")]
 
@@ -290,14 +293,16 @@ def test_claims_fail_on_a_table_built_to_violate_them():
     rows = _table(admd_shift=-10.0, pend_gain=0.0, gap_dmd=(3, 2, 1), pgpe_shift=0, reps_shift=10)
     found = claims.evaluate_claims(rows)
     assert [c.verdict for c in found] == ["DOES NOT HOLD"] * 5
-    assert "p=" in found[0].evidence and "advantage" in found[2].evidence
+    assert "significant" in found[0].evidence and "advantage" in found[2].evidence
+    assert all(c.comparisons for c in found)  # effect sizes shown with every verdict
 
 
 def test_claims_not_tested_without_data_and_exact_degenerate_tests():
     rows = [r for r in _table(0, 10, (1, 2, 3), -10, 0) if r["task"] == "ps_envs/LQR3-v0"]
     verdicts = [c.verdict for c in claims.evaluate_claims(rows)]
-    assert verdicts == ["HOLDS", "NOT TESTED", "NOT TESTED", "NOT TESTED", "HOLDS"]
-    assert [c.verdict for c in claims.evaluate_claims([])] == ["NOT TESTED"] * 5
+    missing = "not tested (missing results)"
+    assert verdicts == ["HOLDS", missing, missing, missing, "HOLDS"]
+    assert [c.verdict for c in claims.evaluate_claims([])] == [missing] * 5
     same = np.full(4, 300.0)
     assert stats.welch_p(same, same, "two-sided") == 1.0
     assert stats.welch_p(same, same - 1, "greater") == 0.0
@@ -310,8 +315,12 @@ def test_task_table_metrics_on_a_hand_made_curve():
     assert [r["label"] for r in ranked] == ["A", "B"]
     a, b = ranked
     assert a["final_mean"] == pytest.approx(10.0)  # NOISE sums to 0
-    # t_{0.975,7} = 2.3646; sd of NOISE (ddof=1)
-    assert a["final_ci95"] == pytest.approx(2.3646 * np.std(NOISE, ddof=1) / np.sqrt(8), rel=1e-4)
+    assert 10 + NOISE.min() <= a["final_lo"] < 10 < a["final_hi"] <= 10 + NOISE.max()
+    # the sweep's record keeps the Student-t half-width: t_{0.975,9} = 2.2622, sd of NOISE
+    summary = stats.final_stats(rows)[("ps_envs/LQR3-v0", "A")].summary()
+    assert summary["final_ci95"] == pytest.approx(
+        2.2622 * np.std(NOISE, ddof=1) / np.sqrt(10), rel=1e-4
+    )
     assert a["auc"] == pytest.approx(5.0) and b["auc"] == pytest.approx(2.5)
     # start 0, best 10: threshold 9.5 -> A reaches it at epoch 2, B never
     assert a["epochs_to_95"] == 2 and b["epochs_to_95"] is None

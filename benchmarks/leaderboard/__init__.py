@@ -4,8 +4,9 @@ Every (task, solver) of a preset is run for several seeds with the protocol of
 :mod:`ps_solvers.runner` (an epoch = 2 iterations of 100 episodes, then the evaluation); the
 hyperparameters come from ``benchmarks/hyperparameters.json``. Output in ``--out DIR``:
 ``results.jsonl`` (one row per task, label, seed and epoch), ``run.json``, ``leaderboard.md``
-(rankings, claims), one learning-curve PNG per task and ``overview.png``. From the repository
-root::
+(rankings, claims, captioned figures), one learning-curve PNG per task, ``overview.png`` and,
+when the rows carry the search diagnostics, one ``<task>-diagnostics.png`` per task. From the
+repository root::
 
     python -m benchmarks.leaderboard --preset quick --out results/quick   # < 3 min, 2 cores
     python -m benchmarks.leaderboard --preset full --out results/full --resume

@@ -1,15 +1,26 @@
-"""The source's five claims, tested on the results (Welch t-tests on the final returns)."""
+"""The source's five claims, tested on the results (Welch t-tests on the final returns).
+
+Every comparison reports its effect size, the difference of the means over seeds (first minus
+second) with its 95% Welch interval (:func:`.stats.difference`); the p-values of one claim are
+Holm-adjusted together (:func:`.stats.holm`) and the verdict reads the adjusted ones. A verdict
+needs at least :data:`MIN_SEEDS` seeds for every label the claim compares.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
 
-from benchmarks.leaderboard.stats import Stats, final_stats, welch_p
+from benchmarks.leaderboard.stats import Stats, difference, final_stats, holm, welch_p
 
 ALPHA = 0.05
+MIN_SEEDS = 10
+"""Fewest seeds per compared label for a verdict."""
+FEW_SEEDS = f"not tested (n seeds < {MIN_SEEDS})"
+MISSING = "not tested (missing results)"
 PEND, PEND_FIXED, SHIP = (
     "ps_envs/Pendulum-v0",
     "ps_envs/PendulumFixed-v0",
@@ -20,6 +31,24 @@ ADMDS = ("ADMD-1", "ADMD-2")
 
 
 @dataclasses.dataclass(frozen=True)
+class Comparison:
+    """One two-sample comparison inside a claim: ``first`` minus ``second`` on ``task``."""
+
+    task: str
+    first: str
+    second: str
+    diff: float
+    """mean(first) - mean(second) over seeds."""
+    low: float
+    high: float
+    """The two-sided 95% Welch interval of ``diff`` (not adjusted for the several comparisons)."""
+    p: float
+    """Welch p-value with the claim's alternative (NaN when the claim tests no hypothesis)."""
+    p_holm: float
+    """``p`` Holm-adjusted over the claim's comparisons."""
+
+
+@dataclasses.dataclass(frozen=True)
 class Claim:
     """One of the source's conclusions, tested on the results."""
 
@@ -27,8 +56,14 @@ class Claim:
     statement: str
     rule: str
     verdict: str
-    """"HOLDS", "DOES NOT HOLD" or "NOT TESTED"."""
+    """"HOLDS", "DOES NOT HOLD", :data:`FEW_SEEDS` or :data:`MISSING`."""
     evidence: str
+    comparisons: tuple[Comparison, ...] = ()
+
+
+Outcome = tuple[str, str, tuple[Comparison, ...]]
+Pair = tuple[str, str, str]
+"""(task, first label, second label)."""
 
 
 def _verdict(ok: bool) -> str:
@@ -42,97 +77,127 @@ def _by_task(st: dict[tuple[str, str], Stats]) -> dict[str, dict[str, np.ndarray
     """
     out: dict[str, dict[str, np.ndarray]] = {}
     for (task, label), s in sorted(st.items()):  # not in the rows' (completion) order
-        if "[" not in label and len(s.final) >= 2:
+        if "[" not in label:
             out.setdefault(task, {})[label] = s.final
     return out
 
 
-def _claim1(f: dict) -> tuple[str, str]:
-    tests = [
-        (t, a, welch_p(f[t][a], f[t]["DMD"], "less"))
-        for t in sorted(f)
-        if "DMD" in f[t]
-        for a in ADMDS
-        if a in f[t]
-    ]
-    if not tests:
-        return "NOT TESTED", "no task has DMD and an ADMD variant with >= 2 seeds"
-    ev = "; ".join(f"{t[8:]} {a}: p={p:.3g}" for t, a, p in tests)
-    return _verdict(all(not p < ALPHA for _, _, p in tests)), ev
+def _few_seeds(f: dict, labels: Iterable[tuple[str, str]]) -> str | None:
+    """Evidence of a label with fewer than MIN_SEEDS seeds, else None."""
+    n, task, label = min((len(f[t][lab]), t, lab) for t, lab in labels)
+    return None if n >= MIN_SEEDS else f"{task[8:]} {label} has {n} seeds"
 
 
-def _claim2(f: dict) -> tuple[str, str]:
-    g = f.get(PEND, {})
-    tests = [(a, welch_p(g[a], g["DMD"], "greater")) for a in ADMDS if a in g and "DMD" in g]
-    if not tests:
-        return "NOT TESTED", "Pendulum-v0 lacks DMD or ADMD results"
-    return _verdict(any(p < ALPHA for _, p in tests)), "; ".join(
-        f"{a}: p={p:.3g}" for a, p in tests
+def _compare(f: dict, pairs: list[Pair], alternative: str) -> tuple[Comparison, ...]:
+    p = [welch_p(f[t][a], f[t][b], alternative) for t, a, b in pairs]
+    return tuple(
+        Comparison(t, a, b, *difference(f[t][a], f[t][b]), pi, qi)
+        for (t, a, b), pi, qi in zip(pairs, p, holm(p), strict=True)
     )
 
 
-def _claim3(st: dict[tuple[str, str], Stats]) -> tuple[str, str]:
-    adv = []
+def _tested(
+    f: dict,
+    pairs: list[Pair],
+    alternative: str,
+    decide: Callable[[list[float]], bool],
+    also: Iterable[tuple[str, str]] = (),
+) -> Outcome:
+    """The verdict ``decide(Holm-adjusted p)`` over ``pairs``; ``also``: more compared labels."""
+    few = _few_seeds(f, [*also, *((t, lab) for t, a, b in pairs for lab in (a, b))])
+    if few:
+        return FEW_SEEDS, few, ()
+    found = _compare(f, pairs, alternative)
+    k = sum(c.p_holm < ALPHA for c in found)
+    evidence = f"{k} of {len(found)} significant (Holm-adjusted p < {ALPHA})"
+    return _verdict(decide([c.p_holm for c in found])), evidence, found
+
+
+def _claim1(f: dict) -> Outcome:
+    pairs = [(t, a, "DMD") for t in sorted(f) if "DMD" in f[t] for a in ADMDS if a in f[t]]
+    if not pairs:
+        return MISSING, "no task has DMD and an ADMD variant", ()
+    return _tested(f, pairs, "less", lambda q: all(not x < ALPHA for x in q))
+
+
+def _claim2(f: dict) -> Outcome:
+    g = f.get(PEND, {})
+    pairs = [(PEND, a, "DMD") for a in ADMDS if a in g and "DMD" in g]
+    if not pairs:
+        return MISSING, "Pendulum-v0 lacks DMD or ADMD results", ()
+    return _tested(f, pairs, "greater", lambda q: any(x < ALPHA for x in q))
+
+
+def _claim3(st: dict[tuple[str, str], Stats]) -> Outcome:
+    gaps: dict[str, dict[str, np.ndarray]] = {}
+    for (task, label), s in sorted(st.items()):
+        if task in LQRS and label in ("DMD", *ADMDS) and s.gap is not None:
+            gaps.setdefault(task, {})[label] = s.gap
     for t in LQRS:
-        gaps = {lab: s.gap for (task, lab), s in st.items() if task == t and s.gap is not None}
-        admd = [float(np.mean(gaps[a])) for a in ADMDS if a in gaps]
-        if "DMD" not in gaps or not admd:
-            return "NOT TESTED", f"{t[8:]} lacks DMD or ADMD gap results"
-        adv.append(float(np.mean(gaps["DMD"])) - min(admd))
+        if "DMD" not in gaps.get(t, {}) or not set(ADMDS) & set(gaps[t]):
+            return MISSING, f"{t[8:]} lacks DMD or ADMD gap results", ()
+    few = _few_seeds(gaps, [(t, lab) for t in LQRS for lab in gaps[t]])
+    if few:
+        return FEW_SEEDS, few, ()
+    found = []
+    for t in LQRS:
+        best = min((a for a in ADMDS if a in gaps[t]), key=lambda a: float(np.mean(gaps[t][a])))
+        d = difference(gaps[t]["DMD"], gaps[t][best])
+        found.append(Comparison(t, "DMD", best, *d, float("nan"), float("nan")))
+    adv = [c.diff for c in found]
     ev = ", ".join(f"{t[8:-3]} {a:.4g}" for t, a in zip(LQRS, adv, strict=True))
-    return _verdict(adv[0] < adv[1] < adv[2]), f"advantage {ev}"
+    return _verdict(adv[0] < adv[1] < adv[2]), f"advantage {ev}", tuple(found)
 
 
-def _claim4(f: dict) -> tuple[str, str]:
+def _claim4(f: dict) -> Outcome:
     tasks = (PEND_FIXED, PEND, SHIP)
     missing = [t[8:] for t in tasks if "PGPE" not in f.get(t, {}) or len(f[t]) < 2]
     if missing:
-        return "NOT TESTED", f"missing PGPE or another solver on {missing}"
-    tests = [
-        (t, o, welch_p(f[t]["PGPE"], f[t][o], "less")) for t in tasks for o in f[t] if o != "PGPE"
-    ]
-    ev = "; ".join(f"{t[8:]} vs {o}: p={p:.3g}" for t, o, p in tests)
-    return _verdict(all(p < ALPHA for _, _, p in tests)), ev
+        return MISSING, f"missing PGPE or another solver on {missing}", ()
+    pairs = [(t, "PGPE", o) for t in tasks for o in f[t] if o != "PGPE"]
+    return _tested(f, pairs, "less", lambda q: all(x < ALPHA for x in q))
 
 
-def _claim5(f: dict) -> tuple[str, str]:
-    tests = []
+def _claim5(f: dict) -> Outcome:
+    pairs, variants = [], []
     for t in sorted(f):
-        variants = [a for a in ADMDS if a in f[t]]
-        if "REPS" in f[t] and variants:
-            best = max(variants, key=lambda a: np.mean(f[t][a]))
-            tests.append((t, best, welch_p(f[t][best], f[t]["REPS"], "two-sided")))
-    if not tests:
-        return "NOT TESTED", "no task has REPS and an ADMD variant with >= 2 seeds"
-    ev = "; ".join(f"{t[8:]} {a} vs REPS: p={p:.3g}" for t, a, p in tests)
-    return _verdict(all(p > ALPHA for _, _, p in tests)), ev
+        found = [a for a in ADMDS if a in f[t]]
+        if "REPS" in f[t] and found:
+            best = max(found, key=lambda a: np.mean(f[t][a]))
+            pairs.append((t, best, "REPS"))
+            variants += [(t, a) for a in found]
+    if not pairs:
+        return MISSING, "no task has REPS and an ADMD variant", ()
+    return _tested(f, pairs, "two-sided", lambda q: all(x > ALPHA for x in q), also=variants)
 
 
 CLAIMS = (
     (
         "ADMD is at least as good as DMD on every task.",
         "on every task with results, neither ADMD variant's final return is significantly below "
-        "DMD's (one-sided Welch, H1: ADMD < DMD, p < 0.05 counts as worse)",
+        "DMD's (one-sided Welch, H1: ADMD < DMD, Holm-adjusted p < 0.05 counts as worse)",
     ),
     (
         "ADMD clearly beats DMD on the random-start pendulum.",
         "on Pendulum-v0 at least one ADMD variant's final return is significantly above DMD's "
-        "(one-sided Welch, H1: ADMD > DMD, p < 0.05)",
+        "(one-sided Welch, H1: ADMD > DMD, Holm-adjusted p < 0.05)",
     ),
     (
         "ADMD's advantage over DMD grows with the LQR dimension.",
         "the advantage = DMD's mean final gap minus the best ADMD variant's mean final gap "
-        "strictly increases LQR3 < LQR5 < LQR7 (all three needed)",
+        "strictly increases LQR3 < LQR5 < LQR7 (all three needed; a comparison of the estimates, "
+        "no test)",
     ),
     (
         "PGPE is worse than the others on the pendulums and ship steering.",
         "on PendulumFixed, Pendulum and ShipSteering PGPE's final return is significantly below "
-        "every other solver's (one-sided Welch, H1: PGPE < other, p < 0.05 for every pair)",
+        "every other solver's (one-sided Welch, H1: PGPE < other, Holm-adjusted p < 0.05 for "
+        "every pair)",
     ),
     (
         "REPS and ADMD perform alike.",
         "on every task with results, the ADMD variant with the higher mean final return and REPS "
-        "do not differ significantly (two-sided Welch p > 0.05)",
+        "do not differ significantly (two-sided Welch, Holm-adjusted p > 0.05)",
     ),
 )
 
@@ -140,14 +205,14 @@ CLAIMS = (
 def evaluate_claims(rows: list[dict[str, Any]]) -> list[Claim]:
     """Tests the source's claims (1)-(5) on result rows; see :data:`CLAIMS` for the rules.
 
-    Only labels without ablation overrides and with >= 2 seeds enter the tests.
+    Only labels without ablation overrides enter; each needs >= :data:`MIN_SEEDS` seeds.
     """
     st = final_stats(rows)
     f = _by_task(st)
     outcomes = (_claim1(f), _claim2(f), _claim3(st), _claim4(f), _claim5(f))
     return [
-        Claim(i + 1, statement, rule, verdict, evidence)
-        for i, ((statement, rule), (verdict, evidence)) in enumerate(
+        Claim(i + 1, statement, rule, verdict, evidence, found)
+        for i, ((statement, rule), (verdict, evidence, found)) in enumerate(
             zip(CLAIMS, outcomes, strict=True)
         )
     ]

@@ -1,7 +1,15 @@
-"""Learning-curve plots: one PNG per task and ``overview.png`` (matplotlib, Agg backend)."""
+"""Figures: learning curves per task, ``overview.png``, search diagnostics per task (Agg backend).
+
+Every line is a mean over seeds and its band the 95% bootstrap percentile interval of that mean
+(:func:`.stats.bootstrap_interval`, :data:`.stats.BAND_RESAMPLES` resamples), so a band stays
+within the range of the data. Colours are the Okabe-Ito palette (distinguishable with the
+common colour-vision deficiencies), and each label also has its own line style and marker; a
+label keeps its style in every figure. Legends sit outside the axes.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from typing import Any
@@ -9,10 +17,15 @@ from typing import Any
 import matplotlib
 import numpy as np
 
-from benchmarks.leaderboard.stats import Stats, ci95
+from benchmarks.leaderboard.stats import BAND_RESAMPLES, Stats, bootstrap_interval, is_lqr
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+OKABE_ITO = ("#000000", "#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#F0E442")
+"""Okabe & Ito (2008), "Color Universal Design"; yellow last (weakest on white)."""
+LINESTYLES = ("-", "--", "-.", ":", (0, (5, 1, 1, 1, 1, 1)), (0, (8, 2)), (0, (1, 1)), (0, (3, 2)))
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 
 
 def png_name(task: str) -> str:
@@ -20,53 +33,160 @@ def png_name(task: str) -> str:
     return task.removeprefix("ps_envs/") + ".png"
 
 
-def _draw(ax: Any, st: dict[tuple[str, str], Stats], task: str) -> None:
-    """Mean eval_return and 95% t band per label vs epoch.
+def diagnostics_name(task: str) -> str:
+    """File name of the search-diagnostics plot of ``task``."""
+    return task.removeprefix("ps_envs/") + "-diagnostics.png"
 
-    When every mean is negative and they span more than 3 decades (LQR), the cost -return is
-    drawn on a log axis instead (the band's lower edge clipped to the smallest mean cost / 10).
-    """
-    series = []
-    for (t, label), s in sorted(st.items()):
-        if t == task:
-            half = np.array([ci95(c) for c in s.curve.T])
-            series.append((label, s.curve.mean(axis=0), half))
-    means = np.concatenate([m for _, m, _ in series]) if series else np.zeros(1)
-    cost = bool(np.all(means < 0)) and means.min() < 1000 * means.max()
-    floor = float(-means.max()) / 10 if cost else 0.0
-    for label, mean, half in series:
-        x = np.arange(1, len(mean) + 1)
-        y = -mean if cost else mean
-        lo, hi = y - half, y + half
-        ax.plot(x, y, label=label)
-        if np.isfinite(half).all():
-            ax.fill_between(x, np.maximum(lo, floor) if cost else lo, hi, alpha=0.2)
-    if cost:
+
+def line_styles(labels: list[str]) -> dict[str, dict[str, Any]]:
+    """Colour, line style and marker per distinct label (sorted; distinct up to 8 x 8 labels)."""
+    n = len(OKABE_ITO)
+    return {
+        label: {
+            "color": OKABE_ITO[i % n],
+            "linestyle": LINESTYLES[(i + i // n) % n],
+            "marker": MARKERS[(i + i // n) % n],
+        }
+        for i, label in enumerate(sorted(set(labels)))
+    }
+
+
+@dataclasses.dataclass(frozen=True)
+class Series:
+    """One line and its band: mean over seeds per epoch, band edges (NaN: no band there)."""
+
+    label: str
+    mean: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+
+def band(label: str, x: np.ndarray, exp10: bool = False) -> Series:
+    """Mean of ``x`` (seeds, epochs) over seeds and its bootstrap band; ``exp10``: as 10**."""
+    lo, hi = bootstrap_interval(x, BAND_RESAMPLES)
+    mean = x.mean(axis=0)
+    return Series(label, *((10**v for v in (mean, lo, hi)) if exp10 else (mean, lo, hi)))
+
+
+def curves(st: dict[tuple[str, str], Stats], task: str) -> list[Series]:
+    """The learning curves of ``task``: eval_return, on LQR the gap (geometric mean over seeds)."""
+    found = [(lab, s) for (t, lab), s in sorted(st.items()) if t == task]
+    if is_lqr(st, task):
+        return [band(lab, s.log_gaps, exp10=True) for lab, s in found if s.log_gaps is not None]
+    return [band(lab, s.curve) for lab, s in found]
+
+
+def _draw(ax: Any, series: list[Series], styles: dict[str, dict], log: bool = False) -> None:
+    """Lines and bands of ``series``; ``log``: log y axis."""
+    for s in series:
+        x = np.arange(1, len(s.mean) + 1)
+        style = styles[s.label]
+        ax.plot(x, s.mean, label=s.label, markevery=max(1, len(x) // 8), markersize=4, **style)
+        where = np.isfinite(s.lo) & np.isfinite(s.hi)
+        ax.fill_between(x, s.lo, s.hi, where=where, color=style["color"], alpha=0.15, lw=0)
+    if log:
         ax.set_yscale("log")
-    ax.set_title(task.removeprefix("ps_envs/"))
     ax.set_xlabel("epoch")
-    ax.set_ylabel("cost = -return (log)" if cost else "return")
     ax.grid(alpha=0.3)
 
 
-def plot_all(out: str, st: dict[tuple[str, str], Stats], tasks: list[str]) -> None:
-    """One PNG per task and a grid of all tasks (``overview.png``)."""
-    for task in tasks:
+def _cost_scale(series: list[Series]) -> bool:
+    """Every mean negative, spanning more than 3 decades: draw the cost -return on a log axis."""
+    means = np.concatenate([s.mean for s in series]) if series else np.zeros(1)
+    return bool(np.all(means < 0)) and means.min() < 1000 * means.max()
+
+
+def _draw_task(ax: Any, task: str, series: list[Series], lqr: bool, styles: dict) -> str:
+    """The curves of one task; returns what the y axis shows."""
+    if lqr:
+        _draw(ax, series, styles, log=True)
+        ylabel = "optimality gap of the mean policy (log)"
+    elif _cost_scale(series):
+        _draw(ax, [Series(s.label, -s.mean, -s.hi, -s.lo) for s in series], styles, log=True)
+        ylabel = "cost = -return (log)"
+    else:
+        _draw(ax, series, styles)
+        ylabel = "return"
+    ax.set_ylabel(ylabel)
+    ax.set_title(task.removeprefix("ps_envs/"))
+    return ylabel
+
+
+def _legend_entries(axes: Any) -> dict[str, Any]:
+    """Label -> handle over several axes: every label once, even if not on the first axes."""
+    out: dict[str, Any] = {}
+    for ax in axes:
+        handles, labels = ax.get_legend_handles_labels()
+        out.update(zip(labels, handles, strict=True))
+    return out
+
+
+def _outside_legend(fig: Any, ax: Any, out: str, name: str) -> None:
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1), fontsize=8, borderaxespad=0)
+    fig.savefig(os.path.join(out, name), dpi=100, bbox_inches="tight")
+    plt.close(fig)
+
+
+def plot_all(out: str, st: dict[tuple[str, str], Stats], tasks: list[str]) -> dict[str, str]:
+    """One PNG per task and a grid of all tasks (``overview.png``); task -> its y axis."""
+    styles = line_styles([lab for _, lab in st])
+    drawn = {task: (curves(st, task), is_lqr(st, task)) for task in tasks}
+    shown = {}
+    for task, (series, lqr) in drawn.items():
         fig, ax = plt.subplots(figsize=(6, 4))
-        _draw(ax, st, task)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(os.path.join(out, png_name(task)), dpi=100)
-        plt.close(fig)
+        shown[task] = _draw_task(ax, task, series, lqr, styles)
+        _outside_legend(fig, ax, out, png_name(task))
     cols = min(4, len(tasks))
     rows = math.ceil(len(tasks) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3.2 * rows), squeeze=False)
-    for ax, task in zip(axes.flat, tasks, strict=False):
-        _draw(ax, st, task)
+    for ax, (task, (series, lqr)) in zip(axes.flat, drawn.items(), strict=False):
+        _draw_task(ax, task, series, lqr, styles)
     for ax in list(axes.flat)[len(tasks) :]:
         ax.axis("off")
-    handles, labels = axes.flat[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(6, len(labels)), fontsize=8)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
-    fig.savefig(os.path.join(out, "overview.png"), dpi=90)
+    legend = _legend_entries(axes.flat)
+    fig.tight_layout()
+    fig.legend(
+        legend.values(), legend.keys(), loc="upper center", bbox_to_anchor=(0.5, 0.0),
+        ncol=min(6, len(legend)),
+    )  # fmt: skip
+    fig.savefig(os.path.join(out, "overview.png"), dpi=90, bbox_inches="tight")
     plt.close(fig)
+    return shown
+
+
+def has_diagnostics(st: dict[tuple[str, str], Stats], task: str) -> bool:
+    """Whether any row of ``task`` carries a finite search diagnostic."""
+    return any(
+        np.isfinite(x).any()
+        for (t, _), s in st.items()
+        if t == task
+        for x in s.diagnostics.values()
+    )
+
+
+def plot_diagnostics(out: str, st: dict[tuple[str, str], Stats], task: str) -> bool:
+    """``<task>-diagnostics.png``: log_std and ESS vs epoch, one line per label.
+
+    A label enters a panel when its rows have the value (ESS: solvers with weights). Returns
+    False, writing nothing, when the task's rows carry no diagnostics (e.g. older results).
+    """
+    if not has_diagnostics(st, task):
+        return False
+    styles = line_styles([lab for _, lab in st])
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    panels = (("log_std", "log_std (mean log std. dev.)", False), ("ess", "ESS (log)", True))
+    for ax, (name, ylabel, log) in zip(axes, panels, strict=True):
+        series = [
+            band(lab, s.diagnostics[name])
+            for (t, lab), s in sorted(st.items())
+            if t == task and np.isfinite(s.diagnostics[name]).any()
+        ]
+        _draw(ax, series, styles, log=log)
+        ax.set_ylabel(ylabel)
+    fig.suptitle(f"{task.removeprefix('ps_envs/')}: search diagnostics")
+    legend = _legend_entries(axes)
+    fig.legend(legend.values(), legend.keys(), loc="upper left", bbox_to_anchor=(1.0, 0.9))
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, diagnostics_name(task)), dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return True

@@ -1,15 +1,22 @@
-"""``leaderboard.md`` (rankings, claims, run facts) and the plots, from the stored rows."""
+"""``leaderboard.md`` (rankings, claims, run facts, captions) and the plots, from the rows."""
 
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from benchmarks.leaderboard.claims import Claim, evaluate_claims
-from benchmarks.leaderboard.plots import plot_all, png_name
-from benchmarks.leaderboard.stats import final_stats, task_table
+from benchmarks.leaderboard.claims import ALPHA, MIN_SEEDS, Claim, evaluate_claims
+from benchmarks.leaderboard.plots import diagnostics_name, plot_all, plot_diagnostics, png_name
+from benchmarks.leaderboard.stats import (
+    BAND_RESAMPLES,
+    BOOTSTRAP_SEED,
+    RESAMPLES,
+    final_stats,
+    task_table,
+)
 from benchmarks.leaderboard.store import versions
 from ps_solvers.registry import default_hyperparameters
 
@@ -31,27 +38,77 @@ def git_commit(where: str = _REPO) -> str:
         return "unknown"
 
 
-def _num(x: float | None, ci: float | None = None) -> str:
+def _num(x: float | None, lo: float | None = None, hi: float | None = None) -> str:
+    """``x`` (4 digits), with its interval ``[lo, hi]`` when both edges are finite numbers."""
     if x is None or x != x:
         return "-"
-    return f"{x:.4g}" if ci is None or ci != ci else f"{x:.4g} ± {ci:.2g}"
+    if lo is None or hi is None or not (math.isfinite(lo) and math.isfinite(hi)):
+        return f"{x:.4g}"
+    return f"{x:.4g} [{lo:.3g}, {hi:.3g}]"
+
+
+def _seeds(table: list[dict]) -> str:
+    """Seeds per label over the rows of task tables: "25 seeds" or "3-25 seeds"."""
+    n = sorted({r["seeds"] for r in table})
+    return f"{n[0]} seed{'s' * (n[0] != 1)}" if len(n) == 1 else f"{n[0]}-{n[-1]} seeds"
+
+
+def _band(of: str = "that mean") -> str:
+    return (
+        f"band: 95% bootstrap percentile interval of {of} (the seeds resampled, "
+        f"{BAND_RESAMPLES} resamples)"
+    )
+
+
+def _curve_caption(task: str, table: list[dict], shown: str) -> str:
+    seeds = _seeds(table)
+    if table[0]["lqr"]:
+        what = (
+            f"exact optimality gap (J* - J) / |J*| of the mean policy per epoch (log axis), "
+            f"geometric mean over {seeds} per label; {_band('the mean of log10 gap')}"
+        )
+    else:
+        axis = " as the cost -return on a log axis" * shown.startswith("cost")
+        what = f"mean over {seeds} per label of the sampled-policy eval_return per epoch{axis}"
+        what += f"; {_band()}"
+    return f"*Figure: {task.removeprefix('ps_envs/')}, {what}.*"
+
+
+def _diagnostics_md(task: str, table: list[dict], drawn: bool, episodes: int) -> list[str]:
+    if not drawn:
+        return [
+            "*No diagnostics figure: the rows carry no search diagnostics (`log_std`, `ess`), "
+            "e.g. results written before they were recorded.*",
+            "",
+        ]
+    caption = (
+        f"*Figure: {task.removeprefix('ps_envs/')}, search diagnostics after each epoch's last "
+        f"update, mean over {_seeds(table)} per label; {_band()}. Left: `log_std`, the mean over "
+        "dimensions of the log standard deviation of the search distribution, logdet(Sigma) / "
+        "(2 d) (ADMD-2: its moment-matched Gaussian; CMA-ES: sigma^2 C). Right: `ess`, the Kish "
+        f"effective sample size (sum w)^2 / sum w^2 of the update's weights, out of {episodes} "
+        "episodes (ADMD: the y step's weights; solvers without weights have no line), log axis.*"
+    )
+    name = diagnostics_name(task)
+    return [f"![{task} search diagnostics]({name})", "", caption, ""]
 
 
 def _task_md(task: str, table: list[dict], hp: dict[str, dict]) -> list[str]:
-    lqr = table[0]["gap_mean"] is not None
-    head = "| rank | solver | final return (95% CI) | AUC | epochs to 95% | mean-policy return |"
-    head += " final gap (95% CI) |" * lqr + " hyperparameters |"
+    lqr = table[0]["lqr"]
+    head = "| rank | solver |" + " final gap (95% CI) |" * lqr + " final return (95% CI) |"
+    head += " AUC log10 gap |" if lqr else " AUC |"
+    head += " epochs to 95% | mean-policy return | hyperparameters |"
     lines = [f"## {task}", "", head, "|---" * (head.count("|") - 1) + "|"]
     for i, r in enumerate(table, 1):
         solver = r["label"].split("[")[0]
         default = default_hyperparameters(solver)
         shown = {k: v for k, v in hp[r["label"]].items() if k not in default or v != default[k]}
         hyper = ", ".join(f"{k}={v}" for k, v in shown.items()) or "defaults"
-        gap = f" {_num(r['gap_mean'], r['gap_ci95'])} |" if lqr else ""
+        gap = f" {_num(r['gap_mean'], r['gap_lo'], r['gap_hi'])} |" if lqr else ""
         e95 = "-" if r["epochs_to_95"] is None else str(r["epochs_to_95"])
         lines.append(
-            f"| {i} | {r['label']} | {_num(r['final_mean'], r['final_ci95'])} | "
-            f"{_num(r['auc'])} | {e95} | {_num(r['mean_return'])} |{gap} {hyper} |"
+            f"| {i} | {r['label']} |{gap} {_num(r['final_mean'], r['final_lo'], r['final_hi'])} | "
+            f"{_num(r['auc'])} | {e95} | {_num(r['mean_return'])} | {hyper} |"
         )
     return [*lines, "", f"![{task} learning curves]({png_name(task)})", ""]
 
@@ -70,31 +127,80 @@ def _header(exp: Experiment, meta: dict[str, Any]) -> list[str]:
         f"jobs, all invocations): {meta['compute']:.1f} s",
         f"- packages: {packages}; git commit: {meta['commit']}",
         "",
-        "Ranked by the final return: mean undiscounted `eval_return` (policies sampled from the",
-        "search distribution) at the last epoch, with the 95% Student-t interval over seeds.",
-        "AUC = mean eval_return over epochs. Epochs to 95% = first epoch where the seed-mean",
-        "curve reaches start + 0.95 (best - start), start = mean first-epoch eval_return over",
-        "all solvers of the task, best = best final mean; '-' if never. Mean-policy return =",
-        "final mean_return; final gap = exact LQR optimality gap (J* - J) / |J*| of the mean.",
+        "Ranked by the final return: the mean over seeds of the undiscounted `eval_return`",
+        "(policies sampled from the search distribution) at the last epoch. LQR tasks are ranked",
+        "by the final gap instead: the mean over seeds of the exact optimality gap",
+        "(J* - J) / |J*| of the mean policy at the last epoch (lower is better; one unstable",
+        "sample can dominate a sampled LQR return). Intervals: 95% bootstrap percentile",
+        f"intervals of the mean over seeds (scipy.stats.bootstrap, {RESAMPLES} resamples,",
+        f"seed {BOOTSTRAP_SEED}); unlike Student-t intervals they stay within the data's range.",
+        "AUC = mean eval_return over epochs; LQR: mean log10 gap over epochs and seeds (lower",
+        "is better). Epochs to 95% = first epoch where the seed-mean score curve reaches",
+        "start + 0.95 (best - start), start = mean first-epoch score over all solvers of the",
+        "task, best = best final mean score; the score is eval_return, on LQR -log10 gap; '-'",
+        "if never. Mean-policy return = final mean_return.",
         "",
     ]
 
 
-def markdown(exp: Experiment, tables: dict, claims: list[Claim], meta: dict[str, Any]) -> str:
-    """The text of ``leaderboard.md``."""
+CLAIMS_INTRO = (
+    "Final returns (claim 3: final LQR gaps) over seeds. Each comparison gives its effect size, "
+    "the difference of the means (first minus second) with its two-sided 95% Welch interval (per "
+    "comparison, not adjusted), and the Welch p-value with the rule's alternative, Holm-adjusted "
+    "over the comparisons of the claim; verdicts read the Holm-adjusted p at alpha "
+    f"{ALPHA}. A verdict needs >= {MIN_SEEDS} seeds for every label the claim compares."
+)
+
+
+def _claim_md(c: Claim) -> list[str]:
+    lines = [f"### {c.number}. {c.statement} **{c.verdict}**", "", f"Rule: {c.rule}.", ""]
+    lines += [f"Result: {c.evidence}.", ""]
+    if not c.comparisons:
+        return lines
+    tested = any(x.p == x.p for x in c.comparisons)
+    what = "difference of means" if tested else "difference of mean final gaps"
+    head = f"| task | comparison | {what} (95% Welch CI) |" + " p | Holm p |" * tested
+    lines += [head, "|---" * (head.count("|") - 1) + "|"]
+    for x in c.comparisons:
+        p = f" {x.p:.3g} | {x.p_holm:.3g} |" if tested else ""
+        diff = _num(x.diff, x.low, x.high)
+        lines.append(f"| {x.task.removeprefix('ps_envs/')} | {x.first} - {x.second} | {diff} |{p}")
+    return [*lines, ""]
+
+
+def markdown(
+    exp: Experiment,
+    tables: dict,
+    claims: list[Claim],
+    meta: dict[str, Any],
+    figures: dict[str, tuple[str, bool]],
+) -> str:
+    """The text of ``leaderboard.md``; ``figures``: task -> (y axis shown, diagnostics drawn)."""
     lines = _header(exp, meta)
     for task, table in tables.items():
         task_hp = {e.label: e.hp for e in exp.entries if e.task == task}
+        shown, diagnostics = figures[task]
         lines += _task_md(task, table, task_hp)
-    lines += ["## Claims", "", "Final returns, Welch t-tests over seeds (alpha 0.05).", ""]
+        lines += [_curve_caption(task, table, shown), ""]
+        lines += _diagnostics_md(task, table, diagnostics, exp.episodes)
+    lines += ["## Claims", "", CLAIMS_INTRO, ""]
     for c in claims:
-        lines += [f"{c.number}. {c.statement} **{c.verdict}**", f"   - rule: {c.rule}"]
-        lines += [f"   - statistics: {c.evidence}", ""]
-    return "\n".join(lines) + "\n![overview](overview.png)\n"
+        lines += _claim_md(c)
+    every = [r for table in tables.values() for r in table]
+    lines += [
+        "![overview](overview.png)",
+        "",
+        f"*Figure: every task's learning curves as above ({_seeds(every)} per label; LQR: the "
+        f"gap, others: eval_return); {_band()}.*",
+    ]
+    return "\n".join(lines) + "\n"
 
 
 def write_report(out: str, exp: Experiment, rows: list[dict], elapsed: float) -> str:
-    """Writes ``leaderboard.md``, one PNG per task and ``overview.png``; returns the md path."""
+    """Writes ``leaderboard.md``, the PNGs per task and ``overview.png``; returns the md path.
+
+    Per task: the learning curves and, when its rows carry them, the search diagnostics.
+    """
     st = final_stats(rows)
     tasks = list(dict.fromkeys(e.task for e in exp.entries))
     jobs = {(r["task"], r["label"], r["job_wall_time"]) for r in rows}
@@ -105,8 +211,9 @@ def write_report(out: str, exp: Experiment, rows: list[dict], elapsed: float) ->
         "commit": git_commit(),
     }
     tables = {t: task_table(st, t) for t in tasks if any(k[0] == t for k in st)}
-    plot_all(out, st, list(tables))
+    shown = plot_all(out, st, list(tables))
+    figures = {t: (shown[t], plot_diagnostics(out, st, t)) for t in tables}
     path = os.path.join(out, REPORT)
     with open(path, "w") as f:
-        f.write(markdown(exp, tables, evaluate_claims(rows), meta))
+        f.write(markdown(exp, tables, evaluate_claims(rows), meta, figures))
     return path

@@ -1,0 +1,183 @@
+"""The leaderboard's report on synthetic rows: bands, LQR ranking, claims' statistics, figures."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks.leaderboard import claims, plots, stats
+from benchmarks.leaderboard.plan import Entry, Experiment
+from benchmarks.leaderboard.report import write_report
+from ps_solvers.registry import default_hyperparameters
+
+LQR3, PF = "ps_envs/LQR3-v0", "ps_envs/PendulumFixed-v0"
+NOISE = np.array([0.3, -0.2, 0.5, -0.4, 0.1, -0.3, 0.2, -0.2, 0.4, -0.4])  # 10 seeds, sum 0
+
+
+def _rows(curves, gaps=None, extra=None):
+    """Rows from (task, label) -> eval_return array (seeds, epochs); optional gaps and fields."""
+    rows = []
+    for (task, label), curve in curves.items():
+        for (seed, epoch), value in np.ndenumerate(np.asarray(curve, dtype=float)):
+            row = {"task": task, "label": label, "solver": label, "seed": seed}
+            row |= {"epoch": epoch + 1, "eval_return": value, "mean_return": value}
+            row["gap"] = None if gaps is None else float(gaps[(task, label)][seed, epoch])
+            for name, values in (extra or {}).get((task, label), {}).items():
+                row[name] = None if values is None else float(values[seed, epoch])
+            rows.append({**row, "job_wall_time": 1.0})
+    return rows
+
+
+def _finals(levels, noise=NOISE):
+    """Two epochs per seed: 0, then level + noise (the final return)."""
+    return {k: np.stack([np.zeros(len(noise)), v + noise], axis=1) for k, v in levels.items()}
+
+
+# ---- bands -----------------------------------------------------------------------------------
+
+
+def test_bands_and_table_intervals_stay_within_the_data_range():
+    rng = np.random.default_rng(7)
+    curve = -np.exp(rng.normal(0.0, 1.0, (12, 30)))  # heavy-tailed negative returns
+    curve[0] *= 1e6  # one diverged seed, as PGPE on LQR
+    st = stats.final_stats(_rows({(PF, "DMD"): curve, (PF, "REPS"): curve[::-1] * 0.5}))
+    for series in plots.curves(st, PF):
+        data = st[(PF, series.label)].curve
+        assert np.all(series.lo >= data.min(axis=0)) and np.all(series.hi <= data.max(axis=0))
+        assert np.all(series.lo <= series.mean) and np.all(series.mean <= series.hi)
+    final = st[(PF, "DMD")].final
+    assert final.mean() + stats.ci95(final) > final.max()  # a Student-t band would leave it
+    for row in stats.task_table(st, PF):
+        data = st[(PF, row["label"])].final
+        assert data.min() <= row["final_lo"] <= row["final_mean"] <= row["final_hi"] <= data.max()
+    again = plots.curves(stats.final_stats(_rows({(PF, "DMD"): curve})), PF)[0]
+    assert np.array_equal(again.lo, plots.curves(st, PF)[0].lo)  # seeded: deterministic
+
+
+def test_bootstrap_interval_of_degenerate_data():
+    lo, hi = stats.bootstrap_interval(np.full((5, 2), 3.0))
+    assert lo.tolist() == [3.0, 3.0] and hi.tolist() == [3.0, 3.0]
+    lo, hi = stats.bootstrap_interval(np.array([[1.0, -np.inf], [2.0, 0.0]]))
+    assert 1.0 <= lo[0] <= hi[0] <= 2.0 and np.isnan(lo[1]) and np.isnan(hi[1])
+    assert np.isnan(stats.bootstrap_interval(np.ones((1, 3)))[0]).all()  # one seed: no band
+
+
+# ---- LQR ranking -----------------------------------------------------------------------------
+
+
+def test_lqr_ranked_by_final_gap_not_by_sampled_return():
+    ones = np.ones((10, 2))
+    # A: the better (smaller) gap but a worse sampled return than B
+    curves = {(LQR3, "A"): -100.0 * ones, (LQR3, "B"): -10.0 * ones}
+    gaps = {(LQR3, "A"): np.array([1.0, 0.01]) * ones, (LQR3, "B"): np.array([1.0, 0.1]) * ones}
+    table = stats.task_table(stats.final_stats(_rows(curves, gaps)), LQR3)
+    assert [r["label"] for r in table] == ["A", "B"]
+    a, b = table
+    assert a["gap_mean"] == pytest.approx(0.01) and a["final_mean"] == -100.0  # kept as a column
+    assert a["auc"] == pytest.approx((0 - 2) / 2) and b["auc"] == pytest.approx((0 - 1) / 2)
+    # score -log10 gap: start 0, best 2, threshold 1.9: A reaches it at epoch 2, B never
+    assert a["epochs_to_95"] == 2 and b["epochs_to_95"] is None
+
+
+# ---- claims ----------------------------------------------------------------------------------
+
+TASKS = [f"ps_envs/{n}-v0" for n in ("Pendulum", "PendulumFixed", "ShipSteering", "LQR3")]
+TASKS += ["ps_envs/LQR5-v0", "ps_envs/LQR7-v0"]
+SOLVERS = ("DMD", "ADMD-1", "ADMD-2", "REPS", "PGPE")
+SHIFT = -0.35  # ADMD minus the others: one-sided Welch p about 0.017 on NOISE
+
+
+def _claim_rows(noise, admd=0.0):
+    levels = {(t, s): (admd if s.startswith("ADMD") else 0.0) for t in TASKS for s in SOLVERS}
+    curves = _finals(levels, noise)
+    gaps = {k: np.full_like(v, 0.5) for k, v in curves.items()}
+    return _rows(curves, gaps)
+
+
+def test_claims_need_ten_seeds_per_compared_label():
+    verdicts = [c.verdict for c in claims.evaluate_claims(_claim_rows(NOISE[:9]))]
+    assert verdicts == ["not tested (n seeds < 10)"] * 5
+    found = claims.evaluate_claims(_claim_rows(NOISE))
+    assert all(c.verdict in ("HOLDS", "DOES NOT HOLD") for c in found)
+    few = _claim_rows(NOISE) + _rows({(PF, "CMA-ES"): np.zeros((3, 2))})  # one label short
+    assert [c.verdict for c in claims.evaluate_claims(few)][3] == "not tested (n seeds < 10)"
+    assert "PendulumFixed-v0 CMA-ES has 3 seeds" in claims.evaluate_claims(few)[3].evidence
+
+
+def test_holm_adjustment_on_hand_computed_p_values():
+    # sorted 0.005, 0.01, 0.03, 0.04 -> 4*0.005, 3*0.01, 2*0.03, max(0.06, 1*0.04)
+    adjusted = stats.holm([0.01, 0.04, 0.03, 0.005])
+    assert adjusted == pytest.approx([0.03, 0.06, 0.06, 0.02])
+    assert stats.holm([0.5, 0.6]).tolist() == [1.0, 1.0]  # capped at 1, monotone
+    with_nan = stats.holm([0.02, float("nan")])
+    assert with_nan[0] == pytest.approx(0.04) and math.isnan(with_nan[1])
+    c1 = claims.evaluate_claims(_claim_rows(NOISE, admd=SHIFT))[0]
+    assert len(c1.comparisons) == 2 * len(TASKS)
+    p = c1.comparisons[0].p  # every task alike: 12 equal p-values, each adjusted to 12 p
+    assert 0.05 / 12 < p < 0.05 and all(x.p == p for x in c1.comparisons)
+    assert all(x.p_holm == pytest.approx(12 * p) for x in c1.comparisons)
+    assert c1.verdict == "HOLDS"  # each one-sided p < 0.05, none after the correction
+
+
+def test_effect_size_is_the_difference_of_means_with_its_welch_interval():
+    d, lo, hi = stats.difference(NOISE + 3.0, NOISE[::-1])
+    # equal variances and sizes: df = 2 (n - 1) = 18, t_{0.975,18} = 2.100922
+    half = 2.100922 * np.sqrt(2 * np.var(NOISE, ddof=1) / 10)
+    assert d == pytest.approx(3.0) and (lo, hi) == pytest.approx((3.0 - half, 3.0 + half))
+    assert stats.difference(np.full(10, 2.0), np.full(10, 1.0)) == (1.0, 1.0, 1.0)
+    for x in claims.evaluate_claims(_claim_rows(NOISE, admd=SHIFT))[0].comparisons:
+        assert (x.first, x.second) in (("ADMD-1", "DMD"), ("ADMD-2", "DMD"))
+        assert x.diff == pytest.approx(SHIFT)  # ADMD's level minus DMD's, the same seed noise
+        assert (x.low, x.high) == pytest.approx((SHIFT - half, SHIFT + half))
+
+
+# ---- figures in the report -------------------------------------------------------------------
+
+
+def _experiment(labels, seeds, epochs):
+    entries = tuple(Entry(t, lab, lab, default_hyperparameters(lab)) for t, lab in labels)
+    return Experiment("test", entries, tuple(range(seeds)), epochs, seeds, 5, 5)
+
+
+def test_diagnostics_figure_written_when_rows_carry_them_and_skipped_otherwise(tmp_path):
+    keys = [(PF, "DMD"), (PF, "CMA-ES")]
+    curve = -np.arange(1.0, 13.0).reshape(3, 4)
+    diag = {
+        (PF, "DMD"): {"log_std": -0.1 * curve, "ess": 10 - curve / 4},
+        (PF, "CMA-ES"): {"log_std": 0.2 * curve, "ess": None},  # no weights: null ESS
+    }
+    exp = _experiment(keys, 3, 4)
+    new, old = tmp_path / "new", tmp_path / "old"
+    new.mkdir()
+    old.mkdir()
+    text = Path(write_report(str(new), exp, _rows(dict.fromkeys(keys, curve), extra=diag), 1.0))
+    assert (new / "PendulumFixed-v0-diagnostics.png").stat().st_size > 0
+    assert "![ps_envs/PendulumFixed-v0 search diagnostics](PendulumFixed-v0-diagnostics.png)" in (
+        text.read_text()
+    )
+    assert "mean over 3 seeds per label" in text.read_text()
+    text = Path(write_report(str(old), exp, _rows(dict.fromkeys(keys, curve)), 1.0)).read_text()
+    assert not (old / "PendulumFixed-v0-diagnostics.png").exists()
+    assert "No diagnostics figure: the rows carry no search diagnostics" in text
+    assert (old / "PendulumFixed-v0.png").exists() and (old / "overview.png").exists()
+
+
+def test_every_figure_has_a_caption_and_labels_keep_distinct_styles(tmp_path):
+    keys = [(PF, "DMD"), (PF, "REPS"), (LQR3, "DMD"), (LQR3, "REPS")]
+    curve = -np.arange(1.0, 13.0).reshape(3, 4)
+    gaps = dict.fromkeys(keys, -curve / 10)
+    rows = _rows(dict.fromkeys(keys, curve), gaps)
+    text = Path(write_report(str(tmp_path), _experiment(keys, 3, 4), rows, 1.0)).read_text()
+    lines = text.splitlines()
+    figures = [i for i, line in enumerate(lines) if line.startswith("![")]
+    assert len(figures) == 3  # two tasks and the overview (no diagnostics in these rows)
+    assert all(lines[i + 2].startswith("*Figure:") and "3 seeds" in lines[i + 2] for i in figures)
+    assert "bootstrap percentile" in lines[figures[0] + 2]
+    lqr = text.split("## ps_envs/LQR3-v0")[1]
+    assert "final gap (95% CI) | final return (95% CI) | AUC log10 gap" in lqr
+    assert "optimality gap" in lqr.split("*Figure:")[1].split("*")[0]
+    styles = plots.line_styles(["B", "A", "B", *"CDEFGHIJ"])
+    assert list(styles) == sorted(set("ABCDEFGHIJ"))
+    assert len({(s["color"], str(s["linestyle"])) for s in styles.values()}) == 10
+    assert len({s["linestyle"] for s in list(styles.values())[:8]}) == 8
