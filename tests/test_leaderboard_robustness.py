@@ -183,3 +183,49 @@ def test_ps_solve_never_leaves_a_truncated_out(tmp_path, monkeypatch):
         ps_solve([*SOLVE, "--out", str(out)])
     assert out.read_text() == '{"old": true}'
     assert os.listdir(tmp_path) == ["result.json"]
+
+
+def _stubborn(flag):
+    """A job that ignores SIGTERM (as a worker stuck on a lock would not exit on it)."""
+    import pathlib
+    import signal
+    import time
+
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    pathlib.Path(flag).touch()
+    time.sleep(120)
+
+
+def _alive(pid):
+    """Whether process ``pid`` exists and is not a zombie."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_stopping_the_pool_kills_workers_that_ignore_sigterm(monkeypatch, tmp_path):
+    import os
+    import signal
+    import threading
+    import time
+
+    from benchmarks.leaderboard import execute
+
+    monkeypatch.setattr(execute, "KILL_AFTER", 1.0)
+    pool = execute.local_pool(2)
+    flags = [tmp_path / f"started-{i}" for i in range(2)]
+    pool.map_async(_stubborn, [str(f) for f in flags], chunksize=1)
+    deadline = time.monotonic() + 60
+    while not all(f.exists() for f in flags) and time.monotonic() < deadline:
+        time.sleep(0.1)  # both workers are inside the job, SIGTERM ignored
+    assert all(f.exists() for f in flags)
+    pids = [p.pid for p in pool._pool]
+    stopper = threading.Thread(target=execute._stop, args=(pool,), daemon=True)
+    stopper.start()
+    stopper.join(8.0)  # without the SIGKILL fallback, Pool.join would wait forever
+    left = [pid for pid in pids if _alive(pid)]
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)  # clean up before failing
+    assert not stopper.is_alive() and not left

@@ -2,8 +2,8 @@
 
 Each finished job's rows go to ``done`` in the parent (which stores them), in completion order.
 When anything interrupts the loop (an :class:`.signals.Interrupted`, an error), the local workers
-are terminated and joined, or the Dask futures cancelled, before the exception goes on: no process
-started here outlives the call.
+are terminated and joined (killed if they do not exit within :data:`KILL_AFTER` seconds), or the
+Dask futures cancelled, before the exception goes on: no process started here outlives the call.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import multiprocessing
 import multiprocessing.pool
+import threading
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -54,18 +55,43 @@ def local_pool(workers: int) -> multiprocessing.pool.Pool:
     return multiprocessing.get_context("spawn").Pool(workers, initializer=init_worker)
 
 
+KILL_AFTER = 5.0
+"""Seconds the workers get to exit on SIGTERM before they are killed (SIGKILL)."""
+
+
 def _in_pool(workers: int, jobs: Sequence[Job], done: Done) -> None:
-    """The jobs in :func:`local_pool`; the workers are terminated if the loop is interrupted."""
+    """The jobs in :func:`local_pool`; the workers are stopped if the loop is interrupted."""
     pool = local_pool(workers)
     try:
         for rows in pool.imap_unordered(run_job, jobs):
             done(rows)
         pool.close()
-    except BaseException:
-        pool.terminate()  # SIGTERM to every worker; they are joined below
-        raise
-    finally:
         pool.join()
+    except BaseException:
+        _stop(pool)
+        raise
+
+
+def _stop(pool: multiprocessing.pool.Pool) -> None:
+    """Terminates the pool (SIGTERM to every worker) and joins it, killing what lingers.
+
+    A worker can block forever on the pool's task-queue lock that a terminated sibling held, and
+    ``Pool.join`` has no timeout; so a timer sends SIGKILL to every child process still alive
+    after :data:`KILL_AFTER` seconds (replacement workers the pool started meanwhile included).
+    """
+    timer = threading.Timer(KILL_AFTER, _kill_children)
+    timer.daemon = True
+    timer.start()
+    try:
+        pool.terminate()
+        pool.join()
+    finally:
+        timer.cancel()
+
+
+def _kill_children() -> None:
+    for child in multiprocessing.active_children():
+        child.kill()
 
 
 class _ByValue:
