@@ -17,13 +17,13 @@ from typing import Any
 
 from tqdm.auto import tqdm
 
-from benchmarks.leaderboard import store, sweep
+from benchmarks.leaderboard import store, sweep, tune
 from benchmarks.leaderboard.config import PROG, Config, parse
 from benchmarks.leaderboard.execute import execute
 from benchmarks.leaderboard.plan import Experiment, Run, finished, plan
-from benchmarks.leaderboard.report import write_report
+from benchmarks.leaderboard.report import git_commit, write_report
 from benchmarks.leaderboard.signals import Interrupted, StopOnSignals
-from benchmarks.leaderboard.table import load_table
+from benchmarks.leaderboard.table import load_table, write_table
 
 
 def _key(row: dict[str, Any]) -> tuple[str, str, int, int]:
@@ -63,6 +63,16 @@ def _run(
 ) -> str:
     """Runs the unfinished jobs, then writes the report; returns the path of leaderboard.md."""
     start = time.perf_counter()
+    rows = _execute(cfg, experiment, results, stop)
+    if cfg.sweep:
+        sweep.write_choice(cfg.config, table, experiment, rows)
+    return write_report(cfg.out, experiment, rows, time.perf_counter() - start)
+
+
+def _execute(
+    cfg: Config, experiment: Experiment, results: _Results, stop: StopOnSignals
+) -> list[dict[str, Any]]:
+    """Runs the unfinished jobs (storing their rows); returns every stored row."""
     todo = [j for j in experiment.jobs() if not set(j.runs()) <= results.finished]
     print(results.status(), flush=True)
     bar = tqdm(
@@ -77,10 +87,43 @@ def _run(
         execute(todo, done, cfg.jobs, cfg.scheduler)
     finally:
         bar.close()
-    rows = store.read_rows(results.path)
-    if cfg.sweep:
-        sweep.write_choice(cfg.config, table, experiment, rows)
-    return write_report(cfg.out, experiment, rows, time.perf_counter() - start)
+    return store.read_rows(results.path)
+
+
+def _open(out: str, experiment: Experiment, resume: bool) -> _Results:
+    return _Results(out, experiment, store.prepare_dir(out, experiment, resume))
+
+
+class _Tuned:
+    """``--preset tuned`` in its stages (:mod:`.tune`); ``results`` is the current stage's."""
+
+    def __init__(self, cfg: Config, table: dict):
+        self.cfg, self.table = cfg, table
+        if not cfg.resume and os.path.exists(os.path.join(cfg.out, store.RUN)):
+            raise ValueError(f"{cfg.out} already holds a run ({store.RUN}); pass --resume")
+        self.first = tune.stage_one(cfg, table)
+        self.results = _open(os.path.join(cfg.out, tune.STAGES[0]), self.first, cfg.resume)
+
+    def run(self, stop: StopOnSignals) -> str:
+        """Tunes, writes the choice, runs the final stage; returns the path of leaderboard.md."""
+        cfg, start = self.cfg, time.perf_counter()
+        print(f"{tune.STAGES[0]}: ", end="")
+        rows = _execute(cfg, self.first, self.results, stop)
+        second = tune.stage_two(cfg, self.table, rows)
+        self.results = _open(os.path.join(cfg.out, tune.STAGES[1]), second, cfg.resume)
+        print(f"{tune.STAGES[1]}: ", end="")
+        rows += _execute(cfg, second, self.results, stop)
+        section = tune.tuned_section(cfg, self.table, rows, git_commit())
+        store.write_json(os.path.join(cfg.out, tune.TUNING), section, indent=2)
+        with open(os.path.join(cfg.out, tune.TUNING_MD), "w") as f:
+            f.write(tune.markdown(section))
+        self.table = tune.with_tuned(load_table(cfg.config), section)
+        write_table(cfg.config, self.table)
+        final = tune.final_stage(cfg, load_table(cfg.config))
+        self.results = _open(cfg.out, final, cfg.resume)
+        print("final: ", end="")
+        rows = _execute(cfg, final, self.results, stop)
+        return write_report(cfg.out, final, rows, time.perf_counter() - start)
 
 
 def resume_command(argv: Sequence[str]) -> str:
@@ -102,20 +145,32 @@ def main(argv: Sequence[str] | None = None) -> int:
         return stop.code if isinstance(stop.code, int) else 2
     try:
         table = load_table(cfg.config)
-        experiment = plan(cfg, table)
-        results = _Results(cfg.out, experiment, store.prepare_dir(cfg.out, experiment, cfg.resume))
+        if cfg.preset == "tuned":
+            tuned = _Tuned(cfg, table)
+        else:
+            experiment = plan(cfg, table)
+            results = _open(cfg.out, experiment, cfg.resume)
     except (ValueError, TypeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     with StopOnSignals() as stop:
         try:
-            path = _run(cfg, table, experiment, results, stop)
+            if cfg.preset == "tuned":
+                path = tuned.run(stop)
+            else:
+                path = _run(cfg, table, experiment, results, stop)
         except Interrupted as signal:
+            now = tuned.results if cfg.preset == "tuned" else results
             print(
-                f"{signal.name}: stopped with {len(results.finished)} of {len(results.runs)} runs "
-                f"finished (kept in {results.path}); resume with: {resume_command(argv)}",
+                f"{signal.name}: stopped with {len(now.finished)} of {len(now.runs)} runs "
+                f"finished (kept in {now.path}); resume with: {resume_command(argv)}",
                 file=sys.stderr,
             )
             return signal.exit_status
+        except (ValueError, TypeError) as err:  # a later stage of --preset tuned
+            if cfg.preset != "tuned":
+                raise
+            print(f"error: {err}", file=sys.stderr)
+            return 2
     print(f"wrote {path}")
     return 0

@@ -36,15 +36,19 @@ class Config:
     """Output directory (results.jsonl, run.json, leaderboard.md, PNGs)."""
     preset: str = "quick"
     """Which runs: quick, full, ablation-cov, ablation-eta, ablation-v, ablation-restart,
-    ablation-gamma."""
+    ablation-gamma, tuned (tune every solver and reading on tuning seeds, then compare)."""
     tasks: Names = ()
     """Only these tasks (IDs or short names such as LQR3)."""
     solvers: Names = ()
     """Only these solvers (DMD ADMD-1 ADMD-2 REPS PGPE CMA-ES)."""
     seeds: FromPreset = None
-    """Number of seeds per (task, label), seeds 0..N-1."""
+    """Number of seeds per (task, label), seeds 0..N-1 (tuned: of the final stage)."""
     epochs: FromPreset = None
-    """Epochs per run."""
+    """Epochs per run (tuned: of the final stage)."""
+    tune_seeds: int = 5
+    """Tuned preset: seeds per grid point of the tuning stage, 1000..1000+N-1."""
+    tune_epochs: int = 30
+    """Tuned preset: epochs per run of the tuning stage."""
     seeds_per_job: Annotated[int | None, _shown("all seeds", "INT")] = None
     """Seeds batched in one vector env per job (part of the numbers)."""
     episodes: int = EPISODES_PER_ITERATION

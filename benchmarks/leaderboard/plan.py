@@ -130,13 +130,22 @@ def _budget(cfg: Config, table: dict[str, Any]) -> tuple[str, int, int, tuple[St
     return cfg.preset, p.seeds, p.epochs, p.studies
 
 
-def _entries(cfg: Config, table: dict[str, Any], studies: tuple[Study, ...]) -> tuple[Entry, ...]:
-    """The entries of the studies, restricted to ``--tasks`` and ``--solvers``."""
+def selection(cfg: Config) -> tuple[set[str], set[str]]:
+    """The tasks (full IDs) and solvers that ``--tasks`` and ``--solvers`` keep.
+
+    Raises:
+        ValueError: an unknown task or solver.
+    """
     tasks = {task_id(t) for t in cfg.tasks} or set(ps_envs.TASKS)
     for s in cfg.solvers:
         if s not in SOLVERS:
             raise ValueError(f"unknown solver {s!r}; allowed: {list(SOLVERS)}")
-    solvers = set(cfg.solvers or SOLVERS)
+    return tasks, set(cfg.solvers or SOLVERS)
+
+
+def _entries(cfg: Config, table: dict[str, Any], studies: tuple[Study, ...]) -> tuple[Entry, ...]:
+    """The entries of the studies, restricted to ``--tasks`` and ``--solvers``."""
+    tasks, solvers = selection(cfg)
     entries = []
     for st in studies:
         for task, solver in itertools.product(st.tasks, st.solvers):

@@ -1,9 +1,11 @@
 """The hyperparameter table, ``benchmarks/hyperparameters.json``: read, validate, write.
 
 Layout: ``{"description": str, "tasks": {task ID: {solver: {"values": {name: value}, "source":
-str, "note": str, "sweep": {...}}}}}``. ``values`` are checked against the solver's typed
-hyperparameters (ints are accepted for floats; ``null`` only where the type allows None, e.g.
-ADMD's ``restart``).
+str, "note": str, "sweep": {...}}}}, "tuned": {"description": str, "tasks": {task ID: {label:
+{"solver": str, "values": {...}, ...}}}}}``; ``tuned`` (optional) is written by
+``--preset tuned`` (:mod:`.tune`), its labels are ``solver[reading]``. ``values`` are checked
+against the solver's typed hyperparameters (ints are accepted for floats; ``null`` only where
+the type allows None, e.g. ADMD's ``restart``).
 """
 
 from __future__ import annotations
@@ -17,8 +19,10 @@ import ps_envs
 from benchmarks.leaderboard.store import write_json
 from ps_solvers.registry import SOLVERS, hyperparameter_types
 
-_TOP_KEYS = {"description", "tasks"}
+_TOP_KEYS = {"description", "tasks", "tuned"}
 _CELL_KEYS = {"values", "source", "note", "sweep"}
+_TUNED_KEYS = {"solver", "reading", "values", "source", "score", "grids", "results", "criterion"}
+_TUNED_KEYS |= {"seeds", "epochs", "episodes", "eval_episodes", "git_commit"}
 
 
 def _type_ok(value: Any, kind: Any) -> bool:
@@ -47,9 +51,13 @@ def _check_cell(where: str, solver: str, cell: Any) -> dict[str, Any]:
         raise ValueError(f"{where}: unknown key(s) {unknown}; allowed: {sorted(_CELL_KEYS)}")
     if not isinstance(cell.get("values"), dict) or not isinstance(cell.get("source"), str):
         raise TypeError(f"{where}: needs 'values' (an object) and 'source' (a string)")
+    return {**cell, "values": _check_values(where, solver, cell["values"])}
+
+
+def _check_values(where: str, solver: str, given: dict[str, Any]) -> dict[str, Any]:
     kinds = hyperparameter_types(solver)
     values = {}
-    for name, value in cell["values"].items():
+    for name, value in given.items():
         if name not in kinds:
             raise ValueError(
                 f"{where}.values: unknown hyperparameter {name!r} for {solver}; "
@@ -61,7 +69,36 @@ def _check_cell(where: str, solver: str, cell: Any) -> dict[str, Any]:
                 f"(a {type(value).__name__})"
             )
         values[name] = float(value) if kinds[name] is float else value
-    return {**cell, "values": values}
+    return values
+
+
+def _check_tuned(path: str, tuned: Any) -> dict[str, Any]:
+    """The ``tuned`` section: each entry's solver, label and values (also every grid point's)."""
+    if not isinstance(tuned, dict) or not isinstance(tuned.get("tasks"), dict):
+        raise TypeError(f"{path}: tuned: expected an object with a 'tasks' object")
+    tasks = {}
+    for task, labels in tuned["tasks"].items():
+        if task not in ps_envs.TASKS or not isinstance(labels, dict):
+            raise ValueError(f"{path}: tuned.tasks: unknown task {task!r} or not an object")
+        for label, entry in labels.items():
+            where = f"{path}: tuned.tasks.{task}.{label}"
+            if not isinstance(entry, dict) or entry.get("solver") not in SOLVERS:
+                raise ValueError(f"{where}: needs 'solver', one of {list(SOLVERS)}")
+            unknown = sorted(set(entry) - _TUNED_KEYS)
+            if unknown:
+                raise ValueError(
+                    f"{where}: unknown key(s) {unknown}; allowed: {sorted(_TUNED_KEYS)}"
+                )
+            solver, reading = entry["solver"], entry.get("reading")
+            if label != (f"{solver}[{reading}]" if reading else solver):
+                raise ValueError(
+                    f"{where}: label does not match solver {solver!r}, reading {reading!r}"
+                )
+            entry = {**entry, "values": _check_values(where, solver, entry.get("values", {}))}
+            for i, r in enumerate(entry.get("results", [])):
+                _check_values(f"{where}.results[{i}]", solver, r.get("values", {}))
+            tasks.setdefault(task, {})[label] = entry
+    return {**tuned, "tasks": tasks}
 
 
 def _check_task(path: str, task: str, cells: Any) -> dict[str, Any]:
@@ -95,6 +132,8 @@ def load_table(path: str) -> dict[str, Any]:
     if unknown:
         raise ValueError(f"{path}: unknown key(s) {unknown}; allowed: {sorted(_TOP_KEYS)}")
     tasks = {task: _check_task(path, task, cells) for task, cells in doc["tasks"].items()}
+    if "tuned" in doc:
+        return {**doc, "tasks": tasks, "tuned": _check_tuned(path, doc["tuned"])}
     return {**doc, "tasks": tasks}
 
 
