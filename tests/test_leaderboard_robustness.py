@@ -150,6 +150,42 @@ def test_a_signal_stops_every_process_and_resume_completes(
     assert _rows(out) == reference[1]
 
 
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")
+def test_a_killed_worker_stops_the_run_with_an_error_instead_of_a_hang(reference, tmp_path):
+    """multiprocessing.Pool loses a dead worker's job for good; the run must not wait forever."""
+    out, err = tmp_path / "run", tmp_path / "stderr.txt"
+    argv = ["--out", str(out), *ARGS, "--jobs", "2", "--quiet"]
+    with open(err, "w") as stderr:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "benchmarks.leaderboard", *argv],
+            cwd=ROOT,
+            start_new_session=True,
+            stdout=subprocess.DEVNULL,
+            stderr=stderr,
+        )
+    results = out / store.RESULTS
+    assert _wait(lambda: results.exists() and results.stat().st_size > 0, 120)
+    workers = [p for p in _session(proc.pid) if p != proc.pid and b"spawn_main" in _cmdline(p)]
+    assert workers
+    os.kill(workers[0], signal.SIGKILL)
+    assert proc.wait(timeout=20) == 1
+    assert _wait(lambda: not _session(proc.pid), 10), _session(proc.pid)
+    text = err.read_text()
+    assert "Traceback" not in text, text
+    line = next(x for x in text.splitlines() if x.startswith("error: "))
+    assert line.startswith("error: a leaderboard worker process died") and "--resume" in line
+    assert main([*argv, "--resume", "--jobs", "1"]) == 0
+    assert _rows(out) == reference[1]
+
+
+def _cmdline(pid):
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            return f.read()
+    except FileNotFoundError:
+        return b""
+
+
 # ---- ps-solve --out ------------------------------------------------------------------------
 
 SOLVE = ["ps_envs/LQR3-v0", "--solver", "REPS", "--epochs", "1"]

@@ -19,7 +19,7 @@ from tqdm.auto import tqdm
 
 from benchmarks.leaderboard import store, sweep, tune
 from benchmarks.leaderboard.config import PROG, Config, parse
-from benchmarks.leaderboard.execute import execute
+from benchmarks.leaderboard.execute import WorkerDied, execute
 from benchmarks.leaderboard.plan import Experiment, Run, finished, plan
 from benchmarks.leaderboard.report import git_commit, write_report
 from benchmarks.leaderboard.signals import Interrupted, StopOnSignals
@@ -167,6 +167,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 file=sys.stderr,
             )
             return signal.exit_status
+        except WorkerDied as err:
+            print(f"error: {err}: {resume_command(argv)}", file=sys.stderr)
+            return 1
         except (ValueError, TypeError) as err:  # a later stage of --preset tuned
             if cfg.preset != "tuned":
                 raise

@@ -63,13 +63,47 @@ def _in_pool(workers: int, jobs: Sequence[Job], done: Done) -> None:
     """The jobs in :func:`local_pool`; the workers are stopped if the loop is interrupted."""
     pool = local_pool(workers)
     try:
-        for rows in pool.imap_unordered(run_job, jobs):
+        results = pool.imap_unordered(run_job, jobs)
+        workers_seen = _worker_pids(pool)
+        for _ in jobs:
+            while True:
+                try:
+                    rows = results.next(timeout=POLL)
+                    break
+                except multiprocessing.TimeoutError:
+                    _check_workers(pool, workers_seen)
             done(rows)
         pool.close()
         pool.join()
     except BaseException:
         _stop(pool)
         raise
+
+
+POLL = 1.0
+"""Seconds between checks that no worker died while the results are awaited."""
+
+
+class WorkerDied(RuntimeError):
+    """A local worker process ended while jobs were running (killed, or crashed)."""
+
+
+def _worker_pids(pool: multiprocessing.pool.Pool) -> set[int]:
+    return {p.pid for p in pool._pool if p.pid is not None}  # type: ignore[attr-defined]
+
+
+def _check_workers(pool: multiprocessing.pool.Pool, seen: set[int]) -> None:
+    """Raises if a worker died: ``Pool`` replaces it, but its job is lost and would never return.
+
+    (``concurrent.futures`` reports this as ``BrokenProcessPool``; ``multiprocessing.Pool``,
+    used here for its ``terminate``, waits forever.)
+    """
+    dead = [p.exitcode for p in pool._pool if p.exitcode is not None]  # type: ignore[attr-defined]
+    if dead or _worker_pids(pool) != seen:  # workers never exit on their own: any change is a death
+        raise WorkerDied(
+            f"a leaderboard worker process died (exit code {dead or 'unknown'}); the finished runs "
+            "are stored: rerun with --resume"
+        )
 
 
 def _stop(pool: multiprocessing.pool.Pool) -> None:
