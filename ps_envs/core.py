@@ -407,10 +407,9 @@ class ControlVectorEnv(VectorEnv):
         idle = self.prev_done if mode is AutoresetMode.DISABLED else None
         state, reward, terminated = self._transition(a, idle)
         self.steps += 1
-        frozen = mode is AutoresetMode.DISABLED and self.prev_done.any()
-        if frozen:  # finished and not reset: last state and flags, reward 0, no step counted
-            self.steps -= self.prev_done
-            terminated |= self.prev_done & self._terminated
+        if idle is not None and idle.any():  # frozen: last state and flags, reward 0, no step
+            self.steps -= idle
+            terminated |= idle & self._terminated
         if self.max_episode_steps is None:
             truncated = np.zeros(self.num_envs, dtype=bool)
         else:

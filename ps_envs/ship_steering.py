@@ -46,18 +46,6 @@ def _overlap(a, b, c, d):
     )
 
 
-def _wrap_small(theta: np.ndarray) -> np.ndarray:
-    """Wraps (in place) only the angles outside (-pi, pi], leaving the others bit-identical.
-
-    The result of a sub-env then does not depend on the rest of the batch, and the usual case
-    (no angle to wrap) costs two comparisons.
-    """
-    out = np.abs(theta) >= np.pi  # also pi itself, which wrap_angle leaves as it is
-    if out.any():
-        theta[out] = wrap_angle(theta[out])
-    return theta
-
-
 @dataclass(frozen=True)
 class ShipSteeringParams:
     """Constants of the ship steering task; the defaults are the small field."""
@@ -141,7 +129,7 @@ class ShipSteeringTask(Task):
             ny = np.sin(th)
             ny *= vdt
             ny += y
-            nth = _wrap_small(np.add(th, w * p.dt))  # wrap(theta + theta_dot dt)
+            nth = wrap_angle(np.add(th, w * p.dt))  # in-range angles stay bit-identical
             nw = np.subtract(r, w)
             nw *= k
             nw += w  # theta_dot + (r - theta_dot) dt / T

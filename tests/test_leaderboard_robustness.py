@@ -95,16 +95,22 @@ def test_resume_reruns_a_run_that_lacks_its_last_epoch(reference, tmp_path, caps
     assert _rows(out) == reference[1]
 
 
+def _stat(pid):
+    """``(state, session id)`` of process ``pid`` from /proc, or None if there is none."""
+    try:
+        stat = Path("/proc", str(pid), "stat").read_text()
+    except (OSError, ValueError):  # not a process, or it ended meanwhile
+        return None
+    state, _, _, session = stat[stat.rindex(")") + 2 :].split()[:4]
+    return state, int(session)
+
+
 def _session(sid):
     """PIDs of the processes of session ``sid`` that are not zombies (from /proc)."""
     pids = []
     for name in os.listdir("/proc"):
-        try:
-            stat = Path("/proc", name, "stat").read_text()
-        except (OSError, ValueError):  # not a process, or it ended meanwhile
-            continue
-        state, _, _, session = stat[stat.rindex(")") + 2 :].split()[:4]
-        if int(session) == sid and state != "Z":
+        st = _stat(name) if name.isdigit() else None
+        if st is not None and st[1] == sid and st[0] != "Z":
             pids.append(int(name))
     return pids
 
@@ -116,15 +122,8 @@ def _wait(condition, seconds):
     return condition()
 
 
-@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")
-@pytest.mark.parametrize(
-    ("signum", "to_group", "status"),
-    [(signal.SIGTERM, False, 143), (signal.SIGINT, True, 130)],
-    ids=["SIGTERM to the parent", "SIGINT to the group (Ctrl-C)"],
-)
-def test_a_signal_stops_every_process_and_resume_completes(
-    reference, tmp_path, signum, to_group, status
-):
+def _start_mid_run(tmp_path):
+    """Starts the leaderboard (2 workers) in its own session; returns once a job's rows are in."""
     out, err = tmp_path / "run", tmp_path / "stderr.txt"
     argv = ["--out", str(out), *ARGS, "--jobs", "2", "--quiet"]
     with open(err, "w") as stderr:
@@ -137,11 +136,26 @@ def test_a_signal_stops_every_process_and_resume_completes(
         )
     results = out / store.RESULTS
     assert _wait(lambda: results.exists() and results.stat().st_size > 0, 120)
+    return proc, out, err, argv
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")
+@pytest.mark.parametrize(
+    ("signum", "to_group", "status"),
+    [(signal.SIGTERM, False, 143), (signal.SIGINT, True, 130)],
+    ids=["SIGTERM to the parent", "SIGINT to the group (Ctrl-C)"],
+)
+def test_a_signal_stops_every_process_and_resume_completes(
+    reference, tmp_path, signum, to_group, status
+):
+    proc, out, err, argv = _start_mid_run(tmp_path)
     (os.killpg if to_group else os.kill)(proc.pid, signum)
     sent = time.monotonic()
     assert proc.wait(timeout=10) == status
     assert _wait(lambda: not _session(proc.pid), 10 - (time.monotonic() - sent)), _session(proc.pid)
-    (line,) = err.read_text().splitlines()  # one line (no traceback, no warning), then:
+    lines = err.read_text().splitlines()
+    assert len(lines) == 1, lines  # one line (no traceback, no warning), then:
+    (line,) = lines
     assert line.startswith(f"{signal.Signals(signum).name}: stopped with ")
     command = shlex.split(line.split("resume with: ")[1])
     assert command[:3] == ["python", "-m", "benchmarks.leaderboard"] and "--resume" in command
@@ -153,18 +167,7 @@ def test_a_signal_stops_every_process_and_resume_completes(
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")
 def test_a_killed_worker_stops_the_run_with_an_error_instead_of_a_hang(reference, tmp_path):
     """multiprocessing.Pool loses a dead worker's job for good; the run must not wait forever."""
-    out, err = tmp_path / "run", tmp_path / "stderr.txt"
-    argv = ["--out", str(out), *ARGS, "--jobs", "2", "--quiet"]
-    with open(err, "w") as stderr:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "benchmarks.leaderboard", *argv],
-            cwd=ROOT,
-            start_new_session=True,
-            stdout=subprocess.DEVNULL,
-            stderr=stderr,
-        )
-    results = out / store.RESULTS
-    assert _wait(lambda: results.exists() and results.stat().st_size > 0, 120)
+    proc, out, err, argv = _start_mid_run(tmp_path)
     workers = [p for p in _session(proc.pid) if p != proc.pid and b"spawn_main" in _cmdline(p)]
     assert workers
     os.kill(workers[0], signal.SIGKILL)
@@ -234,11 +237,8 @@ def _stubborn(flag):
 
 def _alive(pid):
     """Whether process ``pid`` exists and is not a zombie."""
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except FileNotFoundError:
-        return False
+    st = _stat(pid)
+    return st is not None and st[0] != "Z"
 
 
 def test_stopping_the_pool_kills_workers_that_ignore_sigterm(monkeypatch, tmp_path):
