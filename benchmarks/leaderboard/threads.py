@@ -26,8 +26,9 @@ def init_worker() -> None:
 
     A terminal's Ctrl-C sends SIGINT to the whole process group; the workers ignore it (no
     traceback per worker) and the parent stops them. SIGTERM (how the parent stops them) exits
-    through ``SystemExit``, so the worker's exit handlers run: multiprocessing unregisters the
-    worker's semaphores (e.g. tqdm's lock) and the resource tracker has no "leaked" warning.
+    through ``SystemExit`` (once: further SIGTERMs are ignored), so the worker's exit handlers
+    run: multiprocessing unregisters the worker's semaphores (e.g. tqdm's lock) and the resource
+    tracker has no "leaked" warning.
     """
     one_thread_per_process()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -35,4 +36,7 @@ def init_worker() -> None:
 
 
 def _exit(signum: int, frame: FrameType | None) -> None:
+    # Later SIGTERMs are ignored: one arriving while the exit handlers run (e.g. tqdm's monitor
+    # thread's) would raise SystemExit inside them and print a traceback to the shared stderr.
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     sys.exit(128 + signum)
