@@ -7,6 +7,7 @@ place when the job's first import loads numpy.
 
 from __future__ import annotations
 
+import multiprocessing.util
 import os
 import signal
 import sys
@@ -28,7 +29,8 @@ def init_worker() -> None:
     traceback per worker) and the parent stops them. SIGTERM (how the parent stops them) exits
     through ``SystemExit`` (once: further SIGTERMs are ignored), so the worker's exit handlers
     run: multiprocessing unregisters the worker's semaphores (e.g. tqdm's lock) and the resource
-    tracker has no "leaked" warning.
+    tracker has no "leaked" warning. A SIGTERM after those handlers have run is ignored (the
+    worker is exiting anyway).
     """
     one_thread_per_process()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -39,4 +41,9 @@ def _exit(signum: int, frame: FrameType | None) -> None:
     # Later SIGTERMs are ignored: one arriving while the exit handlers run (e.g. tqdm's monitor
     # thread's) would raise SystemExit inside them and print a traceback to the shared stderr.
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    # A worker already on its way out (its job loop ended, its exit handlers have run) just
+    # finishes: SystemExit raised inside the interpreter's threading shutdown is printed as
+    # "Exception ignored ... Traceback" (seen when the pool stops after a worker was killed).
+    if multiprocessing.util.is_exiting():
+        return
     sys.exit(128 + signum)
