@@ -195,6 +195,14 @@ def _show(a: np.ndarray, bad: np.ndarray | None = None, limit: int = 5) -> str:
     return f" at index {idx[:limit].tolist()}{more}: {a[idx[:limit]].tolist()}"
 
 
+def _number_by_first(labels: np.ndarray) -> tuple[np.ndarray, int]:
+    """Renumbers labels ``0..k-1`` in order of their first occurrence; returns them and ``k``."""
+    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first)] = np.arange(len(first))
+    return rank[inverse.reshape(-1)], len(first)
+
+
 _ALLOWED_OPTIONS = ("state",)
 
 
@@ -306,6 +314,21 @@ class ControlVectorEnv(VectorEnv):
     (the cart-pole's force noise) is still drawn for it, so the other sub-envs get the same random
     numbers as when every sub-env is stepped. Policy evaluation (one episode per sub-env, as in
     :func:`ps_solvers.evaluation.evaluate`) then costs only the steps of running episodes.
+
+    Common random numbers: ``reset(options={"shared_randomness": groups})``, ``groups`` an
+    integer array of shape ``(num_envs,)`` (any ids), makes the sub-envs with equal ids share
+    their randomness for the episode that starts: the same start state and, until their next
+    reset, the same step noise (the cart-pole's force noise); different groups draw
+    independently from ``self.np_random``. The sub-envs that share noise form a *slot* (a
+    sub-env on its own is a slot too). A step draws ``task.draw_noise(np_random, k)`` for the
+    ``k`` slots and gives row ``i`` to the slot whose lowest sub-env index is the ``i``-th
+    smallest. Without the option every sub-env is its own slot, so a step draws
+    ``draw_noise(np_random, num_envs)``, row ``i`` for sub-env ``i``, exactly as an env that
+    never shared. A sub-env that is reset without the option (an autoreset in ``NEXT_STEP`` or
+    ``SAME_STEP`` mode, a ``reset_mask`` reset) leaves its group and becomes a slot of its own;
+    the rest of its group keeps sharing. Frozen sub-envs (``DISABLED`` mode) keep their slot,
+    and every slot's noise is drawn as before. See :meth:`reset` for how the option combines
+    with ``"reset_mask"`` and ``"state"``.
     """
 
     _skip_idle = True
@@ -356,17 +379,35 @@ class ControlVectorEnv(VectorEnv):
         self.steps = np.zeros(self.num_envs, dtype=np.int64)
         self.prev_done = np.zeros(self.num_envs, dtype=bool)
         self._terminated = np.zeros(self.num_envs, dtype=bool)  # last step's flags
+        self._slot: np.ndarray | None = None  # sub-env -> noise slot; None: sub-env i is slot i
+        self._n_slots = self.num_envs
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Resets all sub-envs, or those in ``options["reset_mask"]``.
 
-        Options: ``"state"`` (shape ``(state_dim,)`` or ``(num_envs, state_dim)``) sets exact
-        start states; ``"reset_mask"`` (bool array of shape ``(num_envs,)``) limits the reset.
+        Options:
+            ``"state"``: shape ``(state_dim,)`` or ``(num_envs, state_dim)``, exact start states.
+            ``"reset_mask"``: bool array of shape ``(num_envs,)``, limits the reset to its True
+                entries (ignored on the first reset, which resets every sub-env).
+            ``"shared_randomness"``: integer array of shape ``(num_envs,)``, a group id per
+                sub-env (common random numbers, see the class docstring). The reset sub-envs
+                with equal ids share one start state and, until their next reset, the step
+                noise. The ``k`` groups, ordered by their lowest sub-env index, get the start
+                states ``task.initial_state(np_random, k)`` in that order. Ids are local to this
+                call: with ``"reset_mask"`` only the masked entries count (the others are
+                ignored, as are the unmasked rows of ``"state"``), and a reset sub-env never
+                joins the noise of one that is not reset, whatever their ids. With ``"state"``
+                the start states are the given ones and the groups share only the noise. A
+                reset without this option makes each reset sub-env a noise slot of its own
+                (after a full reset the env draws as one that never shared).
+
+        Raises:
+            ValueError: unknown options, or an option of the wrong shape or dtype.
         """
         super().reset(seed=seed)
-        options = _check_options(options, ("state", "reset_mask"))
+        options = _check_options(options, ("state", "reset_mask", "shared_randomness"))
         mask = options.get("reset_mask")
         if mask is None or self.state is None:
             mask = np.ones(self.num_envs, dtype=bool)
@@ -377,11 +418,16 @@ class ControlVectorEnv(VectorEnv):
                     f"options['reset_mask'] must be a bool array of shape ({self.num_envs},), "
                     f"got dtype {mask.dtype} and shape {mask.shape}"
                 )
+        groups = options.get("shared_randomness")
+        inverse = None if groups is None else self._group_index(groups, mask)
         n = int(mask.sum())
         if "state" in options:
             new = self.task.parse_state(options["state"], self.num_envs)[mask]
-        else:
+        elif inverse is None:
             new = self.task.initial_state(self.np_random, n)
+        else:
+            k = int(inverse.max()) + 1 if n else 0
+            new = self.task.initial_state(self.np_random, k)[inverse]
         if self.state is None:
             self.state = new
         else:
@@ -389,7 +435,48 @@ class ControlVectorEnv(VectorEnv):
         self.steps[mask] = 0
         self.prev_done[mask] = False
         self._terminated[mask] = False
+        self._regroup(mask, inverse)
         return self.task.observe(self.state), {}
+
+    def _group_index(self, groups: Any, mask: np.ndarray) -> np.ndarray:
+        """Validates ``options["shared_randomness"]``; the masked entries' group numbers 0..k-1.
+
+        Raises:
+            ValueError: if ``groups`` is not an integer array of shape ``(num_envs,)``.
+        """
+        try:
+            g = np.asarray(groups)
+        except (ValueError, TypeError):  # ragged nested sequences
+            g = np.asarray(groups, dtype=object)
+        if g.shape != (self.num_envs,) or g.dtype.kind not in "iu":
+            raise ValueError(
+                f"options['shared_randomness'] must be an integer array of shape "
+                f"({self.num_envs},) (one group id per sub-env), got dtype {g.dtype} "
+                f"and shape {g.shape}"
+            )
+        return _number_by_first(g[mask])[0]
+
+    def _regroup(self, mask: np.ndarray, inverse: np.ndarray | None) -> None:
+        """New noise slots for the ``mask`` sub-envs: one per group ``inverse``, or one each.
+
+        The slots are then numbered by their lowest sub-env index; when every sub-env is a slot
+        of its own (slot ``i`` is sub-env ``i``) that is stored as None, without the indexing.
+        """
+        if inverse is None and self._slot is None:
+            return  # every sub-env is a slot of its own already
+        slot = np.arange(self.num_envs) if self._slot is None else self._slot.copy()
+        slot[mask] = self._n_slots + (np.arange(int(mask.sum())) if inverse is None else inverse)
+        slot, self._n_slots = _number_by_first(slot)
+        self._slot = None if self._n_slots == self.num_envs else slot
+
+    def _draw_noise(self) -> np.ndarray | None:
+        """One step's noise for every sub-env: a row per noise slot, given to its sub-envs."""
+        if not self.task.noisy:
+            return None
+        if self._slot is None:
+            return self.task.draw_noise(self.np_random, self.num_envs)
+        noise = self.task.draw_noise(self.np_random, self._n_slots)
+        return None if noise is None else noise[self._slot]
 
     def step(
         self, actions: Any
@@ -418,6 +505,7 @@ class ControlVectorEnv(VectorEnv):
         if mode is AutoresetMode.NEXT_STEP and self.prev_done.any():
             d = self.prev_done
             state[d] = self.task.initial_state(self.np_random, int(d.sum()))
+            self._regroup(d, None)  # they leave their sharing groups
             self.steps[d] = 0
             reward[d] = 0.0
             terminated[d] = False
@@ -431,6 +519,7 @@ class ControlVectorEnv(VectorEnv):
                 final[i] = obs[i].copy()
             info = {"final_obs": final, "_final_obs": done.copy()}
             state[done] = self.task.initial_state(self.np_random, int(done.sum()))
+            self._regroup(done, None)  # they leave their sharing groups
             self.steps[done] = 0
             obs[done] = self.task.observe(state[done])
         self.prev_done = done
@@ -448,7 +537,7 @@ class ControlVectorEnv(VectorEnv):
         so either way every row gets the same bits. Every row's noise is drawn first.
         """
         assert self.state is not None
-        noise = self.task.draw_noise(self.np_random, self.num_envs) if self.task.noisy else None
+        noise = self._draw_noise()
         n_idle = 0 if idle is None else int(np.count_nonzero(idle))
         with np.errstate(over="ignore", invalid="ignore"):
             if n_idle == 0:

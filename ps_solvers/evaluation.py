@@ -9,6 +9,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
+from ps_envs.core import ControlVectorEnv
+
 __all__ = ["EpisodeReturns", "evaluate", "make_batch_env"]
 
 
@@ -87,6 +89,7 @@ def evaluate(
     gamma: float = 1.0,
     seed: int | None = None,
     max_steps: int | None = None,
+    shared_randomness: np.ndarray | None = None,
 ) -> EpisodeReturns:
     """Runs one episode per row of ``thetas`` in a single batch and returns the returns.
 
@@ -102,27 +105,66 @@ def evaluate(
             (see :mod:`ps_solvers.policies`).
         thetas: ``(M, n_params)`` parameter vectors.
         gamma: discount factor in ``[0, 1]``.
-        seed: seed for the batch reset (sub-env ``i`` of a ``SyncVectorEnv`` gets ``seed + i``).
+        seed: seed for the batch reset (sub-env ``i`` of a ``SyncVectorEnv`` gets ``seed + i``,
+            unless ``shared_randomness`` is given).
         max_steps: optional safety cap on the number of batch steps (for envs with no time limit).
+        shared_randomness: common random numbers: an integer array of shape ``(M,)``, a group
+            id per row of ``thetas`` (any integers). Episodes of one group get the same start
+            state and step noise; groups draw independently. A native env
+            (:class:`ps_envs.core.ControlVectorEnv`, also inside wrappers) is reset with
+            ``options={"shared_randomness": groups}`` (see its docstring); any other vector env
+            with a list of seeds, one per group drawn by ``np.random.default_rng(seed)
+            .integers(2**31 - 1, size=k)`` for the ``k`` ids in increasing order and repeated
+            for its members (it must accept a list of seeds, as ``SyncVectorEnv`` and
+            ``AsyncVectorEnv`` do; its sub-envs must draw only from their own seeded
+            generators). None (default): every episode draws on its own, as without the
+            argument.
 
     Returns:
         Discounted and undiscounted returns and lengths, each of shape ``(M,)``.
 
     Raises:
-        ValueError: if the batch size does not match or ``gamma`` is outside ``[0, 1]``.
+        ValueError: if the batch size does not match, ``gamma`` is outside ``[0, 1]`` or
+            ``shared_randomness`` is not an integer array of shape ``(M,)``.
     """
     if not 0.0 <= gamma <= 1.0:
         raise ValueError(f"gamma must be in [0, 1], got {gamma}")
     weights = policy.weights(thetas)
     m = len(weights)
+    groups = None if shared_randomness is None else _check_groups(shared_randomness, m)
     venv = make_batch_env(env, m) if isinstance(env, str) else env
     try:
         if venv.num_envs != m:
             raise ValueError(f"the vector env has {venv.num_envs} sub-envs but got {m} parameters")
-        return _episodes(venv, _Actor(policy, weights), gamma, seed, max_steps)
+        return _episodes(venv, _Actor(policy, weights), gamma, seed, max_steps, groups)
     finally:
         if isinstance(env, str):
             venv.close()
+
+
+def _check_groups(shared_randomness: Any, m: int) -> np.ndarray:
+    """Validates :func:`evaluate`'s ``shared_randomness`` (an integer array of shape ``(m,)``)."""
+    try:
+        groups = np.asarray(shared_randomness)
+    except (ValueError, TypeError):  # ragged nested sequences
+        groups = np.asarray(shared_randomness, dtype=object)
+    if groups.shape != (m,) or groups.dtype.kind not in "iu":
+        raise ValueError(
+            f"shared_randomness must be an integer array of shape ({m},) (one group id per "
+            f"parameter vector), got dtype {groups.dtype} and shape {groups.shape}"
+        )
+    return groups
+
+
+def _reset(venv: gym.vector.VectorEnv, seed: int | None, groups: np.ndarray | None) -> np.ndarray:
+    """The batch reset of :func:`evaluate`, sharing randomness within ``groups`` if given."""
+    if groups is None:
+        return venv.reset(seed=seed)[0]
+    if isinstance(venv.unwrapped, ControlVectorEnv):
+        return venv.reset(seed=seed, options={"shared_randomness": groups})[0]
+    _, inverse = np.unique(groups, return_inverse=True)
+    group_seeds = np.random.default_rng(seed).integers(2**31 - 1, size=int(inverse.max()) + 1)
+    return venv.reset(seed=[int(s) for s in group_seeds[inverse.reshape(-1)]])[0]
 
 
 def _episodes(
@@ -131,10 +173,11 @@ def _episodes(
     gamma: float,
     seed: int | None,
     max_steps: int | None,
+    groups: np.ndarray | None = None,
 ) -> EpisodeReturns:
     """The batch loop of :func:`evaluate`: reset, then step until every episode has ended."""
     m = venv.num_envs
-    obs, _ = venv.reset(seed=seed)
+    obs = _reset(venv, seed, groups)
     disc, undisc = np.zeros(m), np.zeros(m)
     lengths = np.zeros(m, dtype=np.int64)
     active = np.ones(m, dtype=bool)
