@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import math
 import os
 import subprocess
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from benchmarks.leaderboard.claims import ALPHA, MIN_SEEDS, Claim, evaluate_claims
+from benchmarks.leaderboard.crn_report import crn_section, is_crn
 from benchmarks.leaderboard.plots import diagnostics_name, plot_all, plot_diagnostics, png_name
+from benchmarks.leaderboard.readings import TUNED, TUNED_CRN, num, plain_section, readings_section
 from benchmarks.leaderboard.stats import (
     BAND_RESAMPLES,
     BOOTSTRAP_SEED,
@@ -21,7 +21,7 @@ from benchmarks.leaderboard.store import versions
 from ps_solvers.registry import default_hyperparameters
 
 if TYPE_CHECKING:
-    from benchmarks.leaderboard.plan import Experiment
+    from benchmarks.leaderboard.plan import Entry, Experiment
 
 REPORT = "leaderboard.md"
 _REPO = str(Path(__file__).resolve().parents[2])
@@ -36,15 +36,6 @@ def git_commit(where: str = _REPO) -> str:
         return res.stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
-
-
-def _num(x: float | None, lo: float | None = None, hi: float | None = None) -> str:
-    """``x`` (4 digits), with its interval ``[lo, hi]`` when both edges are finite numbers."""
-    if x is None or x != x:
-        return "-"
-    if lo is None or hi is None or not (math.isfinite(lo) and math.isfinite(hi)):
-        return f"{x:.4g}"
-    return f"{x:.4g} [{lo:.3g}, {hi:.3g}]"
 
 
 def _seeds(table: list[dict]) -> str:
@@ -93,22 +84,22 @@ def _diagnostics_md(task: str, table: list[dict], drawn: bool, episodes: int) ->
     return [f"![{task} search diagnostics]({name})", "", caption, ""]
 
 
-def _task_md(task: str, table: list[dict], hp: dict[str, dict]) -> list[str]:
+def _task_md(task: str, table: list[dict], entries: dict[str, Entry]) -> list[str]:
     lqr = table[0]["lqr"]
     head = "| rank | solver |" + " final gap (95% CI) |" * lqr + " final return (95% CI) |"
     head += " AUC log10 gap |" if lqr else " AUC |"
     head += " epochs to 95% | mean-policy return | hyperparameters |"
     lines = [f"## {task}", "", head, "|---" * (head.count("|") - 1) + "|"]
     for i, r in enumerate(table, 1):
-        solver = r["label"].split("[")[0]
-        default = default_hyperparameters(solver)
-        shown = {k: v for k, v in hp[r["label"]].items() if k not in default or v != default[k]}
+        entry = entries[r["label"]]
+        default = default_hyperparameters(entry.solver)
+        shown = {k: v for k, v in entry.hp.items() if k not in default or v != default[k]}
         hyper = ", ".join(f"{k}={v}" for k, v in shown.items()) or "defaults"
-        gap = f" {_num(r['gap_mean'], r['gap_lo'], r['gap_hi'])} |" if lqr else ""
+        gap = f" {num(r['gap_mean'], r['gap_lo'], r['gap_hi'])} |" if lqr else ""
         e95 = "-" if r["epochs_to_95"] is None else str(r["epochs_to_95"])
         lines.append(
-            f"| {i} | {r['label']} |{gap} {_num(r['final_mean'], r['final_lo'], r['final_hi'])} | "
-            f"{_num(r['auc'])} | {e95} | {_num(r['mean_return'])} | {hyper} |"
+            f"| {i} | {r['label']} |{gap} {num(r['final_mean'], r['final_lo'], r['final_hi'])} | "
+            f"{num(r['auc'])} | {e95} | {num(r['mean_return'])} | {hyper} |"
         )
     return [*lines, "", f"![{task} learning curves]({png_name(task)})", ""]
 
@@ -143,49 +134,48 @@ def _header(exp: Experiment, meta: dict[str, Any]) -> list[str]:
     ]
 
 
-CLAIMS_INTRO = (
-    "Final returns (claim 3: final LQR gaps) over seeds. Each comparison gives its effect size, "
-    "the difference of the means (first minus second) with its two-sided 95% Welch interval (per "
-    "comparison, not adjusted), and the Welch p-value with the rule's alternative, Holm-adjusted "
-    "over the comparisons of the claim; verdicts read the Holm-adjusted p at alpha "
-    f"{ALPHA}. A verdict needs >= {MIN_SEEDS} seeds for every label the claim compares."
+CRN_NOTE = (
+    "The source's claims are evaluated in its own reading (plain labels) in the full preset's "
+    "report and under the tuned readings in the tuned preset's; here under common random numbers."
 )
 
 
-def _claim_md(c: Claim) -> list[str]:
-    lines = [f"### {c.number}. {c.statement} **{c.verdict}**", "", f"Rule: {c.rule}.", ""]
-    lines += [f"Result: {c.evidence}.", ""]
-    if not c.comparisons:
-        return lines
-    tested = any(x.p == x.p for x in c.comparisons)
-    what = "difference of means" if tested else "difference of mean final gaps"
-    head = f"| task | comparison | {what} (95% Welch CI) |" + " p | Holm p |" * tested
-    lines += [head, "|---" * (head.count("|") - 1) + "|"]
-    for x in c.comparisons:
-        p = f" {x.p:.3g} | {x.p_holm:.3g} |" if tested else ""
-        diff = _num(x.diff, x.low, x.high)
-        lines.append(f"| {x.task.removeprefix('ps_envs/')} | {x.first} - {x.second} | {diff} |{p}")
-    return [*lines, ""]
+def sections(
+    exp: Experiment, rows: list[dict], reference: list[dict] | None, tasks: list[str]
+) -> list[str]:
+    """The sections after the task tables: the CRN comparison (crn preset) and the claims.
+
+    Claims: tuned preset, under :data:`.readings.TUNED` (``reference``: the full preset's rows);
+    crn, under :data:`.readings.TUNED_CRN`; any other preset, on the plain labels.
+    """
+    if is_crn(exp):
+        crn = crn_section(rows, reference, tasks)
+        return [*crn, *readings_section((TUNED_CRN,), rows, None, CRN_NOTE)]
+    if exp.preset == "tuned":
+        return readings_section(TUNED, rows, reference)
+    return plain_section(rows)
 
 
 def markdown(
     exp: Experiment,
     tables: dict,
-    claims: list[Claim],
+    later: list[str],
     meta: dict[str, Any],
     figures: dict[str, tuple[str, bool]],
 ) -> str:
-    """The text of ``leaderboard.md``; ``figures``: task -> (y axis shown, diagnostics drawn)."""
+    """The text of ``leaderboard.md``.
+
+    ``later``: the lines of :func:`sections`; ``figures``: task -> (y axis shown, diagnostics
+    drawn).
+    """
     lines = _header(exp, meta)
     for task, table in tables.items():
-        task_hp = {e.label: e.hp for e in exp.entries if e.task == task}
+        entries = {e.label: e for e in exp.entries if e.task == task}
         shown, diagnostics = figures[task]
-        lines += _task_md(task, table, task_hp)
+        lines += _task_md(task, table, entries)
         lines += [_curve_caption(task, table, shown), ""]
         lines += _diagnostics_md(task, table, diagnostics, exp.episodes)
-    lines += ["## Claims", "", CLAIMS_INTRO, ""]
-    for c in claims:
-        lines += _claim_md(c)
+    lines += later
     every = [r for table in tables.values() for r in table]
     lines += [
         "![overview](overview.png)",
@@ -196,10 +186,25 @@ def markdown(
     return "\n".join(lines) + "\n"
 
 
-def write_report(out: str, exp: Experiment, rows: list[dict], elapsed: float) -> str:
+def write_report(
+    out: str,
+    exp: Experiment,
+    rows: list[dict],
+    elapsed: float,
+    reference: list[dict] | None = None,
+) -> str:
     """Writes ``leaderboard.md``, the PNGs per task and ``overview.png``; returns the md path.
 
     Per task: the learning curves and, when its rows carry them, the search diagnostics.
+
+    Args:
+        out: The leaderboard directory.
+        exp: Its experiment.
+        rows: Its result rows.
+        elapsed: Wall time of this invocation in seconds.
+        reference: The rows of another leaderboard directory (``--compare``), only read by the
+            tuned preset (the full preset's rows: the claims' thesis-table reading) and the crn
+            preset (the tuned preset's rows: each label with and without CRN).
     """
     st = final_stats(rows)
     tasks = list(dict.fromkeys(e.task for e in exp.entries))
@@ -215,5 +220,5 @@ def write_report(out: str, exp: Experiment, rows: list[dict], elapsed: float) ->
     figures = {t: (shown[t], plot_diagnostics(out, st, t)) for t in tables}
     path = os.path.join(out, REPORT)
     with open(path, "w") as f:
-        f.write(markdown(exp, tables, evaluate_claims(rows), meta, figures))
+        f.write(markdown(exp, tables, sections(exp, rows, reference, tasks), meta, figures))
     return path

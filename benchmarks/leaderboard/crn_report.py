@@ -1,0 +1,136 @@
+"""The report's section "With and without common random numbers" (``--preset crn``).
+
+Each label ``L+CRN`` of the crn preset's rows is set against ``L`` on the same task in the rows of
+another leaderboard directory, the tuned preset's (``reference``, from ``--compare``): the mean
+final return of each side and the difference with minus without with its 95% Welch interval
+(:func:`.stats.difference`); on LQR tasks also the final exact gap (lower is better).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from benchmarks.leaderboard.readings import num
+from benchmarks.leaderboard.stats import Stats, difference, final_stats
+
+if TYPE_CHECKING:
+    from benchmarks.leaderboard.plan import Experiment
+
+SUFFIX = "+CRN"
+"""The label suffix of a run under common random numbers, e.g. ``DMD[rank]+CRN``."""
+TITLE = "## With and without common random numbers"
+Interval = tuple[float, float, float]
+"""A difference with its 95% Welch interval: (with - without, low, high)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Effect:
+    """CRN's effect on one label of one task; every pair reads (without, with)."""
+
+    task: str
+    label: str
+    """``L``, the label without :data:`SUFFIX`."""
+    seeds: tuple[int, int]
+    epochs: tuple[int, int]
+    final: tuple[float, float]
+    """Mean over seeds of the final eval_return."""
+    final_diff: Interval
+    gap: tuple[float, float] | None = None
+    """LQR: mean over seeds of the final exact gap (None off LQR)."""
+    gap_diff: Interval | None = None
+
+
+def is_crn(exp: Experiment) -> bool:
+    """Whether ``exp`` runs under common random numbers (its flag, or a label ending in +CRN)."""
+    return bool(getattr(exp, "crn", False)) or any(e.label.endswith(SUFFIX) for e in exp.entries)
+
+
+def _effect(task: str, label: str, without: Stats, with_: Stats) -> Effect:
+    lqr = without.gap is not None and with_.gap is not None
+    return Effect(
+        task,
+        label,
+        (len(without.final), len(with_.final)),
+        (without.curve.shape[1], with_.curve.shape[1]),
+        (float(np.mean(without.final)), float(np.mean(with_.final))),
+        difference(with_.final, without.final),
+        (float(np.mean(without.gap)), float(np.mean(with_.gap))) if lqr else None,
+        difference(with_.gap, without.gap) if lqr else None,
+    )
+
+
+def effects(rows: list[dict[str, Any]], reference: list[dict[str, Any]]) -> list[Effect]:
+    """Per task and label ``L+CRN`` of ``rows`` whose ``L`` is in ``reference``: the effect.
+
+    Sorted by task, then label.
+    """
+    st, ref = final_stats(rows), final_stats(reference)
+    out = []
+    for (task, label), s in sorted(st.items()):
+        base = label.removesuffix(SUFFIX)
+        if base != label and (task, base) in ref:
+            out.append(_effect(task, base, ref[(task, base)], s))
+    return out
+
+
+INTRO = (
+    "Each label `L+CRN` of this run against `L` on the same task in the directory given by "
+    "`--compare` (the tuned preset's, trained without common random numbers). Under common "
+    "random numbers a seed's population shares its start states and noise per iteration; the "
+    "evaluations stay independent. Final return: the mean over seeds of the last epoch's "
+    "eval_return, without and with CRN, and the difference with minus without (positive: CRN "
+    "helped) with its two-sided 95% Welch interval. LQR tasks, ranked by the gap: also the final "
+    "exact gap (J* - J) / |J*| of the mean policy, lower is better (a negative difference: CRN "
+    "helped). Seeds: the number of seeds without / with CRN."
+)
+
+
+_COLUMNS = " final {} without | with | with - without (95% Welch CI) |"
+
+
+def _table(found: list[Effect]) -> list[str]:
+    lqr = all(e.gap is not None for e in found)
+    head = "| label | seeds |" + _COLUMNS.format("gap") * lqr + _COLUMNS.format("return")
+    lines = [head, "|---" * (head.count("|") - 1) + "|"]
+    for e in found:
+        cells = [f"{e.seeds[0]} / {e.seeds[1]}"]
+        pairs = [(e.gap, e.gap_diff)] if lqr else []
+        for (a, b), d in [*pairs, (e.final, e.final_diff)]:
+            cells += [num(a), num(b), num(*d)]
+        lines.append(f"| {e.label} | {' | '.join(cells)} |")
+    other = [f"{e.label} ({e.epochs[0]} without, {e.epochs[1]} with)" for e in found]
+    other = [o for o, e in zip(other, found, strict=True) if e.epochs[0] != e.epochs[1]]
+    if other:
+        lines += ["", f"Epochs differ (each side at its last epoch): {', '.join(other)}."]
+    return [*lines, ""]
+
+
+def crn_section(
+    rows: list[dict[str, Any]], reference: list[dict[str, Any]] | None, tasks: list[str]
+) -> list[str]:
+    """The section's markdown; ``tasks``: the order of the task tables."""
+    if reference is None:
+        return [
+            TITLE,
+            "",
+            "Not compared: the comparison needs `--compare DIR` with the tuned preset's directory.",
+            "",
+        ]
+    found = effects(rows, reference)
+    if not found:
+        return [
+            TITLE,
+            "",
+            f"No label `L{SUFFIX}` of this run has `L` on its task in the rows given by "
+            "`--compare` (it should name the tuned preset's directory).",
+            "",
+        ]
+    lines = [TITLE, "", INTRO, ""]
+    for task in [*tasks, *sorted({e.task for e in found} - set(tasks))]:
+        of_task = [e for e in found if e.task == task]
+        if of_task:
+            lines += [f"### {task}", "", *_table(of_task)]
+    return lines
