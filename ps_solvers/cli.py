@@ -159,6 +159,12 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--seed", type=int, default=0, help="seed of the run (default: %(default)s)"
     )
+    parser.add_argument(
+        "--crn",
+        action="store_true",
+        help="train under common random numbers: each iteration's population shares one start "
+        "state and noise (an extension; evaluations stay independent)",
+    )
     parser.add_argument("--out", help="write the Result as JSON here (missing folders are created)")
     parser.add_argument("--progress", action="store_true", help="show a progress bar")
     return parser
@@ -195,6 +201,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             episodes=args.episodes,
             progress=args.progress,
             callback=lambda _, r: print(_row(r)),
+            crn=args.crn,
         )
     except (ValueError, TypeError) as e:
         print(f"ps-solve: error: {e}", file=sys.stderr)

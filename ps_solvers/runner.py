@@ -25,6 +25,15 @@ the concatenated populations are rolled out together, and each solver is told it
 Solver randomness comes from ``np.random.default_rng(seed)`` per run; the episodes' start states
 and noise come from the batch env, seeded from all the seeds together, so a seed's numbers depend
 on which seeds share its batch (but are identical every time for the same call).
+
+``crn=True`` (common random numbers, this project's extension after PEGASUS, Ng & Jordan 2000;
+off by default, the source's protocol being independent episodes): in every training iteration
+each run's population is one group of ``shared_randomness`` (:func:`ps_solvers.evaluation.
+evaluate`): its episodes share one start state and, on noisy tasks, one noise sequence, drawn
+afresh for every iteration and differently for every run. The solver then compares its samples
+under the same luck. Only the training batches share: the evaluation episodes (sampled and mean
+policy) are the same independent draws as without CRN, and LQR gaps stay exact, so the reported
+performance is measured as in any other run.
 """
 
 from __future__ import annotations
@@ -114,6 +123,8 @@ class Result:
     """Why the run ended: ``"epochs"`` (budget used) or ``"target"`` (target return reached)."""
     optimal_return: float | None
     """LQR only: exact optimal expected discounted return J*."""
+    crn: bool = False
+    """Whether the training batches shared their randomness (``optimize(..., crn=True)``)."""
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-serializable dict (the mean as a list; ADMD-only record fields only if set)."""
@@ -146,6 +157,7 @@ def optimize_many(
     nonfinite: str = "raise",
     progress: bool = False,
     callback: Callable[[int, EpochRecord], None] | None = None,
+    crn: bool = False,
 ) -> list[Result]:
     """Runs ``solver`` once per seed on ``env_id``, all seeds batched in one vector env.
 
@@ -166,6 +178,8 @@ def optimize_many(
             ``"worst"`` (the run's lowest finite return). Evaluation means keep ``-inf``.
         progress: show a tqdm bar over epochs.
         callback: called as ``callback(run_index, record)`` after every epoch of every run.
+        crn: train under common random numbers: each run's population of an iteration shares
+            its start state and noise (see the module docstring). Evaluations are unaffected.
 
     Returns:
         One :class:`Result` per seed, in order.
@@ -174,6 +188,8 @@ def optimize_many(
         ValueError: for non-positive budgets or an empty ``seeds``.
     """
     _check_arguments(epochs, iterations_per_epoch, episodes, eval_episodes, seeds, nonfinite)
+    if not isinstance(crn, (bool, np.bool_)):
+        raise ValueError(f"crn must be True or False, got {crn!r}")
     start = time.perf_counter()
     with contextlib.ExitStack() as stack:  # the probe env, the batch envs and the bar
         task = _Task.make(env_id, dict(env_kwargs or {}), gamma, policy, stack)
@@ -183,7 +199,7 @@ def optimize_many(
         runs = _Runs.start(solver, seeds, task.policy.n_params, episodes)
         for epoch in range(1, epochs + 1):
             for _ in range(iterations_per_epoch):
-                train = _train(solver, runs, task, envs.train, episodes, nonfinite)
+                train = _train(solver, runs, task, envs.train, episodes, nonfinite, crn)
             evals = _evaluate(solver, runs, task, envs, eval_episodes)
             used = episodes * iterations_per_epoch * epoch
             for i in list(runs.running):
@@ -194,7 +210,7 @@ def optimize_many(
             bar.update(1)
             if not runs.running:
                 break
-    return _results(solver, task, seeds, runs, time.perf_counter() - start)
+    return _results(solver, task, seeds, runs, time.perf_counter() - start, bool(crn))
 
 
 def optimize(solver: Solver, env_id: str, *, seed: int = 0, **kwargs: Any) -> Result:
@@ -346,11 +362,27 @@ class _Runs:
         )
 
     def rollout(
-        self, task: _Task, venv: gym.vector.VectorEnv, thetas: list[np.ndarray]
+        self,
+        task: _Task,
+        venv: gym.vector.VectorEnv,
+        thetas: list[np.ndarray],
+        shared: bool = False,
     ) -> EpisodeReturns:
-        """One episode per row of the concatenated ``thetas``, reset with the next seed."""
+        """One episode per row of the concatenated ``thetas``, reset with the next seed.
+
+        With ``shared``, the rows of each element of ``thetas`` (one run's population) form one
+        group of ``shared_randomness``. The seed drawn is the same either way.
+        """
         seed = int(self.env_rng.integers(2**31 - 1))
-        return evaluate(venv, task.policy, np.concatenate(thetas), gamma=task.gamma, seed=seed)
+        groups = np.repeat(np.arange(len(thetas)), [len(t) for t in thetas]) if shared else None
+        return evaluate(
+            venv,
+            task.policy,
+            np.concatenate(thetas),
+            gamma=task.gamma,
+            seed=seed,
+            shared_randomness=groups,
+        )
 
     def add(
         self,
@@ -375,11 +407,15 @@ def _train(
     venv: gym.vector.VectorEnv,
     episodes: int,
     nonfinite: str,
+    crn: bool,
 ) -> list[np.ndarray]:
-    """One iteration of every running run: ask, roll out together, tell; the returns per run."""
+    """One iteration of every running run: ask, roll out together, tell; the returns per run.
+
+    With ``crn``, each run's population shares its randomness (one group per run).
+    """
     for i in runs.running:
         runs.last[i] = solver.ask(runs.states[i], runs.rngs[i], episodes)
-    train = np.split(runs.rollout(task, venv, runs.last).discounted, len(runs.last))
+    train = np.split(runs.rollout(task, venv, runs.last, crn).discounted, len(runs.last))
     if nonfinite == "worst":
         train = [_worst_for_nonfinite(r) for r in train]
     for i in runs.running:
@@ -451,7 +487,7 @@ def _record(
 
 
 def _results(
-    solver: Solver, task: _Task, seeds: Sequence[int], runs: _Runs, wall: float
+    solver: Solver, task: _Task, seeds: Sequence[int], runs: _Runs, wall: float, crn: bool
 ) -> list[Result]:
     """One :class:`Result` per run."""
     hyper = asdict(solver.params)
@@ -467,6 +503,7 @@ def _results(
             wall_time=wall,
             stop=stop,
             optimal_return=task.j_star,
+            crn=crn,
         )
         for seed, state, history, stop in zip(
             seeds, runs.states, runs.histories, runs.stops, strict=True

@@ -10,6 +10,8 @@ repository root::
 
     python -m benchmarks.leaderboard --preset quick --out results/quick   # < 3 min, 2 cores
     python -m benchmarks.leaderboard --preset full --out results/full --resume
+    python -m benchmarks.leaderboard --preset tuned --out results/tuned --compare results/full
+    python -m benchmarks.leaderboard --preset crn --out results/crn --compare results/tuned
     python -m benchmarks.leaderboard --help
 
 An *entry* is (task, label): a solver with its hyperparameters; the label is the solver plus
@@ -37,7 +39,9 @@ do not abort a run: their training return is replaced by the worst finite return
 Modules: :mod:`.config` (options, presets), :mod:`.plan` (entries, runs, jobs), :mod:`.table`
 (the hyperparameter table), :mod:`.store` (``results.jsonl``, ``run.json``), :mod:`.execute` (in
 process, process pool, Dask), :mod:`.signals`, :mod:`.stats`, :mod:`.claims`, :mod:`.report`,
-:mod:`.plots`, :mod:`.sweep`, and the entry point :mod:`.cli` (``__main__``). This package's
+:mod:`.readings` (the claims per reading of the source), :mod:`.plots`, :mod:`.sweep`, :mod:`.tune`
+(``--preset tuned``), :mod:`.crn` and :mod:`.crn_report` (``--preset crn``, common random
+numbers), and the entry point :mod:`.cli` (``__main__``). This package's
 ``__init__`` imports nothing, so that a spawned worker can set its thread variables
 (:mod:`.threads`) before numpy loads.
 """

@@ -66,7 +66,21 @@ def _run(
     rows = _execute(cfg, experiment, results, stop)
     if cfg.sweep:
         sweep.write_choice(cfg.config, table, experiment, rows)
-    return write_report(cfg.out, experiment, rows, time.perf_counter() - start)
+    elapsed = time.perf_counter() - start
+    return write_report(cfg.out, experiment, rows, elapsed, reference=_reference(cfg))
+
+
+def _reference(cfg: Config) -> list[dict[str, Any]] | None:
+    """The rows of ``--compare DIR`` (None without it)."""
+    return None if cfg.compare is None else store.read_rows(_compare_path(cfg.compare))
+
+
+def _compare_path(directory: str) -> str:
+    """``DIR/results.jsonl``; raises ValueError if it does not exist (checked before any run)."""
+    path = os.path.join(directory, store.RESULTS)
+    if not os.path.isfile(path):
+        raise ValueError(f"--compare {directory}: no {store.RESULTS} there (a leaderboard --out)")
+    return path
 
 
 def _execute(
@@ -123,7 +137,8 @@ class _Tuned:
         self.results = _open(cfg.out, final, cfg.resume)
         print("final: ", end="")
         rows = _execute(cfg, final, self.results, stop)
-        return write_report(cfg.out, final, rows, time.perf_counter() - start)
+        elapsed = time.perf_counter() - start
+        return write_report(cfg.out, final, rows, elapsed, reference=_reference(cfg))
 
 
 def resume_command(argv: Sequence[str]) -> str:
@@ -145,6 +160,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return stop.code if isinstance(stop.code, int) else 2
     try:
         table = load_table(cfg.config)
+        if cfg.compare is not None:
+            _compare_path(cfg.compare)
+        if cfg.preset == "tuned" and cfg.crn:
+            raise ValueError("--crn and --preset tuned exclude each other (see --preset crn)")
         if cfg.preset == "tuned":
             tuned = _Tuned(cfg, table)
         else:

@@ -17,6 +17,8 @@ from ps_solvers.registry import SOLVERS
 TABLE = str(Path(__file__).resolve().parents[1] / "hyperparameters.json")
 """The hyperparameter table, ``benchmarks/hyperparameters.json``."""
 PROG = "python -m benchmarks.leaderboard"
+CRN_SUFFIX = "+CRN"
+"""Ends the label of every entry trained under common random numbers (``--crn``)."""
 
 
 def _shown(default: str, metavar: str) -> Any:
@@ -36,7 +38,8 @@ class Config:
     """Output directory (results.jsonl, run.json, leaderboard.md, PNGs)."""
     preset: str = "quick"
     """Which runs: quick, full, ablation-cov, ablation-eta, ablation-v, ablation-restart,
-    ablation-gamma, tuned (tune every solver and reading on tuning seeds, then compare)."""
+    ablation-gamma, tuned (tune every solver and reading on tuning seeds, then compare), crn (the
+    tuned values under common random numbers)."""
     tasks: Names = ()
     """Only these tasks (IDs or short names such as LQR3)."""
     solvers: Names = ()
@@ -67,6 +70,14 @@ class Config:
     """Seeds per grid value of --sweep."""
     sweep_epochs: int = 20
     """Epochs per run of --sweep."""
+    crn: bool = False
+    """Train under common random numbers: per iteration, each seed's population shares its start
+    states and noise (evaluations stay independent); labels read e.g. CMA-ES+CRN. The crn preset
+    sets it."""
+    compare: Annotated[str | None, _shown("none", "DIR")] = None
+    """A leaderboard directory whose rows the report compares with (not part of the numbers):
+    for the tuned preset, the full preset's (the claims' thesis-table reading); for the crn
+    preset, the tuned preset's (each label with and without CRN)."""
     config: str = TABLE
     """The hyperparameter table (JSON)."""
     quiet: bool = False

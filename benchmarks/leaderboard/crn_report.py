@@ -13,13 +13,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from benchmarks.leaderboard.config import CRN_SUFFIX
 from benchmarks.leaderboard.readings import num
 from benchmarks.leaderboard.stats import Stats, difference, final_stats
 
 if TYPE_CHECKING:
     from benchmarks.leaderboard.plan import Experiment
 
-SUFFIX = "+CRN"
+SUFFIX = CRN_SUFFIX
 """The label suffix of a run under common random numbers, e.g. ``DMD[rank]+CRN``."""
 TITLE = "## With and without common random numbers"
 Interval = tuple[float, float, float]

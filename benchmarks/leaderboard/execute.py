@@ -40,6 +40,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
         episodes=job.episodes,
         eval_episodes=job.eval_episodes,
         nonfinite="worst",  # a diverged episode ranks last instead of aborting the whole job
+        crn=job.crn,
     )
     wall = time.perf_counter() - start
     keys = {"task": e.task, "label": e.label, "solver": e.solver}

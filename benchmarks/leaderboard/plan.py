@@ -13,7 +13,7 @@ from typing import Any
 
 import ps_envs
 from benchmarks.leaderboard import sweep
-from benchmarks.leaderboard.config import PRESETS, Config, Study
+from benchmarks.leaderboard.config import CRN_SUFFIX, PRESETS, Config, Study
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH
 from ps_solvers.registry import SOLVERS, default_hyperparameters
 
@@ -55,6 +55,8 @@ class Job:
     epochs: int
     episodes: int
     eval_episodes: int
+    crn: bool = False
+    """Train under common random numbers (:func:`ps_solvers.runner.optimize_many`)."""
 
     def runs(self) -> tuple[Run, ...]:
         """The runs this job computes."""
@@ -74,18 +76,25 @@ class Experiment:
     eval_episodes: int
     iterations_per_epoch: int = ITERATIONS_PER_EPOCH
     """Recorded from :data:`ps_solvers.protocol.ITERATIONS_PER_EPOCH` (the runner's default)."""
+    crn: bool = False
+    """Training under common random numbers (``--crn``; its labels end in ``+CRN``)."""
 
     def record(self) -> dict[str, Any]:
-        """The JSON form stored in ``run.json`` (the entries under the key ``runs``)."""
+        """The JSON form stored in ``run.json`` (the entries under the key ``runs``).
+
+        ``crn`` is recorded only when set, so directories written before it existed resume.
+        """
         doc = dataclasses.asdict(self)
+        if not doc["crn"]:
+            del doc["crn"]
         doc = {"preset": doc.pop("preset"), "runs": doc.pop("entries"), **doc}
         return json.loads(json.dumps(doc))
 
     def jobs(self) -> list[Job]:
         """The jobs, longest episodes first (stable: otherwise in entry order)."""
-        per = self.seeds_per_job
+        per, crn = self.seeds_per_job, self.crn
         jobs = [
-            Job(e, self.seeds[i : i + per], self.epochs, self.episodes, self.eval_episodes)
+            Job(e, self.seeds[i : i + per], self.epochs, self.episodes, self.eval_episodes, crn)
             for e in self.entries
             for i in range(0, len(self.seeds), per)
         ]
@@ -112,12 +121,13 @@ def task_id(name: str) -> str:
     return full
 
 
-def label(solver: str, overrides: dict[str, Any]) -> str:
-    """The solver name, followed by its overrides in brackets if there are any."""
+def label(solver: str, overrides: dict[str, Any], crn: bool = False) -> str:
+    """The solver name, its overrides in brackets if there are any, and ``+CRN`` with ``crn``."""
+    suffix = CRN_SUFFIX if crn else ""
     if not overrides:
-        return solver
+        return solver + suffix
     text = ",".join(f"{k}={'never' if v is None else f'{v:g}'}" for k, v in overrides.items())
-    return f"{solver}[{text}]"
+    return f"{solver}[{text}]{suffix}"
 
 
 def _budget(cfg: Config, table: dict[str, Any]) -> tuple[str, int, int, tuple[Study, ...]]:
@@ -157,7 +167,7 @@ def _entries(cfg: Config, table: dict[str, Any], studies: tuple[Study, ...]) -> 
             for combo in itertools.product(*st.grid.values()):
                 over = dict(zip(st.grid, combo, strict=True))
                 hp = {**default_hyperparameters(solver), **cell["values"], **over}
-                entries.append(Entry(task, label(solver, over), solver, hp))
+                entries.append(Entry(task, label(solver, over, cfg.crn), solver, hp))
     if not entries:
         raise ValueError("no runs selected (check --tasks / --solvers against the preset)")
     return tuple(entries)
@@ -170,7 +180,14 @@ def plan(cfg: Config, table: dict[str, Any]) -> Experiment:
         ValueError: unknown task, solver or preset, a missing table cell, a budget below 1, or
             no runs at all.
     """
-    preset, seeds, epochs, studies = _budget(cfg, table)
+    if cfg.preset == "crn":
+        from benchmarks.leaderboard import crn  # imports .tune, which imports this module
+
+        preset, seeds, epochs = "crn", crn.SEEDS, crn.EPOCHS
+        entries = crn.entries(cfg, table)
+    else:
+        preset, seeds, epochs, studies = _budget(cfg, table)
+        entries = _entries(cfg, table, studies)
     seeds = seeds if cfg.seeds is None else cfg.seeds
     epochs = epochs if cfg.epochs is None else cfg.epochs
     per_job = seeds if cfg.seeds_per_job is None else cfg.seeds_per_job
@@ -181,10 +198,11 @@ def plan(cfg: Config, table: dict[str, Any]) -> Experiment:
             raise ValueError(f"{name} must be >= 1, got {value}")
     return Experiment(
         preset=preset,
-        entries=_entries(cfg, table, studies),
+        entries=entries,
         seeds=tuple(range(seeds)),
         epochs=epochs,
         seeds_per_job=per_job,
         episodes=cfg.episodes,
         eval_episodes=cfg.eval_episodes,
+        crn=cfg.crn or preset == "crn",
     )
