@@ -242,8 +242,10 @@ def test_sweep_writes_choice_and_results(tmp_path):
     for solver, name, grid in (("REPS", "epsilon", 4), ("PGPE", "eta", 3)):
         cell = tasks["ps_envs/LQR3-v0"][solver]
         assert cell["source"] == "sweep" and len(cell["sweep"]["results"]) == grid
-        best = max(cell["sweep"]["results"], key=lambda r: r["final_mean"])
+        # LQR: the lowest mean final exact gap wins (as the tables rank), not the sampled return
+        best = min(cell["sweep"]["results"], key=lambda r: r["final_gap"])
         assert cell["values"][name] == best["values"][name]
+        assert cell["sweep"]["criterion"] == "lowest mean final exact gap of the mean policy"
     before = table.load_table(str(BENCH / "hyperparameters.json"))["tasks"]
     assert tasks["ps_envs/LQR5-v0"] == before["ps_envs/LQR5-v0"]  # not swept: unchanged
 

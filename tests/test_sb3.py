@@ -18,6 +18,13 @@ pytest.importorskip(
 from stable_baselines3 import PPO  # noqa: E402
 from stable_baselines3.common.env_checker import check_env  # noqa: E402
 
+
+@pytest.fixture(autouse=True)
+def _sb3_logs_in_tmp_path(tmp_path, monkeypatch):
+    """SB3's logger makes a folder per model (default: the system's temp directory)."""
+    monkeypatch.setenv("SB3_LOGDIR", str(tmp_path))
+
+
 IDS = sorted(k for k in gym.registry if k.startswith("ps_envs/"))
 LQR_IDS = [i for i in IDS if i.startswith("ps_envs/LQR")]
 SB3_KWARGS = {i: {"max_action": 10.0} for i in LQR_IDS}

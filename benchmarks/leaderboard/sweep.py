@@ -29,11 +29,19 @@ def studies(table: dict[str, Any]) -> tuple[Study, ...]:
 
 
 def write_choice(path: str, table: dict, experiment: Experiment, rows: list[dict]) -> None:
-    """Writes the best grid value per swept cell (by mean final eval_return) into the table."""
+    """Writes the best grid value per swept cell into the table.
+
+    The best: the highest mean final eval_return; on LQR tasks the lowest mean final exact gap
+    of the mean policy (as the report ranks them: one unstable sample dominates a sampled LQR
+    return).
+    """
     stats, cells = final_stats(rows), {}
     for e in experiment.entries:
         values = {k: e.hp[k] for k in GRID[e.solver]}
-        summary = stats[(e.task, e.label)].summary()
+        st = stats[(e.task, e.label)]
+        summary = st.summary()
+        if st.gap is not None:
+            summary["final_gap"] = float(np.mean(st.gap))
         cells.setdefault((e.task, e.solver), []).append({"values": values, **summary})
     budget = {
         "seeds": list(experiment.seeds),
@@ -44,10 +52,14 @@ def write_choice(path: str, table: dict, experiment: Experiment, rows: list[dict
         "git_commit": git_commit(),
     }
     for (task, solver), results in cells.items():
-        best = max(results, key=lambda r: np.nan_to_num(r["final_mean"], nan=-np.inf))
+        if "final_gap" in results[0]:
+            best = min(results, key=lambda r: np.nan_to_num(r["final_gap"], nan=np.inf))
+            criterion = "lowest mean final exact gap of the mean policy"
+        else:
+            best = max(results, key=lambda r: np.nan_to_num(r["final_mean"], nan=-np.inf))
+            criterion = "highest mean final eval_return"
         cell = table["tasks"][task][solver]
         cell["values"] = {**cell["values"], **best["values"]}
         cell["source"] = "sweep"
-        criterion = "highest mean final eval_return"
         cell["sweep"] = {**budget, "criterion": criterion, "results": results}
     write_table(path, table)
