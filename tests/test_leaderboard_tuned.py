@@ -179,6 +179,15 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     for sub in ("", *tune.STAGES):
         assert _rows(again / sub) == _rows(out / sub)
     assert (again / tune.TUNING).read_text() == (out / tune.TUNING).read_text()
+    # a rerun on the finished stages keeps the commit that computed their rows
+    doc = json.loads((again / tune.TUNING).read_text())
+    for cells in doc.values():
+        for entry in cells.values():
+            entry["git_commit"] = "0" * 40
+    (again / tune.TUNING).write_text(json.dumps(doc))
+    assert _tuned(tmp_path, again, "--resume")[0] == 0
+    assert json.loads((again / tune.TUNING).read_text()) == doc
+    assert table.load_table(cfg)["tuned"]["tasks"][LQR3]["DMD[full]"]["git_commit"] == "0" * 40
 
 
 @pytest.mark.parametrize(

@@ -8,6 +8,7 @@ stored row (:mod:`.report`). See the package docstring for the layout and the co
 
 from __future__ import annotations
 
+import json
 import os
 import shlex
 import sys
@@ -127,7 +128,10 @@ class _Tuned:
         self.results = _open(os.path.join(cfg.out, tune.STAGES[1]), second, cfg.resume)
         print(f"{tune.STAGES[1]}: ", end="")
         rows += _execute(cfg, second, self.results, stop)
-        section = tune.tuned_section(cfg, self.table, rows, git_commit())
+        section = _kept(
+            os.path.join(cfg.out, tune.TUNING),
+            tune.tuned_section(cfg, self.table, rows, git_commit()),
+        )
         store.write_json(os.path.join(cfg.out, tune.TUNING), section, indent=2)
         with open(os.path.join(cfg.out, tune.TUNING_MD), "w") as f:
             f.write(tune.markdown(section))
@@ -139,6 +143,22 @@ class _Tuned:
         rows = _execute(cfg, final, self.results, stop)
         elapsed = time.perf_counter() - start
         return write_report(cfg.out, final, rows, elapsed, reference=_reference(cfg))
+
+
+def _kept(path: str, section: dict[str, Any]) -> dict[str, Any]:
+    """The tuned section already in ``path`` if it equals ``section`` but for ``git_commit``.
+
+    A rerun on finished tuning stages then keeps the commit that computed their rows.
+    """
+    if not os.path.exists(path):
+        return section
+    with open(path) as f:
+        old = json.load(f)
+
+    def strip(doc: dict[str, Any]) -> Any:
+        return {t: {k: {**e, "git_commit": None} for k, e in c.items()} for t, c in doc.items()}
+
+    return old if strip(old) == strip(json.loads(json.dumps(section))) else section
 
 
 def resume_command(argv: Sequence[str]) -> str:
