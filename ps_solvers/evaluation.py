@@ -164,7 +164,9 @@ def _reset(venv: gym.vector.VectorEnv, seed: int | None, groups: np.ndarray | No
         return venv.reset(seed=seed, options={"shared_randomness": groups})[0]
     _, inverse = np.unique(groups, return_inverse=True)
     group_seeds = np.random.default_rng(seed).integers(2**31 - 1, size=int(inverse.max()) + 1)
-    return venv.reset(seed=[int(s) for s in group_seeds[inverse.reshape(-1)]])[0]
+    seeds = [int(s) for s in group_seeds[inverse.reshape(-1)]]
+    # SyncVectorEnv and AsyncVectorEnv take one seed per sub-env (VectorEnv's stub says int)
+    return venv.reset(seed=seeds)[0]  # type: ignore[arg-type]
 
 
 def _episodes(
