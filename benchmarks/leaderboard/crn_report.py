@@ -20,8 +20,6 @@ from benchmarks.leaderboard.stats import Stats, difference, final_stats
 if TYPE_CHECKING:
     from benchmarks.leaderboard.plan import Experiment
 
-SUFFIX = CRN_SUFFIX
-"""The label suffix of a run under common random numbers, e.g. ``DMD[rank]+CRN``."""
 TITLE = "## With and without common random numbers"
 Interval = tuple[float, float, float]
 """A difference with its 95% Welch interval: (with - without, low, high)."""
@@ -33,7 +31,7 @@ class Effect:
 
     task: str
     label: str
-    """``L``, the label without :data:`SUFFIX`."""
+    """``L``, the label without :data:`.config.CRN_SUFFIX`."""
     seeds: tuple[int, int]
     epochs: tuple[int, int]
     final: tuple[float, float]
@@ -46,7 +44,9 @@ class Effect:
 
 def is_crn(exp: Experiment) -> bool:
     """Whether ``exp`` runs under common random numbers (its flag, or a label ending in +CRN)."""
-    return bool(getattr(exp, "crn", False)) or any(e.label.endswith(SUFFIX) for e in exp.entries)
+    return bool(getattr(exp, "crn", False)) or any(
+        e.label.endswith(CRN_SUFFIX) for e in exp.entries
+    )
 
 
 def _effect(task: str, label: str, without: Stats, with_: Stats) -> Effect:
@@ -71,7 +71,7 @@ def effects(rows: list[dict[str, Any]], reference: list[dict[str, Any]]) -> list
     st, ref = final_stats(rows), final_stats(reference)
     out = []
     for (task, label), s in sorted(st.items()):
-        base = label.removesuffix(SUFFIX)
+        base = label.removesuffix(CRN_SUFFIX)
         if base != label and (task, base) in ref:
             out.append(_effect(task, base, ref[(task, base)], s))
     return out
@@ -125,7 +125,7 @@ def crn_section(
         return [
             TITLE,
             "",
-            f"No label `L{SUFFIX}` of this run has `L` on its task in the rows given by "
+            f"No label `L{CRN_SUFFIX}` of this run has `L` on its task in the rows given by "
             "`--compare` (it should name the tuned preset's directory).",
             "",
         ]
