@@ -135,7 +135,8 @@ def test_crn_preset_takes_the_best_reading_by_tuning_score():
     assert crn.best_reading(_section(tie)["tasks"]["ps_envs/LQR3-v0"], "DMD").name == "full"
     with pytest.raises(ValueError, match="run --preset tuned first"):
         plan.plan(cfg, {**doc, "tuned": {"tasks": {}}})
-    assert tune.READINGS  # the readings the preset chooses among
+    # the tie rule above relies on this order of the readings the preset chooses among
+    assert [r.name for r in tune.READINGS if r.solver == "DMD"] == ["full", "diagonal", "rank"]
 
 
 @pytest.mark.parametrize(

@@ -53,7 +53,7 @@ def test_module_prefixed_make():
 @pytest.mark.parametrize("env_id", IDS)
 def test_check_env(env_id, check_env_warnings):
     env = gym.make(env_id).unwrapped
-    got = check_env_warnings(env, skip_render_check=True)
+    got = check_env_warnings(env, skip_render_check=False)
     assert sorted(got) == sorted(EXPECTED_WARNINGS[env_id])
 
 
