@@ -214,6 +214,29 @@ def test_crn_effects_are_differences_of_means_with_welch_intervals():
     assert "final gap" not in pf_part and "lower is better" in text
 
 
+def test_crn_section_marks_labels_identical_with_and_without():
+    with_, without = _crn_rows()
+    assert not any(e.identical for e in crn_report.effects(with_, without))
+    same = _rows({(PF, "CMA-ES"): NOISE - 7}, None)
+    crn = [{**r, "label": r["label"] + "+CRN"} for r in same]
+    found = crn_report.effects(with_ + crn, without + same)
+    assert [(e.label, e.identical) for e in found if e.task == PF] == [
+        ("CMA-ES", True),
+        ("DMD[rank]", False),
+    ]
+    pf_part = "\n".join(crn_report.crn_section(with_ + crn, without + same, [PF, LQRS[0]]))
+    pf_part = pf_part.split(f"### {PF}")[1].split("###")[0]
+    assert "Identical with and without CRN, every seed's curve bit for bit: CMA-ES (" in pf_part
+    # one epoch of one seed differs: no longer identical
+    crn[0] = {**crn[0], "eval_return": crn[0]["eval_return"] + 1e-12}
+    found = crn_report.effects(crn, same)
+    assert [e.identical for e in found] == [False]
+    only = "\n".join(crn_report.crn_section(crn[1:] + crn[:1], same, [PF]))
+    assert "Identical" not in only
+    same_crn = [{**r, "label": r["label"] + "+CRN"} for r in same]
+    assert "bit for bit: every label (" in "\n".join(crn_report.crn_section(same_crn, same, [PF]))
+
+
 def test_crn_section_without_reference_or_matching_labels():
     with_, without = _crn_rows()
     alone = crn_report.crn_section(with_, None, [PF])

@@ -3,7 +3,9 @@
 Each label ``L+CRN`` of the crn preset's rows is set against ``L`` on the same task in the rows of
 another leaderboard directory, the tuned preset's (``reference``, from ``--compare``): the mean
 final return of each side and the difference with minus without with its 95% Welch interval
-(:func:`.stats.difference`); on LQR tasks also the final exact gap (lower is better).
+(:func:`.stats.difference`); on LQR tasks also the final exact gap (lower is better). Labels
+whose every seed's curves are equal on both sides are named as identical (the tasks without a
+random start state or step noise, where a shared draw is the same draw).
 """
 
 from __future__ import annotations
@@ -40,6 +42,18 @@ class Effect:
     gap: tuple[float, float] | None = None
     """LQR: mean over seeds of the final exact gap (None off LQR)."""
     gap_diff: Interval | None = None
+    identical: bool = False
+    """Every seed's eval_return, mean-policy return and gap curves are equal with and without
+    (same seeds and epochs): nothing in training was random beyond the solver's own draws."""
+
+
+def _same(without: Stats, with_: Stats) -> bool:
+    pairs = [(without.curve, with_.curve), (without.mean_return, with_.mean_return)]
+    pairs.append((without.gaps, with_.gaps))
+    return all(
+        (a is None and b is None) or (a is not None and b is not None and np.array_equal(a, b))
+        for a, b in pairs
+    )
 
 
 def is_crn(exp: Experiment) -> bool:
@@ -60,6 +74,7 @@ def _effect(task: str, label: str, without: Stats, with_: Stats) -> Effect:
         difference(with_.final, without.final),
         (float(np.mean(without.gap)), float(np.mean(with_.gap))) if lqr else None,
         difference(with_.gap, without.gap) if lqr else None,
+        _same(without, with_),
     )
 
 
@@ -102,6 +117,15 @@ def _table(found: list[Effect]) -> list[str]:
         for (a, b), d in [*pairs, (e.final, e.final_diff)]:
             cells += [num(a), num(b), num(*d)]
         lines.append(f"| {e.label} | {' | '.join(cells)} |")
+    same = [e.label for e in found if e.identical]
+    if same:
+        which = "every label" if len(same) == len(found) else ", ".join(same)
+        lines += [
+            "",
+            f"Identical with and without CRN, every seed's curve bit for bit: {which} (as on "
+            "any task whose start state and steps draw no random numbers: a shared draw is "
+            "the same draw).",
+        ]
     other = [f"{e.label} ({e.epochs[0]} without, {e.epochs[1]} with)" for e in found]
     other = [o for o, e in zip(other, found, strict=True) if e.epochs[0] != e.epochs[1]]
     if other:
