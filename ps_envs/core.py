@@ -17,7 +17,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-__all__ = ["ControlEnv", "ControlVectorEnv", "Task", "wrap_angle"]
+__all__ = ["ControlEnv", "ControlVectorEnv", "Task", "group_ids", "wrap_angle"]
 
 
 def wrap_angle(x: np.ndarray) -> np.ndarray:
@@ -193,6 +193,30 @@ def _show(a: np.ndarray, bad: np.ndarray | None = None, limit: int = 5) -> str:
     idx = np.flatnonzero(bad)
     more = f", ... ({idx.size} in total)" if idx.size > limit else ""
     return f" at index {idx[:limit].tolist()}{more}: {a[idx[:limit]].tolist()}"
+
+
+def group_ids(groups: Any, n: int, name: str, per: str) -> np.ndarray:
+    """``groups`` as an integer array of shape ``(n,)``: group ids of common random numbers.
+
+    Args:
+        groups: the ids (any integers), e.g. ``options["shared_randomness"]``.
+        n: the number of ids expected.
+        name: what the error calls ``groups``.
+        per: what each id belongs to, for the error (e.g. ``"sub-env"``).
+
+    Raises:
+        ValueError: if ``groups`` is not an integer array of shape ``(n,)``.
+    """
+    try:
+        g = np.asarray(groups)
+    except (ValueError, TypeError):  # ragged nested sequences
+        g = np.asarray(groups, dtype=object)
+    if g.shape != (n,) or g.dtype.kind not in "iu":
+        raise ValueError(
+            f"{name} must be an integer array of shape ({n},) (one group id per {per}), "
+            f"got dtype {g.dtype} and shape {g.shape}"
+        )
+    return g
 
 
 def _number_by_first(labels: np.ndarray) -> tuple[np.ndarray, int]:
@@ -444,16 +468,7 @@ class ControlVectorEnv(VectorEnv):
         Raises:
             ValueError: if ``groups`` is not an integer array of shape ``(num_envs,)``.
         """
-        try:
-            g = np.asarray(groups)
-        except (ValueError, TypeError):  # ragged nested sequences
-            g = np.asarray(groups, dtype=object)
-        if g.shape != (self.num_envs,) or g.dtype.kind not in "iu":
-            raise ValueError(
-                f"options['shared_randomness'] must be an integer array of shape "
-                f"({self.num_envs},) (one group id per sub-env), got dtype {g.dtype} "
-                f"and shape {g.shape}"
-            )
+        g = group_ids(groups, self.num_envs, "options['shared_randomness']", "sub-env")
         return _number_by_first(g[mask])[0]
 
     def _regroup(self, mask: np.ndarray, inverse: np.ndarray | None) -> None:

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
-from ps_envs.core import ControlVectorEnv
+from ps_envs.core import ControlVectorEnv, group_ids
 
 __all__ = ["EpisodeReturns", "evaluate", "make_batch_env"]
 
@@ -131,7 +131,11 @@ def evaluate(
         raise ValueError(f"gamma must be in [0, 1], got {gamma}")
     weights = policy.weights(thetas)
     m = len(weights)
-    groups = None if shared_randomness is None else _check_groups(shared_randomness, m)
+    groups = (
+        None
+        if shared_randomness is None
+        else group_ids(shared_randomness, m, "shared_randomness", "parameter vector")
+    )
     venv = make_batch_env(env, m) if isinstance(env, str) else env
     try:
         if venv.num_envs != m:
@@ -140,20 +144,6 @@ def evaluate(
     finally:
         if isinstance(env, str):
             venv.close()
-
-
-def _check_groups(shared_randomness: Any, m: int) -> np.ndarray:
-    """Validates :func:`evaluate`'s ``shared_randomness`` (an integer array of shape ``(m,)``)."""
-    try:
-        groups = np.asarray(shared_randomness)
-    except (ValueError, TypeError):  # ragged nested sequences
-        groups = np.asarray(shared_randomness, dtype=object)
-    if groups.shape != (m,) or groups.dtype.kind not in "iu":
-        raise ValueError(
-            f"shared_randomness must be an integer array of shape ({m},) (one group id per "
-            f"parameter vector), got dtype {groups.dtype} and shape {groups.shape}"
-        )
-    return groups
 
 
 def _reset(venv: gym.vector.VectorEnv, seed: int | None, groups: np.ndarray | None) -> np.ndarray:

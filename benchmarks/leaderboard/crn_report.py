@@ -58,9 +58,7 @@ def _same(without: Stats, with_: Stats) -> bool:
 
 def is_crn(exp: Experiment) -> bool:
     """Whether ``exp`` runs under common random numbers (its flag, or a label ending in +CRN)."""
-    return bool(getattr(exp, "crn", False)) or any(
-        e.label.endswith(CRN_SUFFIX) for e in exp.entries
-    )
+    return exp.crn or any(e.label.endswith(CRN_SUFFIX) for e in exp.entries)
 
 
 def _effect(task: str, label: str, without: Stats, with_: Stats) -> Effect:
