@@ -37,6 +37,9 @@ class TaskInfo:
     deterministic: bool = False
     """Fixed start state and no noise: every episode of one policy is the same (a policy's
     return is one number, so one episode evaluates it exactly)."""
+    exact_optimum: bool = False
+    """The env carries its exact optimum J* and the exact expected return of any linear policy
+    (``optimal_return``, ``expected_return``): the LQR tasks."""
 
 
 LQR_DISCOUNT = 0.9
@@ -53,15 +56,46 @@ TASKS: dict[str, TaskInfo] = {
         TaskInfo("ps_envs/CartPole-v0", 300, 0.95, "three-action pole balancing (pole only)"),
         TaskInfo("ps_envs/ShipSteering-v0", 400, 0.99, "ship through a gate (small field)", True),
         TaskInfo("ps_envs/Segway-v0", 300, 0.97, "segway balancing", True),
-        TaskInfo("ps_envs/LQR3-v0", LQR_HORIZON, LQR_DISCOUNT, "3-d LQR, random initial state"),
-        TaskInfo("ps_envs/LQR5-v0", LQR_HORIZON, LQR_DISCOUNT, "5-d LQR, random initial state"),
-        TaskInfo("ps_envs/LQR7-v0", LQR_HORIZON, LQR_DISCOUNT, "7-d LQR, random initial state"),
+        *(
+            TaskInfo(
+                f"ps_envs/LQR{d}-v0",
+                LQR_HORIZON,
+                LQR_DISCOUNT,
+                f"{d}-d LQR, random initial state",
+                exact_optimum=True,
+            )
+            for d in (3, 5, 7)
+        ),
     )
 }
 """The benchmark tasks: ID -> :class:`TaskInfo` (horizon, discount, summary, determinism).
 
 The one home of the horizons: the registry's ``max_episode_steps`` is taken from here (vector-env
 constructors default to no time limit and get it from ``gymnasium.make_vec``)."""
+
+
+CONFIGURABLE: dict[str, TaskInfo] = {
+    "ps_envs/LQR-v0": TaskInfo(
+        "ps_envs/LQR-v0",
+        LQR_HORIZON,
+        LQR_DISCOUNT,
+        "LQR of any dimension (``dim``) or system (``A, B, Q, R``)",
+        exact_optimum=True,
+    )
+}
+"""The registered IDs that are not benchmark tasks: ``ps_envs/LQR-v0`` (configured by kwargs)."""
+
+
+def task_info(env_id: str) -> TaskInfo | None:
+    """The :class:`TaskInfo` of a registered ``ps_envs`` ID (None for any other ID)."""
+    return TASKS.get(env_id) or CONFIGURABLE.get(env_id)
+
+
+def short_name(env_id: str) -> str:
+    """A task's short name: ``ps_envs/LQR3-v0`` -> ``LQR3`` (other IDs are returned as given)."""
+    if env_id.startswith("ps_envs/") and env_id.endswith("-v0"):
+        return env_id[len("ps_envs/") : -len("-v0")]
+    return env_id
 
 
 _ENTRY: dict[str, tuple[str, str, dict[str, _Any]]] = {
@@ -95,6 +129,14 @@ def _register(name: str, entry: str, vector_entry: str, kwargs: dict, steps: int
 
 for _name, (_entry, _vector_entry, _kwargs) in _ENTRY.items():
     _register(_name, _entry, _vector_entry, _kwargs, TASKS[f"ps_envs/{_name}-v0"].horizon)
-_register("LQR", "lqr:LQREnv", "lqr:LQRVectorEnv", {}, LQR_HORIZON)
+_register("LQR", "lqr:LQREnv", "lqr:LQRVectorEnv", {}, CONFIGURABLE["ps_envs/LQR-v0"].horizon)
 
-__all__ = ["LQR_DISCOUNT", "LQR_HORIZON", "TASKS", "TaskInfo"]
+__all__ = [
+    "CONFIGURABLE",
+    "LQR_DISCOUNT",
+    "LQR_HORIZON",
+    "TASKS",
+    "TaskInfo",
+    "short_name",
+    "task_info",
+]
