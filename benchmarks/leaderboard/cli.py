@@ -1,51 +1,51 @@
-"""The leaderboard's one entry point, ``main(argv)``: plan, run what is missing, report.
+"""The leaderboard's one entry point, ``main(argv)``: choose the preset, run its stages, report.
 
-Reads top to bottom: parse the options (:mod:`.config`), plan the experiment (:mod:`.plan`),
-open the output directory (:mod:`.store`), run the jobs whose runs are not all finished
-(:mod:`.execute`) while appending each job's rows, then write the report and plots from every
-stored row (:mod:`.report`). See the package docstring for the layout and the commands.
+Reads top to bottom: parse the options (:mod:`.config`), choose the preset (:mod:`.presets`),
+then for each of its stages plan the experiment, open its directory (:mod:`.store`), run the
+jobs whose runs are not all finished (:mod:`.execute`) while appending each job's rows, and
+write what the stage asks for; finally write the report and plots from the last stage's rows
+(:mod:`.report`). See the package docstring for the layout and the commands.
 """
 
 from __future__ import annotations
 
-import json
 import os
 import shlex
 import sys
 import time
 from collections.abc import Sequence
-from typing import Any
 
 from tqdm.auto import tqdm
 
-from benchmarks.leaderboard import store, sweep, tune
+from benchmarks.leaderboard import presets, store
 from benchmarks.leaderboard.config import PROG, Config, parse
 from benchmarks.leaderboard.execute import WorkerDied, execute
-from benchmarks.leaderboard.plan import Experiment, Run, finished, plan
-from benchmarks.leaderboard.report import git_commit, write_report
+from benchmarks.leaderboard.model import Experiment, Row, finished
+from benchmarks.leaderboard.presets.base import Context, Output, Preset, Stage
+from benchmarks.leaderboard.report import write_report
 from benchmarks.leaderboard.signals import Interrupted, StopOnSignals
 from benchmarks.leaderboard.table import load_table, write_table
 
 
-def _key(row: dict[str, Any]) -> tuple[str, str, int, int]:
-    return row["task"], row["label"], row["seed"], row["epoch"]
+def _key(row: Row) -> tuple[str, str, int, int]:
+    return row.task, str(row.label), row.seed, row.epoch
 
 
 class _Results:
-    """The results file of a run: which runs are finished, and storing a job's new rows."""
+    """The results file of a stage: which runs are finished, and storing a job's new rows."""
 
-    def __init__(self, out: str, experiment: Experiment, rows: list[dict[str, Any]]):
+    def __init__(self, out: str, experiment: Experiment, rows: list[Row]):
         self.path = os.path.join(out, store.RESULTS)
         self.runs = set(experiment.runs())
         self.finished = finished(rows, experiment.epochs) & self.runs
         self._have = {_key(r) for r in rows}
 
-    def add(self, rows: list[dict[str, Any]]) -> int:
+    def add(self, rows: list[Row]) -> int:
         """Appends the rows not stored yet (one write); returns how many runs became finished."""
         fresh = [r for r in rows if _key(r) not in self._have]
         store.append_rows(self.path, fresh)
         self._have.update(_key(r) for r in fresh)
-        new = {Run.of(r) for r in rows} - self.finished
+        new = {r.run for r in rows} - self.finished
         self.finished |= new
         return len(new)
 
@@ -58,22 +58,11 @@ class _Results:
             return f"all {n} runs finished already; rewriting the report and plots from the rows"
         return f"{k} of {n} runs finished, running the rest"
 
-
-def _run(
-    cfg: Config, table: dict, experiment: Experiment, results: _Results, stop: StopOnSignals
-) -> str:
-    """Runs the unfinished jobs, then writes the report; returns the path of leaderboard.md."""
-    start = time.perf_counter()
-    rows = _execute(cfg, experiment, results, stop)
-    if cfg.sweep:
-        sweep.write_choice(cfg.config, table, experiment, rows)
-    elapsed = time.perf_counter() - start
-    return write_report(cfg.out, experiment, rows, elapsed, reference=_reference(cfg))
-
-
-def _reference(cfg: Config) -> list[dict[str, Any]] | None:
-    """The rows of ``--compare DIR`` (None without it)."""
-    return None if cfg.compare is None else store.read_rows(_compare_path(cfg.compare))
+    def kept(self) -> str:
+        """Where the finished runs are, for the line printed on a stop."""
+        if not os.path.exists(self.path) or os.path.getsize(self.path) == 0:
+            return "no run had finished; nothing stored"
+        return f"kept in {self.path}"
 
 
 def _compare_path(directory: str) -> str:
@@ -84,9 +73,66 @@ def _compare_path(directory: str) -> str:
     return path
 
 
+class _Driver:
+    """Runs the stages of a preset in order, keeping the current stage's results."""
+
+    def __init__(self, cfg: Config, preset: Preset, ctx: Context):
+        self.cfg, self.preset, self.ctx = cfg, preset, ctx
+        self.stages = preset.stages(cfg)
+        multi = len(self.stages) > 1
+        if multi and not cfg.resume and os.path.exists(os.path.join(cfg.out, store.RUN)):
+            raise ValueError(f"{cfg.out} already holds a run ({store.RUN}); pass --resume")
+        self.experiment, self.results = self._open(self.stages[0])  # bad input: before any run
+
+    def _open(self, stage: Stage) -> tuple[Experiment, _Results]:
+        exp = stage.plan(self.ctx)
+        out = os.path.join(self.cfg.out, stage.subdir) if stage.subdir else self.cfg.out
+        return exp, _Results(out, exp, store.prepare_dir(out, exp, self.cfg.resume))
+
+    def run(self, stop: StopOnSignals) -> str:
+        """Every stage, then the report; returns the path of leaderboard.md."""
+        start = time.perf_counter()
+        rows: list[Row] = []
+        for i, stage in enumerate(self.stages):
+            if i:
+                self.experiment, self.results = self._open(stage)
+            if len(self.stages) > 1:
+                print(f"{stage.name}: ", end="")
+            rows = _execute(self.cfg, self.experiment, self.results, stop)
+            self.ctx.rows += rows
+            if stage.after is not None:
+                self._write(stage.after(self.ctx, rows))
+        reference = None if self.cfg.compare is None else _reference(self.cfg.compare)
+        return write_report(
+            self.cfg.out,
+            self.experiment,
+            rows,
+            time.perf_counter() - start,
+            self.preset.report(self.cfg),
+            reference,
+            self.preset.title(),
+        )
+
+    def _write(self, output: Output) -> None:
+        for name, content in output.files.items():
+            path = os.path.join(self.cfg.out, name)
+            if isinstance(content, str):
+                with open(path, "w") as f:
+                    f.write(content)
+            else:
+                store.write_json(path, content, indent=2)
+        if output.table is not None:
+            write_table(output.table)
+            self.ctx.table = load_table(output.table.path)
+
+
+def _reference(directory: str) -> list[Row]:
+    return store.read_rows(_compare_path(directory))
+
+
 def _execute(
     cfg: Config, experiment: Experiment, results: _Results, stop: StopOnSignals
-) -> list[dict[str, Any]]:
+) -> list[Row]:
     """Runs the unfinished jobs (storing their rows); returns every stored row."""
     todo = [j for j in experiment.jobs() if not set(j.runs()) <= results.finished]
     print(results.status(), flush=True)
@@ -94,7 +140,7 @@ def _execute(
         total=len(results.runs), initial=len(results.finished), unit="run", disable=cfg.quiet
     )
 
-    def done(rows: list[dict[str, Any]]) -> None:
+    def done(rows: list[Row]) -> None:
         with stop.deferred():  # a signal waits until the rows are stored
             bar.update(results.add(rows))
 
@@ -103,62 +149,6 @@ def _execute(
     finally:
         bar.close()
     return store.read_rows(results.path)
-
-
-def _open(out: str, experiment: Experiment, resume: bool) -> _Results:
-    return _Results(out, experiment, store.prepare_dir(out, experiment, resume))
-
-
-class _Tuned:
-    """``--preset tuned`` in its stages (:mod:`.tune`); ``results`` is the current stage's."""
-
-    def __init__(self, cfg: Config, table: dict):
-        self.cfg, self.table = cfg, table
-        if not cfg.resume and os.path.exists(os.path.join(cfg.out, store.RUN)):
-            raise ValueError(f"{cfg.out} already holds a run ({store.RUN}); pass --resume")
-        self.first = tune.stage_one(cfg, table)
-        self.results = _open(os.path.join(cfg.out, tune.STAGES[0]), self.first, cfg.resume)
-
-    def run(self, stop: StopOnSignals) -> str:
-        """Tunes, writes the choice, runs the final stage; returns the path of leaderboard.md."""
-        cfg, start = self.cfg, time.perf_counter()
-        print(f"{tune.STAGES[0]}: ", end="")
-        rows = _execute(cfg, self.first, self.results, stop)
-        second = tune.stage_two(cfg, self.table, rows)
-        self.results = _open(os.path.join(cfg.out, tune.STAGES[1]), second, cfg.resume)
-        print(f"{tune.STAGES[1]}: ", end="")
-        rows += _execute(cfg, second, self.results, stop)
-        section = _kept(
-            os.path.join(cfg.out, tune.TUNING),
-            tune.tuned_section(cfg, self.table, rows, git_commit()),
-        )
-        store.write_json(os.path.join(cfg.out, tune.TUNING), section, indent=2)
-        with open(os.path.join(cfg.out, tune.TUNING_MD), "w") as f:
-            f.write(tune.markdown(section))
-        self.table = tune.with_tuned(load_table(cfg.config), section)
-        write_table(cfg.config, self.table)
-        final = tune.final_stage(cfg, load_table(cfg.config))
-        self.results = _open(cfg.out, final, cfg.resume)
-        print("final: ", end="")
-        rows = _execute(cfg, final, self.results, stop)
-        elapsed = time.perf_counter() - start
-        return write_report(cfg.out, final, rows, elapsed, reference=_reference(cfg))
-
-
-def _kept(path: str, section: dict[str, Any]) -> dict[str, Any]:
-    """The tuned section already in ``path`` if it equals ``section`` but for ``git_commit``.
-
-    A rerun on finished tuning stages then keeps the commit that computed their rows.
-    """
-    if not os.path.exists(path):
-        return section
-    with open(path) as f:
-        old = json.load(f)
-
-    def strip(doc: dict[str, Any]) -> Any:
-        return {t: {k: {**e, "git_commit": None} for k, e in c.items()} for t, c in doc.items()}
-
-    return old if strip(old) == strip(json.loads(json.dumps(section))) else section
 
 
 def resume_command(argv: Sequence[str]) -> str:
@@ -182,36 +172,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         table = load_table(cfg.config)
         if cfg.compare is not None:
             _compare_path(cfg.compare)
-        if cfg.preset == "tuned" and cfg.crn:
-            raise ValueError("--crn and --preset tuned exclude each other (see --preset crn)")
-        if cfg.preset == "tuned":
-            tuned = _Tuned(cfg, table)
-        else:
-            experiment = plan(cfg, table)
-            results = _open(cfg.out, experiment, cfg.resume)
+        preset = presets.choose(cfg)
+        driver = _Driver(cfg, preset, Context(cfg, table))
     except (ValueError, TypeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     with StopOnSignals() as stop:
         try:
-            if cfg.preset == "tuned":
-                path = tuned.run(stop)
-            else:
-                path = _run(cfg, table, experiment, results, stop)
+            path = driver.run(stop)
         except Interrupted as signal:
-            now = tuned.results if cfg.preset == "tuned" else results
+            now = driver.results
             print(
                 f"{signal.name}: stopped with {len(now.finished)} of {len(now.runs)} runs "
-                f"finished (kept in {now.path}); resume with: {resume_command(argv)}",
+                f"finished ({now.kept()}); resume with: {resume_command(argv)}",
                 file=sys.stderr,
             )
             return signal.exit_status
         except WorkerDied as err:
             print(f"error: {err}: {resume_command(argv)}", file=sys.stderr)
             return 1
-        except (ValueError, TypeError) as err:  # a later stage of --preset tuned
-            if cfg.preset != "tuned":
-                raise
+        except (ValueError, TypeError) as err:  # a later stage's plan (e.g. of --preset tuned)
             print(f"error: {err}", file=sys.stderr)
             return 2
     print(f"wrote {path}")

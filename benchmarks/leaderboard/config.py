@@ -1,4 +1,4 @@
-"""The options of the leaderboard (one frozen dataclass, parsed by tyro) and its presets."""
+"""The options of the leaderboard: one frozen dataclass, parsed by tyro."""
 
 from __future__ import annotations
 
@@ -10,15 +10,11 @@ from typing import Annotated, Any
 
 import tyro
 
-import ps_envs
 from ps_solvers.protocol import EPISODES_PER_ITERATION
-from ps_solvers.registry import SOLVERS
 
 TABLE = str(Path(__file__).resolve().parents[1] / "hyperparameters.json")
 """The hyperparameter table, ``benchmarks/hyperparameters.json``."""
 PROG = "python -m benchmarks.leaderboard"
-CRN_SUFFIX = "+CRN"
-"""Ends the label of every entry trained under common random numbers (``--crn``)."""
 
 
 def _shown(default: str, metavar: str) -> Any:
@@ -87,45 +83,3 @@ class Config:
 def parse(argv: Sequence[str] | None) -> Config:
     """A :class:`Config` from command-line arguments (exits 0 after --help, 2 on bad syntax)."""
     return tyro.cli(Config, args=argv, prog=PROG, config=(tyro.conf.FlagCreatePairsOff,))
-
-
-@dataclasses.dataclass(frozen=True)
-class Study:
-    """Tasks x solvers x the product of a hyperparameter grid (overrides of the table)."""
-
-    tasks: tuple[str, ...]
-    solvers: tuple[str, ...]
-    grid: dict[str, tuple[Any, ...]] = dataclasses.field(default_factory=dict)
-
-
-@dataclasses.dataclass(frozen=True)
-class Preset:
-    """Default seeds and epochs, and the studies of a preset."""
-
-    seeds: int
-    epochs: int
-    studies: tuple[Study, ...]
-
-
-ALL, PF, CP = tuple(ps_envs.TASKS), "ps_envs/PendulumFixed-v0", "ps_envs/CartPole-v0"
-COV, ETA = (0.005, 0.05, 0.5, 5.0), (0.001, 0.01, 0.1, 1.0)
-PRESETS = {
-    "quick": Preset(3, 10, (Study(ALL, tuple(SOLVERS)),)),
-    "full": Preset(25, 100, (Study(ALL, tuple(SOLVERS)),)),
-    "ablation-cov": Preset(
-        25,
-        100,
-        (
-            Study((PF,), ("DMD", "ADMD-1"), {"init_cov": COV}),
-            Study(("ps_envs/LQR5-v0",), ("ADMD-1",), {"init_cov": COV}),
-        ),
-    ),
-    "ablation-eta": Preset(25, 100, (Study((PF, CP), ("DMD", "ADMD-1"), {"eta": ETA}),)),
-    "ablation-v": Preset(25, 100, (Study((PF, CP), ("ADMD-1",), {"v": (3.0, 10.0, 30.0, 100.0)}),)),
-    "ablation-restart": Preset(
-        25, 100, (Study((CP,), ("ADMD-1",), {"v": (3.0, 30.0), "restart": (None, 5, 10, 25)}),)
-    ),
-    "ablation-gamma": Preset(
-        25, 100, (Study((PF,), ("ADMD-1",), {"eta": (0.001, 0.1), "gamma": (1.0, 2.0, 4.0, 8.0)}),)
-    ),
-}

@@ -8,7 +8,6 @@ Dask futures cancelled, before the exception goes on: no process started here ou
 
 from __future__ import annotations
 
-import dataclasses
 import multiprocessing
 import multiprocessing.pool
 import threading
@@ -16,16 +15,16 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from benchmarks.leaderboard.plan import Job
+from benchmarks.leaderboard.model import Job, Row
 from benchmarks.leaderboard.threads import init_worker
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH
 from ps_solvers.registry import make_solver
 from ps_solvers.runner import optimize_many
 
-Done = Callable[[list[dict[str, Any]]], None]
+Done = Callable[[list[Row]], None]
 
 
-def run_job(job: Job) -> list[dict[str, Any]]:
+def run_job(job: Job) -> list[Row]:
     """Runs one job (all its seeds batched); returns its result rows. Picklable, for workers."""
     import ps_envs  # noqa: F401  (registers the IDs in a fresh worker)
 
@@ -43,12 +42,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
         crn=job.crn,
     )
     wall = time.perf_counter() - start
-    keys = {"task": e.task, "label": e.label, "solver": e.solver}
-    return [
-        {**keys, "seed": r.seed, **dataclasses.asdict(rec), "job_wall_time": wall}
-        for r in results
-        for rec in r.history
-    ]
+    return [Row(e.task, e.label, r.seed, rec, wall) for r in results for rec in r.history]
 
 
 def local_pool(workers: int) -> multiprocessing.pool.Pool:
@@ -90,6 +84,9 @@ class WorkerDied(RuntimeError):
 
 
 def _worker_pids(pool: multiprocessing.pool.Pool) -> set[int]:
+    # Pool has no public list of its worker processes (multiprocessing.active_children() also
+    # holds other children), and concurrent.futures' executor, which reports dead workers, has
+    # no terminate(): so the pool's own list.
     return {p.pid for p in pool._pool if p.pid is not None}  # type: ignore[attr-defined]
 
 

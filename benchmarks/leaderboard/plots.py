@@ -17,7 +17,8 @@ from typing import Any
 import matplotlib
 import numpy as np
 
-from benchmarks.leaderboard.stats import BAND_RESAMPLES, Stats, bootstrap_interval, is_lqr
+from benchmarks.leaderboard.model import has_exact_optimum, task_title
+from benchmarks.leaderboard.stats import BAND_RESAMPLES, Key, Stats, bootstrap_interval
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -30,12 +31,12 @@ MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 
 def png_name(task: str) -> str:
     """File name of the learning-curve plot of ``task``."""
-    return task.removeprefix("ps_envs/") + ".png"
+    return task_title(task) + ".png"
 
 
 def diagnostics_name(task: str) -> str:
     """File name of the search-diagnostics plot of ``task``."""
-    return task.removeprefix("ps_envs/") + "-diagnostics.png"
+    return task_title(task) + "-diagnostics.png"
 
 
 def line_styles(labels: list[str]) -> dict[str, dict[str, Any]]:
@@ -68,12 +69,14 @@ def band(label: str, x: np.ndarray, exp10: bool = False) -> Series:
     return Series(label, *((10**v for v in (mean, lo, hi)) if exp10 else (mean, lo, hi)))
 
 
-def curves(st: dict[tuple[str, str], Stats], task: str) -> list[Series]:
+def curves(st: dict[Key, Stats], task: str) -> list[Series]:
     """The learning curves of ``task``: eval_return, on LQR the gap (geometric mean over seeds)."""
     found = [(lab, s) for (t, lab), s in sorted(st.items()) if t == task]
-    if is_lqr(st, task):
-        return [band(lab, s.log_gaps, exp10=True) for lab, s in found if s.log_gaps is not None]
-    return [band(lab, s.curve) for lab, s in found]
+    if has_exact_optimum(task):
+        return [
+            band(str(lab), s.log_gaps, exp10=True) for lab, s in found if s.log_gaps is not None
+        ]
+    return [band(str(lab), s.curve) for lab, s in found]
 
 
 def _draw(ax: Any, series: list[Series], styles: dict[str, dict], log: bool = False) -> None:
@@ -108,7 +111,7 @@ def _draw_task(ax: Any, task: str, series: list[Series], lqr: bool, styles: dict
         _draw(ax, series, styles)
         ylabel = "return"
     ax.set_ylabel(ylabel)
-    ax.set_title(task.removeprefix("ps_envs/"))
+    ax.set_title(task_title(task))
     return ylabel
 
 
@@ -127,10 +130,10 @@ def _outside_legend(fig: Any, ax: Any, out: str, name: str) -> None:
     plt.close(fig)
 
 
-def plot_all(out: str, st: dict[tuple[str, str], Stats], tasks: list[str]) -> dict[str, str]:
+def plot_all(out: str, st: dict[Key, Stats], tasks: list[str]) -> dict[str, str]:
     """One PNG per task and a grid of all tasks (``overview.png``); task -> its y axis."""
-    styles = line_styles([lab for _, lab in st])
-    drawn = {task: (curves(st, task), is_lqr(st, task)) for task in tasks}
+    styles = line_styles([str(lab) for _, lab in st])
+    drawn = {task: (curves(st, task), has_exact_optimum(task)) for task in tasks}
     shown = {}
     for task, (series, lqr) in drawn.items():
         fig, ax = plt.subplots(figsize=(6, 4))
@@ -154,7 +157,7 @@ def plot_all(out: str, st: dict[tuple[str, str], Stats], tasks: list[str]) -> di
     return shown
 
 
-def has_diagnostics(st: dict[tuple[str, str], Stats], task: str) -> bool:
+def has_diagnostics(st: dict[Key, Stats], task: str) -> bool:
     """Whether any row of ``task`` carries a finite search diagnostic."""
     return any(
         np.isfinite(x).any()
@@ -164,7 +167,7 @@ def has_diagnostics(st: dict[tuple[str, str], Stats], task: str) -> bool:
     )
 
 
-def plot_diagnostics(out: str, st: dict[tuple[str, str], Stats], task: str) -> bool:
+def plot_diagnostics(out: str, st: dict[Key, Stats], task: str) -> bool:
     """``<task>-diagnostics.png``: log_std and ESS vs epoch, one line per label.
 
     A label enters a panel when its rows have the value (ESS: solvers with weights). Returns
@@ -172,18 +175,18 @@ def plot_diagnostics(out: str, st: dict[tuple[str, str], Stats], task: str) -> b
     """
     if not has_diagnostics(st, task):
         return False
-    styles = line_styles([lab for _, lab in st])
+    styles = line_styles([str(lab) for _, lab in st])
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     panels = (("log_std", "log_std (mean log std. dev.)", False), ("ess", "ESS (log)", True))
     for ax, (name, ylabel, log) in zip(axes, panels, strict=True):
         series = [
-            band(lab, s.diagnostics[name])
+            band(str(lab), s.diagnostics[name])
             for (t, lab), s in sorted(st.items())
             if t == task and np.isfinite(s.diagnostics[name]).any()
         ]
         _draw(ax, series, styles, log=log)
         ax.set_ylabel(ylabel)
-    fig.suptitle(f"{task.removeprefix('ps_envs/')}: search diagnostics")
+    fig.suptitle(f"{task_title(task)}: search diagnostics")
     legend = _legend_entries(axes)
     fig.legend(legend.values(), legend.keys(), loc="upper left", bbox_to_anchor=(1.0, 0.9))
     fig.tight_layout()

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import os
-import subprocess
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from collections.abc import Sequence
+from typing import Any
 
-from benchmarks.leaderboard.crn_report import crn_section, is_crn
+from benchmarks.leaderboard.model import Entry, Experiment, Label, Row, task_title
 from benchmarks.leaderboard.plots import diagnostics_name, plot_all, plot_diagnostics, png_name
-from benchmarks.leaderboard.readings import TUNED, TUNED_CRN, num, plain_section, readings_section
+from benchmarks.leaderboard.presets.base import ReportSpec
+from benchmarks.leaderboard.provenance import git_commit, versions
+from benchmarks.leaderboard.report_claims import plain_section, readings_section
+from benchmarks.leaderboard.report_crn import crn_section
 from benchmarks.leaderboard.stats import (
     BAND_RESAMPLES,
     BOOTSTRAP_SEED,
@@ -17,25 +19,10 @@ from benchmarks.leaderboard.stats import (
     final_stats,
     task_table,
 )
-from benchmarks.leaderboard.store import versions
+from benchmarks.leaderboard.text import num
 from ps_solvers.registry import default_hyperparameters
 
-if TYPE_CHECKING:
-    from benchmarks.leaderboard.plan import Entry, Experiment
-
 REPORT = "leaderboard.md"
-_REPO = str(Path(__file__).resolve().parents[2])
-
-
-def git_commit(where: str = _REPO) -> str:
-    """``git rev-parse HEAD`` in ``where`` (default: this repository), or "unknown"."""
-    try:
-        res = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=where, capture_output=True, text=True, check=True
-        )
-        return res.stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def _seeds(table: list[dict]) -> str:
@@ -62,7 +49,7 @@ def _curve_caption(task: str, table: list[dict], shown: str) -> str:
         axis = " as the cost -return on a log axis" * shown.startswith("cost")
         what = f"mean over {seeds} per label of the sampled-policy eval_return per epoch{axis}"
         what += f"; {_band()}"
-    return f"*Figure: {task.removeprefix('ps_envs/')}, {what}.*"
+    return f"*Figure: {task_title(task)}, {what}.*"
 
 
 def _diagnostics_md(task: str, table: list[dict], drawn: bool, episodes: int) -> list[str]:
@@ -73,7 +60,7 @@ def _diagnostics_md(task: str, table: list[dict], drawn: bool, episodes: int) ->
             "",
         ]
     caption = (
-        f"*Figure: {task.removeprefix('ps_envs/')}, search diagnostics after each epoch's last "
+        f"*Figure: {task_title(task)}, search diagnostics after each epoch's last "
         f"update, mean over {_seeds(table)} per label; {_band()}. Left: `log_std`, the mean over "
         "dimensions of the log standard deviation of the search distribution, logdet(Sigma) / "
         "(2 d) (ADMD-2: its moment-matched Gaussian; CMA-ES: sigma^2 C). Right: `ess`, the Kish "
@@ -84,7 +71,7 @@ def _diagnostics_md(task: str, table: list[dict], drawn: bool, episodes: int) ->
     return [f"![{task} search diagnostics]({name})", "", caption, ""]
 
 
-def _task_md(task: str, table: list[dict], entries: dict[str, Entry]) -> list[str]:
+def _task_md(task: str, table: list[dict], entries: dict[Label, Entry]) -> list[str]:
     lqr = table[0]["lqr"]
     head = "| rank | solver |" + " final gap (95% CI) |" * lqr + " final return (95% CI) |"
     head += " AUC log10 gap |" if lqr else " AUC |"
@@ -108,7 +95,7 @@ def _header(exp: Experiment, meta: dict[str, Any]) -> list[str]:
     seeds = exp.seeds
     packages = ", ".join(f"{k} {v}" for k, v in meta["versions"].items())
     return [
-        f"# Policy-search leaderboard: preset `{exp.preset}`",
+        f"# Policy-search leaderboard: {meta['title']}",
         "",
         f"- seeds: {len(seeds)} ({seeds[0]}..{seeds[-1]}), {exp.seeds_per_job} per batched job; "
         f"epochs: {exp.epochs} of {exp.iterations_per_epoch} iterations x {exp.episodes} "
@@ -134,26 +121,20 @@ def _header(exp: Experiment, meta: dict[str, Any]) -> list[str]:
     ]
 
 
-CRN_NOTE = (
-    "The source's claims are evaluated in its own reading (plain labels) in the full preset's "
-    "report and under the tuned readings in the tuned preset's; here under common random numbers."
-)
-
-
 def sections(
-    exp: Experiment, rows: list[dict], reference: list[dict] | None, tasks: list[str]
+    spec: ReportSpec, rows: Sequence[Row], reference: Sequence[Row] | None, tasks: list[str]
 ) -> list[str]:
-    """The sections after the task tables: the CRN comparison (crn preset) and the claims.
+    """The sections after the task tables, as ``spec`` says.
 
-    Claims: tuned preset, under :data:`.readings.TUNED` (``reference``: the full preset's rows);
-    crn, under :data:`.readings.TUNED_CRN`; any other preset, on the plain labels.
+    The CRN comparison (``reference``: the rows trained without CRN), then the claims under its
+    readings (``reference``: the thesis table's rows, unless the CRN comparison took it) or on
+    the plain labels.
     """
-    if is_crn(exp):
-        crn = crn_section(rows, reference, tasks)
-        return [*crn, *readings_section((TUNED_CRN,), rows, None, CRN_NOTE)]
-    if exp.preset == "tuned":
-        return readings_section(TUNED, rows, reference)
-    return plain_section(rows)
+    lines = crn_section(rows, reference, tasks) if spec.crn_comparison else []
+    if spec.readings is None:
+        return [*lines, *plain_section(rows)]
+    thesis = None if spec.crn_comparison else reference
+    return [*lines, *readings_section(spec.readings, rows, thesis, spec.note)]
 
 
 def markdown(
@@ -189,9 +170,11 @@ def markdown(
 def write_report(
     out: str,
     exp: Experiment,
-    rows: list[dict],
+    rows: Sequence[Row],
     elapsed: float,
-    reference: list[dict] | None = None,
+    spec: ReportSpec | None = None,
+    reference: Sequence[Row] | None = None,
+    title: str | None = None,
 ) -> str:
     """Writes ``leaderboard.md``, the PNGs per task and ``overview.png``; returns the md path.
 
@@ -202,23 +185,27 @@ def write_report(
         exp: Its experiment.
         rows: Its result rows.
         elapsed: Wall time of this invocation in seconds.
-        reference: The rows of another leaderboard directory (``--compare``), only read by the
-            tuned preset (the full preset's rows: the claims' thesis-table reading) and the crn
-            preset (the tuned preset's rows: each label with and without CRN).
+        spec: The sections after the task tables (default: the claims on the plain labels).
+        reference: The rows of another leaderboard directory (``--compare``), read where
+            ``spec`` says: the thesis-table reading of the claims (tuned preset: the full
+            preset's rows), or the comparison with and without CRN (the tuned preset's rows).
+        title: What the header names (default: ``preset `NAME```).
     """
     st = final_stats(rows)
     tasks = list(dict.fromkeys(e.task for e in exp.entries))
-    jobs = {(r["task"], r["label"], r["job_wall_time"]) for r in rows}
+    jobs = {(r.task, r.label, r.job_wall_time) for r in rows}
     meta = {
         "elapsed": elapsed,
         "compute": sum(j[2] for j in jobs),
         "versions": versions(),
         "commit": git_commit(),
+        "title": f"preset `{exp.preset}`" if title is None else title,
     }
     tables = {t: task_table(st, t) for t in tasks if any(k[0] == t for k in st)}
     shown = plot_all(out, st, list(tables))
     figures = {t: (shown[t], plot_diagnostics(out, st, t)) for t in tables}
     path = os.path.join(out, REPORT)
     with open(path, "w") as f:
-        f.write(markdown(exp, tables, sections(exp, rows, reference, tasks), meta, figures))
+        later = sections(spec or ReportSpec(), rows, reference, tasks)
+        f.write(markdown(exp, tables, later, meta, figures))
     return path

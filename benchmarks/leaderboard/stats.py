@@ -1,12 +1,12 @@
 """Metrics of the leaderboard per (task, label): pure functions of the result rows.
 
-Over the seeds of the results:
+The ranking rule is :mod:`.scoring`'s. Over the seeds of the results:
 
 * final return: ``eval_return`` at the last epoch (mean undiscounted return of policies sampled
   from the search distribution), its mean;
 * LQR: final ``gap``, the exact optimality gap ``(J* - J) / |J*|`` of the mean policy, its mean;
 * AUC: mean ``eval_return`` over all epochs (and seeds); LQR: mean ``log10(gap)`` over all
-  epochs and seeds (gaps floored at :data:`GAP_FLOOR`);
+  epochs and seeds (gaps floored at :data:`.scoring.GAP_FLOOR`);
 * epochs to 95%: first epoch whose seed-mean score curve reaches ``start + 0.95 (best - start)``,
   where ``start`` is the mean first-epoch score over all labels of the task and ``best`` the best
   label's final mean score; the score is ``eval_return``, on LQR ``-log10(gap)``; "-" if never;
@@ -28,13 +28,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from scipy import stats
 
-GAP_FLOOR = 1e-12
-"""LQR gaps below this (0, or rounding below 0) count as this in ``log10(gap)``."""
+from benchmarks.leaderboard.model import Label, Row, has_exact_optimum
+from benchmarks.leaderboard.scoring import final_key, log_gaps
+
+LEVEL = 0.95
+"""Confidence level of every bootstrap interval."""
 DIAGNOSTICS = ("log_std", "ess")
 """The search diagnostics of the rows that the report plots (absent keys read as None)."""
 RESAMPLES = 9999
@@ -70,8 +74,8 @@ class Stats:
 
     @property
     def log_gaps(self) -> np.ndarray | None:
-        """``log10(max(gap, GAP_FLOOR))``, shape (seeds, epochs) (None off LQR)."""
-        return None if self.gaps is None else np.log10(np.maximum(self.gaps, GAP_FLOOR))
+        """``log10(max(gap, .scoring.GAP_FLOOR))``, shape (seeds, epochs) (None off LQR)."""
+        return None if self.gaps is None else log_gaps(self.gaps)
 
     def summary(self) -> dict[str, float]:
         """Final mean and 95% Student-t half-width (the sweep's record)."""
@@ -87,7 +91,7 @@ def ci95(x: np.ndarray) -> float:
 
 
 def bootstrap_interval(x: np.ndarray, resamples: int = RESAMPLES) -> tuple[np.ndarray, np.ndarray]:
-    """95% bootstrap percentile interval of the mean over axis 0 (the seeds).
+    """:data:`LEVEL` (95%) bootstrap percentile interval of the mean over axis 0 (the seeds).
 
     ``x`` has shape (seeds, ...); the interval has shape (...). The seeds are resampled jointly
     over the other axes (a resample takes whole learning curves). Each resample's mean lies in the
@@ -105,6 +109,7 @@ def bootstrap_interval(x: np.ndarray, resamples: int = RESAMPLES) -> tuple[np.nd
             n_resamples=resamples,
             vectorized=True,
             axis=0,
+            confidence_level=LEVEL,
             method="percentile",
             rng=np.random.default_rng(BOOTSTRAP_SEED),
         )
@@ -114,28 +119,37 @@ def bootstrap_interval(x: np.ndarray, resamples: int = RESAMPLES) -> tuple[np.nd
     return lo.reshape(x.shape[1:]), hi.reshape(x.shape[1:])
 
 
-def _column(runs: list[list[dict]], key: str) -> np.ndarray:
-    """``row[key]`` as float array (seeds, epochs); None or a missing key read as NaN."""
-    return np.array(
-        [[np.nan if r.get(key) is None else r[key] for r in run] for run in runs], dtype=float
-    )
+def _value(row: Row, key: str) -> Any:
+    """A record field or a diagnostic of the row (None if it has neither)."""
+    if hasattr(row.record, key):
+        return getattr(row.record, key)
+    return getattr(getattr(row.record, "diagnostics", None), key, None)
 
 
-def final_stats(rows: list[dict[str, Any]]) -> dict[tuple[str, str], Stats]:
-    """Groups result rows into :class:`Stats` per (task, label)."""
-    groups: dict[tuple[str, str], dict[int, list[dict]]] = {}
+def _column(runs: list[list[Row]], key: str) -> np.ndarray:
+    """The rows' ``key`` as float array (seeds, epochs); None reads as NaN."""
+    values = [[_value(r, key) for r in run] for run in runs]
+    return np.array([[np.nan if v is None else v for v in run] for run in values], dtype=float)
+
+
+Key = tuple[str, Label]
+"""(task, label)."""
+
+
+def final_stats(rows: Sequence[Row]) -> dict[Key, Stats]:
+    """Groups result rows into :class:`Stats` per (task, label); gaps on exact tasks only."""
+    groups: dict[Key, dict[int, list[Row]]] = {}
     for r in rows:
-        groups.setdefault((r["task"], r["label"]), {}).setdefault(r["seed"], []).append(r)
+        groups.setdefault((r.task, r.label), {}).setdefault(r.seed, []).append(r)
     out = {}
     for key, seeds in groups.items():
-        runs = [sorted(seeds[s], key=lambda r: r["epoch"]) for s in sorted(seeds)]
+        runs = [sorted(seeds[s], key=lambda r: r.epoch) for s in sorted(seeds)]
         n = min(len(run) for run in runs)
         runs = [run[:n] for run in runs]
-        lqr = all(r.get("gap") is not None for run in runs for r in run)
         out[key] = Stats(
             _column(runs, "eval_return"),
             _column(runs, "mean_return")[:, -1],
-            _column(runs, "gap") if lqr else None,
+            _column(runs, "gap") if has_exact_optimum(key[0]) else None,
             {name: _column(runs, name) for name in DIAGNOSTICS},
         )
     return out
@@ -186,12 +200,6 @@ def holm(p: list[float] | np.ndarray) -> np.ndarray:
     return out
 
 
-def is_lqr(st: dict[tuple[str, str], Stats], task: str) -> bool:
-    """Whether every label of ``task`` has exact gaps (then ranked by the final gap)."""
-    found = [s for (t, _), s in st.items() if t == task]
-    return bool(found) and all(s.gaps is not None for s in found)
-
-
 def _score(s: Stats, lqr: bool) -> np.ndarray:
     """Higher is better, (seeds, epochs): eval_return, on LQR -log10(gap)."""
     return -s.log_gaps if lqr and s.log_gaps is not None else s.curve
@@ -209,15 +217,13 @@ def _mean_and_interval(x: np.ndarray | None, prefix: str) -> dict[str, float | N
 
 
 def _rank_key(row: dict[str, Any]) -> float:
-    """Best first (highest final return, on LQR lowest final gap), NaN last."""
-    x = row["gap_mean"] if row["lqr"] else -row["final_mean"]
-    return x if x == x else math.inf
+    return final_key(row["lqr"], row["final_mean"], row["gap_mean"])
 
 
-def task_table(st: dict[tuple[str, str], Stats], task: str) -> list[dict[str, Any]]:
-    """Ranked rows (best first, see :func:`_rank_key`) of the metrics of one task."""
+def task_table(st: dict[Key, Stats], task: str) -> list[dict[str, Any]]:
+    """Ranked rows (best first, :func:`.scoring.final_key`) of the metrics of one task."""
     labels = {lab: s for (t, lab), s in sorted(st.items()) if t == task}
-    lqr = is_lqr(st, task)
+    lqr = has_exact_optimum(task)
     scores = {lab: _score(s, lqr).mean(axis=0) for lab, s in labels.items()}
     start = float(np.mean([c[0] for c in scores.values()]))
     best = max(float(c[-1]) for c in scores.values())

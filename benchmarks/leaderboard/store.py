@@ -3,43 +3,98 @@
 * ``results.jsonl``: append-only, one JSON row per (task, label, seed, epoch); each job's rows are
   written in one write, then flushed and fsynced. A torn last line (a kill during that write) is
   the only thing ever removed from it.
-* ``run.json``: the experiment (what determines the numbers, :meth:`.plan.Experiment.record`) and
-  the package versions; written atomically.
+* ``run.json``: the experiment (what determines the numbers) and the package versions; written
+  atomically.
+
+This module is the only one that reads or writes rows as JSON (:func:`row_json`,
+:func:`row_from_json`).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import json
 import os
 import sys
-from importlib import metadata
-from typing import TYPE_CHECKING, Any
+import typing
+from typing import Any
 
+from benchmarks.leaderboard.model import Entry, Experiment, Label, Row
+from benchmarks.leaderboard.provenance import versions
 from ps_solvers.io import write_json_atomic
-
-if TYPE_CHECKING:
-    from benchmarks.leaderboard.plan import Experiment
+from ps_solvers.runner import EpochRecord
 
 RESULTS, RUN = "results.jsonl", "run.json"
-PACKAGES = ("numpy", "gymnasium", "scipy", "cma", "policy-search-gym")
-
 
 write_json = write_json_atomic
 """Writes JSON atomically (the library's writer, :func:`ps_solvers.io.write_json_atomic`)."""
 
 
-def versions() -> dict[str, str]:
-    """Installed versions of :data:`PACKAGES` ("missing" if not installed)."""
-    out = {}
-    for name in PACKAGES:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "missing"
-    return out
+@functools.cache
+def _nested() -> dict[str, type]:
+    """Fields of :class:`EpochRecord` that are dataclasses (stored flat), name -> class."""
+    hints = typing.get_type_hints(EpochRecord)
+    return {
+        f.name: hints[f.name]
+        for f in dataclasses.fields(EpochRecord)
+        if dataclasses.is_dataclass(hints[f.name])
+    }
 
 
-def read_rows(path: str, repair: bool = False) -> list[dict[str, Any]]:
+def row_json(row: Row) -> dict[str, Any]:
+    """The JSON object of a row: task, label, solver, seed, the record's fields flat, job time."""
+    record: dict[str, Any] = {}
+    for f in dataclasses.fields(row.record):
+        value = getattr(row.record, f.name)
+        if f.name in _nested():
+            record.update(dataclasses.asdict(value))
+        else:
+            record[f.name] = value
+    head = {"task": row.task, "label": str(row.label), "solver": row.solver, "seed": row.seed}
+    return {**head, **record, "job_wall_time": row.job_wall_time}
+
+
+def row_from_json(doc: dict[str, Any]) -> Row:
+    """The row of a JSON object written by :func:`row_json` (missing diagnostics read as None).
+
+    Raises:
+        ValueError: a field of the record is missing.
+    """
+    values: dict[str, Any] = {}
+    for f in dataclasses.fields(EpochRecord):
+        if f.name in _nested():
+            kind = _nested()[f.name]
+            values[f.name] = kind(**{g.name: doc.get(g.name) for g in dataclasses.fields(kind)})
+        elif f.name in doc:
+            values[f.name] = doc[f.name]
+        elif f.default is dataclasses.MISSING:
+            raise ValueError(f"a result row lacks {f.name!r}: {doc}")
+    label = Label.parse(doc["label"])
+    if label.solver != doc.get("solver", label.solver):
+        raise ValueError(f"a result row's label {doc['label']!r} names another solver: {doc}")
+    return Row(doc["task"], label, doc["seed"], EpochRecord(**values), doc["job_wall_time"])
+
+
+def experiment_json(exp: Experiment) -> dict[str, Any]:
+    """The JSON form of an experiment stored in ``run.json`` (the entries under ``runs``).
+
+    ``crn`` is recorded only when set, so directories written before it existed resume.
+    """
+
+    def entry(e: Entry) -> dict[str, Any]:
+        return {"task": e.task, "label": str(e.label), "solver": e.solver, "hp": e.hp}
+
+    doc: dict[str, Any] = {"preset": exp.preset, "runs": [entry(e) for e in exp.entries]}
+    doc |= {"seeds": list(exp.seeds), "epochs": exp.epochs, "seeds_per_job": exp.seeds_per_job}
+    doc |= {"episodes": exp.episodes, "eval_episodes": exp.eval_episodes}
+    doc["iterations_per_epoch"] = exp.iterations_per_epoch
+    if exp.crn:
+        doc["crn"] = True
+    return json.loads(json.dumps(doc))
+
+
+def read_rows(path: str, repair: bool = False) -> list[Row]:
     """Rows of a results file; with ``repair``, a torn last line is cut off the file.
 
     Raises:
@@ -54,7 +109,7 @@ def read_rows(path: str, repair: bool = False) -> list[dict[str, Any]]:
         try:
             if not line.endswith(b"\n"):
                 raise ValueError("no line end")
-            rows.append(json.loads(line))
+            doc = json.loads(line)
         except ValueError:
             if offset + len(line) < len(data) or not repair:
                 raise ValueError(f"{path}: broken line at byte {offset}") from None
@@ -62,14 +117,15 @@ def read_rows(path: str, repair: bool = False) -> list[dict[str, Any]]:
             with open(path, "r+b") as f:
                 f.truncate(offset)
             break
+        rows.append(row_from_json(doc))
         offset += len(line)
     return rows
 
 
-def append_rows(path: str, rows: list[dict[str, Any]]) -> None:
+def append_rows(path: str, rows: list[Row]) -> None:
     """Appends rows in one write, then flushes and fsyncs."""
     with open(path, "a") as f:
-        f.write("".join(json.dumps(r) + "\n" for r in rows))
+        f.write("".join(json.dumps(row_json(r)) + "\n" for r in rows))
         f.flush()
         os.fsync(f.fileno())
 
@@ -86,15 +142,18 @@ def _check_same(out: str, old: dict[str, Any], record: dict[str, Any]) -> None:
         print(f"warning: package versions differ from {os.path.join(out, RUN)}", file=sys.stderr)
 
 
-def prepare_dir(out: str, experiment: Experiment, resume: bool) -> list[dict[str, Any]]:
+def prepare_dir(out: str, experiment: Experiment, resume: bool) -> list[Row]:
     """Creates or reopens ``out``; returns the rows already there.
 
     Raises:
-        ValueError: ``out`` holds a run and ``resume`` is False, or a different experiment.
+        ValueError: ``out`` is a file, holds a run and ``resume`` is False, or a different
+            experiment.
     """
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise ValueError(f"--out {out} is a file, not a directory; choose another --out")
     os.makedirs(out, exist_ok=True)
     run_path, results = os.path.join(out, RUN), os.path.join(out, RESULTS)
-    record = {"experiment": experiment.record(), "versions": versions()}
+    record = {"experiment": experiment_json(experiment), "versions": versions()}
     if os.path.exists(run_path):
         if not resume:
             raise ValueError(

@@ -10,14 +10,17 @@ the type allows None, e.g. ADMD's ``restart``).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import types
 import typing
+from collections.abc import Mapping
 from typing import Any
 
 import ps_envs
-from benchmarks.leaderboard.store import write_json
-from ps_solvers.registry import SOLVERS, hyperparameter_types
+from benchmarks.leaderboard.model import Label
+from ps_solvers.io import write_json_atomic
+from ps_solvers.registry import SOLVERS, default_hyperparameters, hyperparameter_types
 
 _TOP_KEYS = {"description", "tasks", "tuned"}
 _CELL_KEYS = {"values", "source", "note", "sweep"}
@@ -90,7 +93,7 @@ def _check_tuned(path: str, tuned: Any) -> dict[str, Any]:
                     f"{where}: unknown key(s) {unknown}; allowed: {sorted(_TUNED_KEYS)}"
                 )
             solver, reading = entry["solver"], entry.get("reading")
-            if label != (f"{solver}[{reading}]" if reading else solver):
+            if label != str(Label(solver, reading)):
                 raise ValueError(
                     f"{where}: label does not match solver {solver!r}, reading {reading!r}"
                 )
@@ -114,7 +117,41 @@ def _check_task(path: str, task: str, cells: Any) -> dict[str, Any]:
     return {s: _check_cell(f"{path}: tasks.{task}.{s}", s, c) for s, c in cells.items()}
 
 
-def load_table(path: str) -> dict[str, Any]:
+@dataclasses.dataclass(frozen=True)
+class Table:
+    """A validated hyperparameter table: the document and the file it came from."""
+
+    path: str
+    doc: dict[str, Any]
+
+    def cell(self, task: str, solver: str) -> dict[str, Any]:
+        """The cell of ``solver`` on ``task`` (``values``, ``source``, ...).
+
+        Raises:
+            ValueError: the table has no such cell.
+        """
+        cell = self.doc["tasks"].get(task, {}).get(solver)
+        if cell is None:
+            raise ValueError(f"{self.path} has no entry for {solver} on {task}")
+        return cell
+
+    def hyperparameters(self, task: str, solver: str, *overrides: Mapping[str, Any]) -> dict:
+        """Every hyperparameter: defaults, then the cell's values, then each of ``overrides``."""
+        merged = {**default_hyperparameters(solver), **self.cell(task, solver)["values"]}
+        for over in overrides:
+            merged.update(over)
+        return merged
+
+    def tuned(self, task: str) -> dict[str, dict[str, Any]]:
+        """The ``tuned`` section's entries of ``task``, label -> entry (empty if none)."""
+        return self.doc.get("tuned", {}).get("tasks", {}).get(task, {})
+
+    def with_doc(self, doc: dict[str, Any]) -> Table:
+        """The same file with another (already validated) document."""
+        return Table(self.path, doc)
+
+
+def load_table(path: str) -> Table:
     """Reads and validates the hyperparameter table; returns the whole document.
 
     Raises:
@@ -133,10 +170,10 @@ def load_table(path: str) -> dict[str, Any]:
         raise ValueError(f"{path}: unknown key(s) {unknown}; allowed: {sorted(_TOP_KEYS)}")
     tasks = {task: _check_task(path, task, cells) for task, cells in doc["tasks"].items()}
     if "tuned" in doc:
-        return {**doc, "tasks": tasks, "tuned": _check_tuned(path, doc["tuned"])}
-    return {**doc, "tasks": tasks}
+        return Table(path, {**doc, "tasks": tasks, "tuned": _check_tuned(path, doc["tuned"])})
+    return Table(path, {**doc, "tasks": tasks})
 
 
-def write_table(path: str, doc: dict[str, Any]) -> None:
-    """Writes the hyperparameter table (atomically, see :func:`.store.write_json`)."""
-    write_json(path, doc, indent=2)
+def write_table(table: Table, path: str | None = None) -> None:
+    """Writes the table's document to ``path`` (default: its own file), atomically."""
+    write_json_atomic(table.path if path is None else path, table.doc, indent=2)

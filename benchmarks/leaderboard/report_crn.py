@@ -11,16 +11,13 @@ random start state or step noise, where a shared draw is the same draw).
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING, Any
+from collections.abc import Sequence
 
 import numpy as np
 
-from benchmarks.leaderboard.config import CRN_SUFFIX
-from benchmarks.leaderboard.readings import num
+from benchmarks.leaderboard.model import CRN_SUFFIX, Label, Row
 from benchmarks.leaderboard.stats import Stats, difference, final_stats
-
-if TYPE_CHECKING:
-    from benchmarks.leaderboard.plan import Experiment
+from benchmarks.leaderboard.text import num
 
 TITLE = "## With and without common random numbers"
 Interval = tuple[float, float, float]
@@ -32,8 +29,8 @@ class Effect:
     """CRN's effect on one label of one task; every pair reads (without, with)."""
 
     task: str
-    label: str
-    """``L``, the label without :data:`.config.CRN_SUFFIX`."""
+    label: Label
+    """``L``, the label trained without common random numbers."""
     seeds: tuple[int, int]
     epochs: tuple[int, int]
     final: tuple[float, float]
@@ -56,12 +53,7 @@ def _same(without: Stats, with_: Stats) -> bool:
     )
 
 
-def is_crn(exp: Experiment) -> bool:
-    """Whether ``exp`` runs under common random numbers (its flag, or a label ending in +CRN)."""
-    return exp.crn or any(e.label.endswith(CRN_SUFFIX) for e in exp.entries)
-
-
-def _effect(task: str, label: str, without: Stats, with_: Stats) -> Effect:
+def _effect(task: str, label: Label, without: Stats, with_: Stats) -> Effect:
     lqr = without.gap is not None and with_.gap is not None
     return Effect(
         task,
@@ -76,7 +68,7 @@ def _effect(task: str, label: str, without: Stats, with_: Stats) -> Effect:
     )
 
 
-def effects(rows: list[dict[str, Any]], reference: list[dict[str, Any]]) -> list[Effect]:
+def effects(rows: Sequence[Row], reference: Sequence[Row]) -> list[Effect]:
     """Per task and label ``L+CRN`` of ``rows`` whose ``L`` is in ``reference``: the effect.
 
     Sorted by task, then label.
@@ -84,8 +76,8 @@ def effects(rows: list[dict[str, Any]], reference: list[dict[str, Any]]) -> list
     st, ref = final_stats(rows), final_stats(reference)
     out = []
     for (task, label), s in sorted(st.items()):
-        base = label.removesuffix(CRN_SUFFIX)
-        if base != label and (task, base) in ref:
+        base = label.without_crn()
+        if label.crn and (task, base) in ref:
             out.append(_effect(task, base, ref[(task, base)], s))
     return out
 
@@ -115,7 +107,7 @@ def _table(found: list[Effect]) -> list[str]:
         for (a, b), d in [*pairs, (e.final, e.final_diff)]:
             cells += [num(a), num(b), num(*d)]
         lines.append(f"| {e.label} | {' | '.join(cells)} |")
-    same = [e.label for e in found if e.identical]
+    same = [str(e.label) for e in found if e.identical]
     if same:
         which = "every label" if len(same) == len(found) else ", ".join(same)
         lines += [
@@ -132,7 +124,7 @@ def _table(found: list[Effect]) -> list[str]:
 
 
 def crn_section(
-    rows: list[dict[str, Any]], reference: list[dict[str, Any]] | None, tasks: list[str]
+    rows: Sequence[Row], reference: Sequence[Row] | None, tasks: list[str]
 ) -> list[str]:
     """The section's markdown; ``tasks``: the order of the task tables."""
     if reference is None:

@@ -20,15 +20,29 @@ that section.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
+import os
+from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-
 from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.plan import Entry, Experiment, selection
-from benchmarks.leaderboard.stats import GAP_FLOOR
-from ps_solvers.registry import SOLVERS, default_hyperparameters, hyperparameter_types
+from benchmarks.leaderboard.model import Entry, Experiment, Label, Row, check_budgets, value_text
+from benchmarks.leaderboard.presets.base import (
+    Context,
+    Output,
+    Preset,
+    ReportSpec,
+    Stage,
+    experiment,
+    final_budget,
+    selection,
+)
+from benchmarks.leaderboard.provenance import git_commit
+from benchmarks.leaderboard.readings import TUNED
+from benchmarks.leaderboard.scoring import TUNING_CRITERION, best, tuning_score
+from benchmarks.leaderboard.table import Table
+from ps_solvers.registry import SOLVERS, hyperparameter_types
 
 TUNE_SEED0 = 1000
 """The first tuning seed; the final stage's seeds start at 0."""
@@ -38,11 +52,7 @@ STAGES = ("tune-1", "tune-2")
 """Subdirectories of ``--out`` holding the two tuning stages."""
 TUNING, TUNING_MD = "tuning.json", "tuning.md"
 """The files in ``--out`` with every grid point's score and the choice (JSON, markdown)."""
-CRITERION = (
-    "mean over epochs of the mean over seeds of eval_return (LQR: of -log10(max(gap, "
-    f"{GAP_FLOOR:g}))); a non-finite value counts as -inf; ties go to the smaller step, then to "
-    "the earlier grid point"
-)
+CRITERION = TUNING_CRITERION
 
 RAW_ETA = (1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0)
 RANK_ETA = (0.25, 0.5, 1.0, 2.0, 4.0)
@@ -67,9 +77,9 @@ class Reading:
     """The first grid (empty: not tuned, CMA-ES's pycma defaults)."""
 
     @property
-    def label(self) -> str:
+    def label(self) -> Label:
         """The final stage's label, e.g. ``DMD[diagonal]`` (PGPE, CMA-ES: the solver)."""
-        return f"{self.solver}[{self.name}]" if self.name else self.solver
+        return Label(self.solver, self.name or None)
 
 
 def _readings(solver: str) -> tuple[Reading, ...]:
@@ -103,22 +113,9 @@ class Point:
     values: dict[str, Any]
 
     @property
-    def label(self) -> str:
+    def label(self) -> Label:
         """E.g. ``DMD[rank,eta=0.5,covariance=diagonal]``."""
-        text = [f"{k}={_text(v)}" for k, v in self.values.items()]
-        name = [self.reading.name] if self.reading.name else []
-        return f"{self.reading.solver}[{','.join([*name, *text])}]"
-
-
-def _text(v: Any) -> str:
-    return "never" if v is None else v if isinstance(v, str) else f"{v:g}"
-
-
-def _cell(table: dict[str, Any], task: str, solver: str) -> dict[str, Any]:
-    cell = table["tasks"].get(task, {}).get(solver)
-    if cell is None:
-        raise ValueError(f"no table entry for {solver} on {task}")
-    return cell
+        return Label.of(self.reading.solver, self.reading.name, self.values)
 
 
 def _with_source(
@@ -147,21 +144,21 @@ def _selected(cfg: Config) -> list[tuple[str, Reading]]:
     return [(t, r) for t in sorted(tasks) for r in READINGS if r.solver in solvers]
 
 
-def first_points(cfg: Config, table: dict[str, Any]) -> list[Point]:
+def first_points(cfg: Config, table: Table) -> list[Point]:
     """Every point of every first grid."""
     return [
         p
         for task, r in _selected(cfg)
-        for p in _points(task, r, _with_source(r.grid, _cell(table, task, r.solver), r))
+        for p in _points(task, r, _with_source(r.grid, table.cell(task, r.solver), r))
     ]
 
 
-def second_points(table: dict[str, Any], best: Point) -> list[Point]:
+def second_points(table: Table, best: Point) -> list[Point]:
     """ADMD's v x restart grid at ``best`` (a point of its first grid).
 
     Its point with the first grid's v and restart is ``best`` itself.
     """
-    cell = _cell(table, best.task, best.reading.solver)
+    cell = table.cell(best.task, best.reading.solver)
     out = []
     for p in _points(best.task, best.reading, _with_source(ADMD_SECOND, cell, best.reading)):
         same = all(p.values[k] == ADMD_FIRST[k] for k in ADMD_SECOND)
@@ -169,138 +166,113 @@ def second_points(table: dict[str, Any], best: Point) -> list[Point]:
     return out
 
 
-def score(rows: list[dict[str, Any]]) -> float:
-    """The tuning score of one label's rows (see :data:`CRITERION`); -inf if any is non-finite."""
-    epochs: dict[int, list[float]] = {}
-    lqr = any(r.get("gap") is not None for r in rows)
-    for r in rows:
-        gap = math.inf if r.get("gap") is None else r["gap"]  # LQR: no gap counts as diverged
-        x = -math.log10(max(gap, GAP_FLOOR)) if lqr else r["eval_return"]
-        epochs.setdefault(r["epoch"], []).append(x if math.isfinite(x) else -math.inf)
-    if not epochs:
-        raise ValueError("no rows to score")
-    return float(np.mean([np.mean(v) for _, v in sorted(epochs.items())]))
+def score(rows: Sequence[Row]) -> float:
+    """The tuning score of one label's rows (:func:`.scoring.tuning_score`)."""
+    return tuning_score(rows)
 
 
-def choose(points: list[Point], scores: dict[str, float]) -> Point:
+def choose(points: list[Point], scores: dict[Label, float]) -> Point:
     """The highest-scoring point; ties go to the smaller step, then to the earlier point."""
     step = STEP.get(points[0].reading.solver, "")
-    order = sorted(range(len(points)), key=lambda i: (points[i].values.get(step, 0.0), i))
-    return points[max(order, key=lambda i: scores[points[i].label])]
+    steps = [p.values.get(step, 0.0) for p in points]
+    return points[best([scores[p.label] for p in points], steps)]
 
 
-def _hp(table: dict[str, Any], p: Point) -> dict[str, Any]:
-    cell = _cell(table, p.task, p.reading.solver)
-    return {
-        **default_hyperparameters(p.reading.solver),
-        **cell["values"],
-        **p.reading.fixed,
-        **p.values,
-    }
-
-
-def _experiment(
-    name: str, cfg: Config, entries: list[Entry], seeds: tuple[int, ...], epochs: int
-) -> Experiment:
-    per = min(cfg.seeds_per_job or len(seeds), len(seeds))
-    return Experiment(name, tuple(entries), seeds, epochs, per, cfg.episodes, cfg.eval_episodes)
+def _hp(table: Table, p: Point) -> dict[str, Any]:
+    return table.hyperparameters(p.task, p.reading.solver, p.reading.fixed, p.values)
 
 
 def tuning_seeds(cfg: Config) -> tuple[int, ...]:
-    """The tuning seeds; raises ValueError if a budget is below 1 or they meet the final seeds."""
+    """The tuning seeds.
+
+    Raises:
+        ValueError: a tuning budget below 1, or final seeds that would reach the tuning seeds.
+    """
+    check_budgets(tune_seeds=cfg.tune_seeds, tune_epochs=cfg.tune_epochs)
     final = SEEDS if cfg.seeds is None else cfg.seeds
-    budgets = [("tune_seeds", cfg.tune_seeds), ("tune_epochs", cfg.tune_epochs), ("seeds", final)]
-    budgets += [("epochs", EPOCHS if cfg.epochs is None else cfg.epochs)]
-    per_job = 1 if cfg.seeds_per_job is None else cfg.seeds_per_job
-    budgets += [("episodes", cfg.episodes), ("seeds_per_job", per_job)]
-    budgets += [("eval_episodes", cfg.eval_episodes), ("jobs", cfg.jobs)]
-    for what, value in budgets:
-        if value < 1:
-            raise ValueError(f"{what} must be >= 1, got {value}")
-    if cfg.sweep:
-        raise ValueError("--sweep and --preset tuned exclude each other")
     if final > TUNE_SEED0:
         raise ValueError(f"--seeds {final} would reach the tuning seeds ({TUNE_SEED0}...)")
     return tuple(range(TUNE_SEED0, TUNE_SEED0 + cfg.tune_seeds))
 
 
-def _entries(table: dict[str, Any], points: list[Point]) -> list[Entry]:
-    return [Entry(p.task, p.label, p.reading.solver, _hp(table, p)) for p in points]
+def _entries(table: Table, points: list[Point]) -> list[Entry]:
+    return [Entry(p.task, p.label, _hp(table, p)) for p in points]
 
 
-def stage_one(cfg: Config, table: dict[str, Any]) -> Experiment:
+def stage_one(cfg: Config, table: Table) -> Experiment:
     """The first grids (CMA-ES: not tuned, not run here)."""
     seeds = tuning_seeds(cfg)
-    return _experiment(
-        "tuned-1", cfg, _entries(table, first_points(cfg, table)), seeds, cfg.tune_epochs
-    )
+    entries = _entries(table, first_points(cfg, table))
+    return experiment("tuned-1", cfg, entries, seeds, cfg.tune_epochs)
 
 
-def _scores(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
-    by: dict[tuple[str, str], list[dict[str, Any]]] = {}
+def scores(rows: Sequence[Row]) -> dict[str, dict[Label, float]]:
+    """The tuning score of every (task, label) of ``rows``, task -> label -> score."""
+    by: dict[tuple[str, Label], list[Row]] = {}
     for r in rows:
-        by.setdefault((r["task"], r["label"]), []).append(r)
-    out: dict[str, dict[str, float]] = {}
+        by.setdefault((r.task, r.label), []).append(r)
+    out: dict[str, dict[Label, float]] = {}
     for (task, label), rs in by.items():
         out.setdefault(task, {})[label] = score(rs)
     return out
 
 
-def _firsts(cfg: Config, table: dict[str, Any]) -> dict[tuple[str, str], list[Point]]:
-    by: dict[tuple[str, str], list[Point]] = {}
+def _firsts(cfg: Config, table: Table) -> dict[tuple[str, Label], list[Point]]:
+    by: dict[tuple[str, Label], list[Point]] = {}
     for p in first_points(cfg, table):
         by.setdefault((p.task, p.reading.label), []).append(p)
     return by
 
 
-def stage_two(cfg: Config, table: dict[str, Any], rows: list[dict[str, Any]]) -> Experiment:
+def stage_two(cfg: Config, table: Table, rows: Sequence[Row]) -> Experiment:
     """ADMD's second grids, at the best points of the first (scored from stage 1's ``rows``)."""
-    scores, points = _scores(rows), []
+    found, points = scores(rows), []
     for (task, _), pts in _firsts(cfg, table).items():
         if pts[0].reading.solver in ADMD:
-            best = choose(pts, scores[task])
-            points += [p for p in second_points(table, best) if p is not best]
-    return _experiment("tuned-2", cfg, _entries(table, points), tuning_seeds(cfg), cfg.tune_epochs)
+            top = choose(pts, found[task])
+            points += [p for p in second_points(table, top) if p is not top]
+    entries = _entries(table, points)
+    return experiment("tuned-2", cfg, entries, tuning_seeds(cfg), cfg.tune_epochs)
 
 
 def _finite(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def _result(step: int, p: Point, scores: dict[str, float]) -> dict[str, Any]:
-    return {"step": step, "label": p.label, "values": p.values, "score": _finite(scores[p.label])}
+def _result(step: int, p: Point, found: dict[Label, float]) -> dict[str, Any]:
+    label = str(p.label)
+    return {"step": step, "label": label, "values": p.values, "score": _finite(found[p.label])}
 
 
-def _choice(table: dict[str, Any], pts: list[Point], scores: dict[str, float]) -> dict[str, Any]:
+def _choice(table: Table, pts: list[Point], found: dict[Label, float]) -> dict[str, Any]:
     """The chosen values of one (task, reading), with every grid point's score."""
     reading = pts[0].reading
-    best = choose(pts, scores)
-    results = [_result(1, p, scores) for p in pts]
-    grids = [_with_source(reading.grid, _cell(table, best.task, reading.solver), reading)]
+    top = choose(pts, found)
+    cell = table.cell(top.task, reading.solver)
+    results = [_result(1, p, found) for p in pts]
+    grids = [_with_source(reading.grid, cell, reading)]
     if reading.solver in ADMD:
-        second = second_points(table, best)
-        results += [_result(2, p, scores) for p in second]
-        grids.append(_with_source(ADMD_SECOND, _cell(table, best.task, reading.solver), reading))
-        best = choose(second, scores)
+        second = second_points(table, top)
+        results += [_result(2, p, found) for p in second]
+        grids.append(_with_source(ADMD_SECOND, cell, reading))
+        top = choose(second, found)
     return {
         "solver": reading.solver,
         "reading": reading.name or None,
-        "values": {**reading.fixed, **best.values},
+        "values": {**reading.fixed, **top.values},
         "source": "tuned",
-        "score": _finite(scores[best.label]),
+        "score": _finite(found[top.label]),
         "grids": [{k: list(v) for k, v in g.items()} for g in grids],
         "results": results,
     }
 
 
-def tuned_section(
-    cfg: Config, table: dict[str, Any], rows: list[dict[str, Any]], commit: str
-) -> dict[str, Any]:
+def tuned_section(cfg: Config, table: Table, rows: Sequence[Row], commit: str) -> dict[str, Any]:
     """Every grid point's score and the choice per (task, label), from the tuning ``rows``.
 
     CMA-ES is not tuned: its entry says so and keeps the table's values (pycma defaults).
     """
-    scores = _scores(rows)
+    found = scores(rows)
     provenance = {
         "criterion": CRITERION,
         "seeds": list(tuning_seeds(cfg)),
@@ -313,19 +285,20 @@ def tuned_section(
     firsts = _firsts(cfg, table)
     for task, r in _selected(cfg):
         if r.grid:
-            entry = _choice(table, firsts[(task, r.label)], scores[task])
+            entry = _choice(table, firsts[(task, r.label)], found[task])
         else:
             entry = {"solver": r.solver, "reading": None, "values": {}, "score": None}
             entry |= {"source": "pycma defaults (not tuned)", "grids": [], "results": []}
-        tasks.setdefault(task, {})[r.label] = {**entry, **provenance}
+        tasks.setdefault(task, {})[str(r.label)] = {**entry, **provenance}
     return tasks
 
 
-def with_tuned(table: dict[str, Any], tasks: dict[str, dict[str, Any]]) -> dict[str, Any]:
+def with_tuned(table: Table, tasks: dict[str, dict[str, Any]]) -> Table:
     """The table with ``tasks`` merged into its ``tuned`` section (other tasks' entries kept)."""
-    old = table.get("tuned", {"description": TUNED_DESCRIPTION, "tasks": {}})
+    doc = table.doc
+    old = doc.get("tuned", {"description": TUNED_DESCRIPTION, "tasks": {}})
     merged = {t: {**old["tasks"].get(t, {}), **cells} for t, cells in tasks.items()}
-    return {**table, "tuned": {**old, "tasks": {**old["tasks"], **merged}}}
+    return table.with_doc({**doc, "tuned": {**old, "tasks": {**old["tasks"], **merged}}})
 
 
 TUNED_DESCRIPTION = (
@@ -335,21 +308,74 @@ TUNED_DESCRIPTION = (
 )
 
 
-def final_stage(cfg: Config, table: dict[str, Any]) -> Experiment:
+def final_stage(cfg: Config, table: Table) -> Experiment:
     """One entry per (task, solver, reading) with the values of the table's ``tuned`` section."""
     entries = []
     for task, r in _selected(cfg):
-        tuned = table.get("tuned", {}).get("tasks", {}).get(task, {}).get(r.label)
+        tuned = table.tuned(task).get(str(r.label))
         if tuned is None:
             raise ValueError(f"the table's tuned section has no entry for {r.label} on {task}")
-        hp = {**default_hyperparameters(r.solver), **_cell(table, task, r.solver)["values"]}
-        entries.append(Entry(task, r.label, r.solver, {**hp, **tuned["values"]}))
-    seeds = tuple(range(SEEDS if cfg.seeds is None else cfg.seeds))
-    return _experiment("tuned", cfg, entries, seeds, EPOCHS if cfg.epochs is None else cfg.epochs)
+        entries.append(Entry(task, r.label, table.hyperparameters(task, r.solver, tuned["values"])))
+    seeds, epochs = final_budget(cfg, SEEDS, EPOCHS)
+    return experiment("tuned", cfg, entries, seeds, epochs)
 
 
 def _values_text(values: dict[str, Any]) -> str:
-    return ", ".join(f"{k}={_text(v)}" for k, v in values.items()) or "-"
+    return ", ".join(f"{k}={value_text(v)}" for k, v in values.items()) or "-"
+
+
+def kept(path: str, section: dict[str, Any]) -> dict[str, Any]:
+    """The tuned section already in ``path`` if it equals ``section`` but for ``git_commit``.
+
+    A rerun on finished tuning stages then keeps the commit that computed their rows.
+    """
+    if not os.path.exists(path):
+        return section
+    with open(path) as f:
+        old = json.load(f)
+
+    def strip(doc: dict[str, Any]) -> Any:
+        return {t: {k: {**e, "git_commit": None} for k, e in c.items()} for t, c in doc.items()}
+
+    return old if strip(old) == strip(json.loads(json.dumps(section))) else section
+
+
+class Tuned(Preset):
+    """``--preset tuned``: two tuning stages, the write-back, then the final stage."""
+
+    name = "tuned"
+    summary = "tune every solver and reading on tuning seeds, then compare"
+
+    def check(self, cfg: Config) -> None:
+        """Refuses ``--crn`` and ``--sweep``."""
+        if cfg.crn:
+            raise ValueError("--crn and --preset tuned exclude each other (see --preset crn)")
+        if cfg.sweep:
+            raise ValueError("--sweep and --preset tuned exclude each other")
+
+    def stages(self, cfg: Config) -> tuple[Stage, ...]:
+        """``tune-1``, ``tune-2`` (writes tuning.json, tuning.md and the table), final."""
+        return (
+            Stage(STAGES[0], STAGES[0], lambda ctx: stage_one(ctx.cfg, ctx.table)),
+            Stage(
+                STAGES[1],
+                STAGES[1],
+                lambda ctx: stage_two(ctx.cfg, ctx.table, ctx.rows),
+                self._write_back,
+            ),
+            Stage("final", "", lambda ctx: final_stage(ctx.cfg, ctx.table)),
+        )
+
+    @staticmethod
+    def _write_back(ctx: Context, rows: list[Row]) -> Output:
+        section = tuned_section(ctx.cfg, ctx.table, ctx.rows, git_commit())
+        section = kept(os.path.join(ctx.cfg.out, TUNING), section)
+        files = {TUNING: section, TUNING_MD: markdown(section)}
+        return Output(files, with_tuned(ctx.table, section))
+
+    def report(self, cfg: Config) -> ReportSpec:
+        """The claims under the tuned readings (thesis table: ``--compare``'s rows)."""
+        return ReportSpec(readings=TUNED)
 
 
 def markdown(tasks: dict[str, dict[str, Any]]) -> str:
