@@ -14,9 +14,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rowkit import as_rows, read_dicts
 
 from benchmarks.leaderboard import claims, stats, store, table
 from benchmarks.leaderboard.cli import main
+from benchmarks.leaderboard.model import Label
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -27,7 +29,7 @@ TINY = ["--episodes", "5", "--eval-episodes", "5", "--epochs", "2", "--quiet"]
 
 def _rows(out):
     """Result rows without wall times, sorted by (task, label, seed, epoch)."""
-    rows = store.read_rows(os.path.join(out, store.RESULTS))
+    rows = read_dicts(os.path.join(out, store.RESULTS))
     drop = ("wall_time", "job_wall_time")
     rows = [{k: v for k, v in r.items() if k not in drop} for r in rows]
     return sorted(rows, key=lambda r: (r["task"], r["label"], r["seed"], r["epoch"]))
@@ -209,7 +211,7 @@ def test_config_file_takes_pycma_options(tmp_path):
     def edit(d):
         d["tasks"][PF]["CMA-ES"]["values"]["options"] = {"CMA_diagonal": True}
 
-    cells = table.load_table(_edited_table(tmp_path, edit))["tasks"][PF]
+    cells = table.load_table(_edited_table(tmp_path, edit)).doc["tasks"][PF]
     assert cells["CMA-ES"]["values"]["options"] == {"CMA_diagonal": True}
     bad = _edited_table(tmp_path, lambda d: d["tasks"][PF]["CMA-ES"]["values"].update(options=[1]))
     with pytest.raises(TypeError, match="options"):
@@ -217,7 +219,7 @@ def test_config_file_takes_pycma_options(tmp_path):
 
 
 def test_config_file_holds_the_issue_table():
-    tasks = table.load_table(str(BENCH / "hyperparameters.json"))["tasks"]
+    tasks = table.load_table(str(BENCH / "hyperparameters.json")).doc["tasks"]
     assert len(tasks) == 8 and all(len(cells) == 6 for cells in tasks.values())
     assert tasks["ps_envs/CartPole-v0"]["ADMD-2"]["values"] == {
         "eta": 20.0, "v": 30.0, "gamma": 1.0, "restart": 50}  # fmt: skip
@@ -238,15 +240,20 @@ def test_sweep_writes_choice_and_results(tmp_path):
     argv = ["--sweep", "--tasks", "LQR3", "--seeds", "2", "--epochs", "1", "--jobs", "1"]
     argv += ["--episodes", "5", "--eval-episodes", "5", "--quiet", "--config", config]
     assert main([*argv, "--out", str(tmp_path / "sweep")]) == 0
-    tasks = table.load_table(config)["tasks"]
+    tasks = table.load_table(config).doc["tasks"]
+    rows = read_dicts(tmp_path / "sweep" / store.RESULTS)
     for solver, name, grid in (("REPS", "epsilon", 4), ("PGPE", "eta", 3)):
         cell = tasks["ps_envs/LQR3-v0"][solver]
         assert cell["source"] == "sweep" and len(cell["sweep"]["results"]) == grid
-        # LQR: the lowest mean final exact gap wins (as the tables rank), not the sampled return
-        best = min(cell["sweep"]["results"], key=lambda r: r["final_gap"])
+        # the tuned preset's rule: on LQR the mean over seeds (1 epoch) of -log10 exact gap
+        for res in cell["sweep"]["results"]:
+            label = f"{solver}[{name}={res['values'][name]:g}]"
+            gaps = [r["gap"] for r in rows if r["label"] == label]
+            assert len(gaps) == 2 and res["score"] == pytest.approx(-np.mean(np.log10(gaps)))
+        best = max(cell["sweep"]["results"], key=lambda r: r["score"])
         assert cell["values"][name] == best["values"][name]
-        assert cell["sweep"]["criterion"] == "lowest mean final exact gap of the mean policy"
-    before = table.load_table(str(BENCH / "hyperparameters.json"))["tasks"]
+        assert cell["sweep"]["criterion"].startswith("mean over epochs of the mean over seeds")
+    before = table.load_table(str(BENCH / "hyperparameters.json")).doc["tasks"]
     assert tasks["ps_envs/LQR5-v0"] == before["ps_envs/LQR5-v0"]  # not swept: unchanged
 
 
@@ -267,7 +274,7 @@ def _synthetic(finals, gaps):
                 g = None if gap is None else gap + 0.01 * NOISE[seed]
                 row = {"task": task, "label": label, "seed": seed, "epoch": epoch}
                 rows.append({**row, "eval_return": value, "mean_return": value, "gap": g})
-    return rows
+    return as_rows(rows)
 
 
 def _table(admd_shift, pend_gain, gap_dmd, pgpe_shift, reps_shift):
@@ -300,7 +307,7 @@ def test_claims_fail_on_a_table_built_to_violate_them():
 
 
 def test_claims_not_tested_without_data_and_exact_degenerate_tests():
-    rows = [r for r in _table(0, 10, (1, 2, 3), -10, 0) if r["task"] == "ps_envs/LQR3-v0"]
+    rows = [r for r in _table(0, 10, (1, 2, 3), -10, 0) if r.task == "ps_envs/LQR3-v0"]
     verdicts = [c.verdict for c in claims.evaluate_claims(rows)]
     missing = "not tested (missing results)"
     assert verdicts == ["HOLDS", missing, missing, missing, "HOLDS"]
@@ -312,14 +319,14 @@ def test_claims_not_tested_without_data_and_exact_degenerate_tests():
 
 
 def test_task_table_metrics_on_a_hand_made_curve():
-    rows = _synthetic({("ps_envs/LQR3-v0", "A"): 10.0, ("ps_envs/LQR3-v0", "B"): 5.0}, {})
-    ranked = stats.task_table(stats.final_stats(rows), "ps_envs/LQR3-v0")
-    assert [r["label"] for r in ranked] == ["A", "B"]
+    rows = _synthetic({(PF, "A"): 10.0, (PF, "B"): 5.0}, {})  # ranked by return
+    ranked = stats.task_table(stats.final_stats(rows), PF)
+    assert [str(r["label"]) for r in ranked] == ["A", "B"]
     a, b = ranked
     assert a["final_mean"] == pytest.approx(10.0)  # NOISE sums to 0
     assert 10 + NOISE.min() <= a["final_lo"] < 10 < a["final_hi"] <= 10 + NOISE.max()
     # the sweep's record keeps the Student-t half-width: t_{0.975,9} = 2.2622, sd of NOISE
-    summary = stats.final_stats(rows)[("ps_envs/LQR3-v0", "A")].summary()
+    summary = stats.final_stats(rows)[(PF, Label("A"))].summary()
     assert summary["final_ci95"] == pytest.approx(
         2.2622 * np.std(NOISE, ddof=1) / np.sqrt(10), rel=1e-4
     )

@@ -1,14 +1,19 @@
 """The claims per reading (tuned preset) and the comparison with and without CRN (crn preset)."""
 
+import dataclasses
 import re
 from pathlib import Path
 
 import numpy as np
 import pytest
+from rowkit import as_rows
 from scipy import stats as sps
 
-from benchmarks.leaderboard import crn_report, readings
-from benchmarks.leaderboard.plan import Entry, Experiment
+from benchmarks.leaderboard import readings, report_claims
+from benchmarks.leaderboard import report_crn as crn_report
+from benchmarks.leaderboard.model import Entry, Experiment, Label
+from benchmarks.leaderboard.presets import PRESETS
+from benchmarks.leaderboard.presets.standard import CRN_REPORT
 from benchmarks.leaderboard.report import write_report
 from ps_solvers.registry import default_hyperparameters
 
@@ -31,7 +36,7 @@ def _rows(finals, gaps=None):
                 row = {"task": task, "label": label, "solver": label, "seed": seed}
                 row |= {"epoch": epoch, "eval_return": value, "mean_return": value, "gap": gap}
                 rows.append({**row, "job_wall_time": 1.0})
-    return rows
+    return as_rows(rows)
 
 
 def _levels(suffix, admd=0.0, pend=0.0, gap_dmd=(1.0, 2.0, 3.0), reps=0.0, with_reps=True):
@@ -92,7 +97,7 @@ HOLDS, FAILS = "HOLDS", "DOES NOT HOLD"
 
 
 def test_summary_table_gives_each_claim_under_each_reading():
-    lines = readings.readings_section(readings.TUNED, _tuned_rows(), _thesis_rows())
+    lines = report_claims.readings_section(readings.TUNED, _tuned_rows(), _thesis_rows())
     head = lines.index("### Rules") - 8  # head, |---|, 5 claims, blank line
     assert lines[head] == "| claim | thesis table | tuned full | tuned diagonal | tuned rank |"
     assert _summary(lines) == {
@@ -117,7 +122,7 @@ def test_summary_table_gives_each_claim_under_each_reading():
 
 
 def test_thesis_table_reading_needs_the_reference_rows():
-    lines = readings.readings_section(readings.TUNED, _tuned_rows(), None)
+    lines = report_claims.readings_section(readings.TUNED, _tuned_rows(), None)
     summary = _summary(lines)
     assert [summary[i][0] for i in range(1, 6)] == [readings.NO_REFERENCE] * 5
     assert summary[1][1:] == [HOLDS, FAILS, HOLDS]  # the other readings still tested
@@ -129,16 +134,21 @@ def test_thesis_table_reading_needs_the_reference_rows():
     assert [c.verdict for c in plain][:3] == ["not tested (missing results)"] * 3
 
 
+def _plain(reading, text):
+    found = reading.plain(Label.parse(text))
+    return None if found is None else str(found)
+
+
 def test_readings_relabel_to_the_plain_solver_labels():
     full, diagonal, rank, crn = readings.FULL, readings.DIAGONAL, readings.RANK, readings.TUNED_CRN
-    assert [full.plain(x) for x in ("DMD[full]", "PGPE", "CMA-ES")] == ["DMD", "PGPE", "CMA-ES"]
-    assert full.plain("DMD[diagonal]") is None and full.plain("DMD[rank]") is None
-    assert diagonal.plain("REPS[diagonal]") == "REPS" and diagonal.plain("REPS[full]") is None
-    assert rank.plain("ADMD-1[rank]") == "ADMD-1" and rank.plain("PGPE") is None
-    assert readings.THESIS.plain("ADMD-2") == "ADMD-2"
+    assert [_plain(full, x) for x in ("DMD[full]", "PGPE", "CMA-ES")] == ["DMD", "PGPE", "CMA-ES"]
+    assert _plain(full, "DMD[diagonal]") is None and _plain(full, "DMD[rank]") is None
+    assert _plain(diagonal, "REPS[diagonal]") == "REPS" and _plain(diagonal, "REPS[full]") is None
+    assert _plain(rank, "ADMD-1[rank]") == "ADMD-1" and _plain(rank, "PGPE") is None
+    assert _plain(readings.THESIS, "ADMD-2") == "ADMD-2"
     for label in ("DMD[full]", "ADMD-1[init_cov=0.5]", "CMA-ES+CRN"):
-        assert readings.THESIS.plain(label) is None
-    assert [crn.plain(x) for x in ("DMD[rank]+CRN", "CMA-ES+CRN", "DMD[rank]")] == [
+        assert _plain(readings.THESIS, label) is None
+    assert [_plain(crn, x) for x in ("DMD[rank]+CRN", "CMA-ES+CRN", "DMD[rank]")] == [
         "DMD",
         "CMA-ES",
         None,
@@ -146,14 +156,12 @@ def test_readings_relabel_to_the_plain_solver_labels():
     rows = _tuned_rows()
     kept = readings.relabel(rows, rank)
     assert len(kept) == 3 * len(TASKS) * 10 * 2  # 3 labels, 10 seeds, 2 epochs
-    assert {r["label"] for r in kept} == {"DMD", "ADMD-1", "ADMD-2"}
+    assert {str(r.label) for r in kept} == {"DMD", "ADMD-1", "ADMD-2"}
     source = {
-        (r["task"], r["seed"], r["epoch"], r["eval_return"])
-        for r in rows
-        if r["label"] == "DMD[rank]"
+        (r.task, r.seed, r.epoch, r.record.eval_return) for r in rows if str(r.label) == "DMD[rank]"
     }
     assert {
-        (r["task"], r["seed"], r["epoch"], r["eval_return"]) for r in kept if r["label"] == "DMD"
+        (r.task, r.seed, r.epoch, r.record.eval_return) for r in kept if str(r.label) == "DMD"
     } == source
     both = _rows({(PF, "DMD[full]+CRN"): NOISE, (PF, "DMD[rank]+CRN"): NOISE})
     with pytest.raises(ValueError, match="DMD.full.\\+CRN and DMD.rank.\\+CRN on PendulumFixed"):
@@ -190,7 +198,7 @@ def test_crn_effects_are_differences_of_means_with_welch_intervals():
     with_, without = _crn_rows()
     found = crn_report.effects(with_, without)
     # REPS[full] has no +CRN run, PGPE+CRN no run without: left out
-    assert [(e.task, e.label) for e in found] == [(LQRS[0], "DMD[rank]"), (PF, "DMD[rank]")]
+    assert [(e.task, str(e.label)) for e in found] == [(LQRS[0], "DMD[rank]"), (PF, "DMD[rank]")]
     lqr, pf = found
     assert pf.seeds == (10, 12) and pf.final == pytest.approx((-100.0, -90.0))
     d, lo, hi = _welch(NOISE12 - 90, NOISE - 100)  # with minus without, both noises sum to 0
@@ -218,9 +226,9 @@ def test_crn_section_marks_labels_identical_with_and_without():
     with_, without = _crn_rows()
     assert not any(e.identical for e in crn_report.effects(with_, without))
     same = _rows({(PF, "CMA-ES"): NOISE - 7}, None)
-    crn = [{**r, "label": r["label"] + "+CRN"} for r in same]
+    crn = [dataclasses.replace(r, label=Label.parse(f"{r.label}+CRN")) for r in same]
     found = crn_report.effects(with_ + crn, without + same)
-    assert [(e.label, e.identical) for e in found if e.task == PF] == [
+    assert [(str(e.label), e.identical) for e in found if e.task == PF] == [
         ("CMA-ES", True),
         ("DMD[rank]", False),
     ]
@@ -228,12 +236,15 @@ def test_crn_section_marks_labels_identical_with_and_without():
     pf_part = pf_part.split(f"### {PF}")[1].split("###")[0]
     assert "Identical with and without CRN, every seed's curve bit for bit: CMA-ES (" in pf_part
     # one epoch of one seed differs: no longer identical
-    crn[0] = {**crn[0], "eval_return": crn[0]["eval_return"] + 1e-12}
+    record = dataclasses.replace(crn[0].record, eval_return=crn[0].record.eval_return + 1e-12)
+    crn[0] = dataclasses.replace(crn[0], record=record)
     found = crn_report.effects(crn, same)
     assert [e.identical for e in found] == [False]
     only = "\n".join(crn_report.crn_section(crn[1:] + crn[:1], same, [PF]))
     assert "Identical" not in only
-    same_crn = [{**r, "label": r["label"] + "+CRN"} for r in same]
+    same_crn = [
+        dataclasses.replace(r, label=r.label.__class__.parse(f"{r.label}+CRN")) for r in same
+    ]
     assert "bit for bit: every label (" in "\n".join(crn_report.crn_section(same_crn, same, [PF]))
 
 
@@ -243,27 +254,26 @@ def test_crn_section_without_reference_or_matching_labels():
     assert (
         alone[0] == crn_report.TITLE and "needs `--compare DIR` with the tuned preset's" in alone[2]
     )
-    unrelated = [r for r in without if r["label"] == "REPS[full]"]
+    unrelated = [r for r in without if str(r.label) == "REPS[full]"]
     assert "No label `L+CRN`" in crn_report.crn_section(with_, unrelated, [PF])[2]
 
 
 def _experiment(preset, rows):
-    keys = dict.fromkeys((r["task"], r["label"]) for r in rows)
-    solver = {k: re.split(r"[\[+]", k[1])[0] for k in keys}
-    entries = tuple(
-        Entry(t, lab, solver[(t, lab)], default_hyperparameters(solver[(t, lab)]))
-        for t, lab in keys
-    )
-    seeds = max(r["seed"] for r in rows) + 1
+    keys = dict.fromkeys((r.task, r.label) for r in rows)
+    entries = tuple(Entry(t, lab, default_hyperparameters(lab.solver)) for t, lab in keys)
+    seeds = max(r.seed for r in rows) + 1
     return Experiment(preset, entries, tuple(range(seeds)), 2, seeds, 5, 5)
+
+
+TUNED_REPORT = PRESETS["tuned"].report(None)
 
 
 def test_reports_of_the_tuned_and_crn_presets(tmp_path):
     keep = {PF, LQRS[0]}
-    tuned = [r for r in _tuned_rows() if r["task"] in keep and "ADMD" not in r["label"]]
+    tuned = [r for r in _tuned_rows() if r.task in keep and "ADMD" not in str(r.label)]
     (tmp_path / "t").mkdir()
     text = Path(
-        write_report(str(tmp_path / "t"), _experiment("tuned", tuned), tuned, 1.0)
+        write_report(str(tmp_path / "t"), _experiment("tuned", tuned), tuned, 1.0, TUNED_REPORT)
     ).read_text()
     claims = text.split("## Claims")[1]
     assert "| claim | thesis table | tuned full | tuned diagonal | tuned rank |" in claims
@@ -273,7 +283,7 @@ def test_reports_of_the_tuned_and_crn_presets(tmp_path):
     for name, ref in (("c", without), ("n", None)):
         (tmp_path / name).mkdir()
         path = write_report(
-            str(tmp_path / name), _experiment("crn", with_), with_, 1.0, reference=ref
+            str(tmp_path / name), _experiment("crn", with_), with_, 1.0, CRN_REPORT, ref
         )
         text = Path(path).read_text()
         assert text.index(crn_report.TITLE) < text.index("## Claims")

@@ -5,9 +5,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rowkit import as_rows
 
 from benchmarks.leaderboard import claims, plots, stats
-from benchmarks.leaderboard.plan import Entry, Experiment
+from benchmarks.leaderboard.model import Entry, Experiment, Label
 from benchmarks.leaderboard.report import write_report
 from ps_solvers.registry import default_hyperparameters
 
@@ -26,7 +27,7 @@ def _rows(curves, gaps=None, extra=None):
             for name, values in (extra or {}).get((task, label), {}).items():
                 row[name] = None if values is None else float(values[seed, epoch])
             rows.append({**row, "job_wall_time": 1.0})
-    return rows
+    return as_rows(rows)
 
 
 def _finals(levels, noise=NOISE):
@@ -43,10 +44,10 @@ def test_bands_and_table_intervals_stay_within_the_data_range():
     curve[0] *= 1e6  # one diverged seed, as PGPE on LQR
     st = stats.final_stats(_rows({(PF, "DMD"): curve, (PF, "REPS"): curve[::-1] * 0.5}))
     for series in plots.curves(st, PF):
-        data = st[(PF, series.label)].curve
+        data = st[(PF, Label.parse(series.label))].curve
         assert np.all(series.lo >= data.min(axis=0)) and np.all(series.hi <= data.max(axis=0))
         assert np.all(series.lo <= series.mean) and np.all(series.mean <= series.hi)
-    final = st[(PF, "DMD")].final
+    final = st[(PF, Label("DMD"))].final
     assert final.mean() + stats.ci95(final) > final.max()  # a Student-t band would leave it
     for row in stats.task_table(st, PF):
         data = st[(PF, row["label"])].final
@@ -72,7 +73,7 @@ def test_lqr_ranked_by_final_gap_not_by_sampled_return():
     curves = {(LQR3, "A"): -100.0 * ones, (LQR3, "B"): -10.0 * ones}
     gaps = {(LQR3, "A"): np.array([1.0, 0.01]) * ones, (LQR3, "B"): np.array([1.0, 0.1]) * ones}
     table = stats.task_table(stats.final_stats(_rows(curves, gaps)), LQR3)
-    assert [r["label"] for r in table] == ["A", "B"]
+    assert [str(r["label"]) for r in table] == ["A", "B"]
     a, b = table
     assert a["gap_mean"] == pytest.approx(0.01) and a["final_mean"] == -100.0  # kept as a column
     assert a["auc"] == pytest.approx((0 - 2) / 2) and b["auc"] == pytest.approx((0 - 1) / 2)
@@ -89,9 +90,11 @@ SHIFT = -0.35  # ADMD minus the others: one-sided Welch p about 0.017 on NOISE
 
 
 def _claim_rows(noise, admd=0.0):
+    """Final returns: ADMD ``admd`` above the others; on LQR, final gaps ``admd`` below 0.5 (the
+    same advantage, lower gaps being better), both with the seeds' ``noise``."""
     levels = {(t, s): (admd if s.startswith("ADMD") else 0.0) for t in TASKS for s in SOLVERS}
     curves = _finals(levels, noise)
-    gaps = {k: np.full_like(v, 0.5) for k, v in curves.items()}
+    gaps = {k: 0.5 - v for k, v in curves.items()}
     return _rows(curves, gaps)
 
 
@@ -128,15 +131,18 @@ def test_effect_size_is_the_difference_of_means_with_its_welch_interval():
     assert stats.difference(np.full(10, 2.0), np.full(10, 1.0)) == (1.0, 1.0, 1.0)
     for x in claims.evaluate_claims(_claim_rows(NOISE, admd=SHIFT))[0].comparisons:
         assert (x.first, x.second) in (("ADMD-1", "DMD"), ("ADMD-2", "DMD"))
-        assert x.diff == pytest.approx(SHIFT)  # ADMD's level minus DMD's, the same seed noise
-        assert (x.low, x.high) == pytest.approx((SHIFT - half, SHIFT + half))
+        # ADMD's level minus DMD's, the same seed noise; on LQR the gaps (one rule: lower better)
+        shift = -SHIFT if x.task.startswith("ps_envs/LQR") else SHIFT
+        assert x.metric == ("gap" if shift != SHIFT else "return")
+        assert x.diff == pytest.approx(shift)
+        assert (x.low, x.high) == pytest.approx((shift - half, shift + half))
 
 
 # ---- figures in the report -------------------------------------------------------------------
 
 
 def _experiment(labels, seeds, epochs):
-    entries = tuple(Entry(t, lab, lab, default_hyperparameters(lab)) for t, lab in labels)
+    entries = tuple(Entry(t, Label.parse(lab), default_hyperparameters(lab)) for t, lab in labels)
     return Experiment("test", entries, tuple(range(seeds)), epochs, seeds, 5, 5)
 
 

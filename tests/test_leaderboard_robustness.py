@@ -12,10 +12,11 @@ import time
 from pathlib import Path
 
 import pytest
+from rowkit import as_rows, read_dicts
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main
-from benchmarks.leaderboard.plan import Run, finished
+from benchmarks.leaderboard.model import Label, Run, finished
 from ps_solvers import runner
 from ps_solvers.cli import main as ps_solve
 
@@ -29,7 +30,7 @@ RUNS = 2 * 2 * 6  # tasks x solvers x seeds; with --seeds-per-job 1 also the num
 
 def _rows(out):
     """Result rows without wall times, sorted by (task, label, seed, epoch)."""
-    rows = store.read_rows(os.path.join(out, store.RESULTS))  # raises on a torn line
+    rows = read_dicts(os.path.join(out, store.RESULTS))  # raises on a torn line
     drop = ("wall_time", "job_wall_time")
     rows = [{k: v for k, v in r.items() if k not in drop} for r in rows]
     return sorted(rows, key=lambda r: (r["task"], r["label"], r["seed"], r["epoch"]))
@@ -49,7 +50,7 @@ def _copy(reference, tmp_path, keep=lambda row: True):
     """A copy of the reference directory whose results.jsonl holds only the rows ``keep`` says."""
     out = tmp_path / "copy"
     shutil.copytree(reference[0], out)
-    rows = store.read_rows(str(out / store.RESULTS))
+    rows = read_dicts(str(out / store.RESULTS))
     (out / store.RESULTS).write_text("".join(json.dumps(r) + "\n" for r in rows if keep(r)))
     return out
 
@@ -84,11 +85,13 @@ def test_resume_reruns_a_run_that_lacks_its_last_epoch(reference, tmp_path, caps
     def keep(r):
         return not (r["task"] == "ps_envs/PendulumFixed-v0" and r["seed"] == 5)
 
-    rows = store.read_rows(str(reference[0] / store.RESULTS))
+    rows = read_dicts(str(reference[0] / store.RESULTS))
     lacking = [r for r in rows if keep(r) or r["epoch"] < EPOCHS]
     assert len(lacking) == len(rows) - 2  # DMD and REPS each lack the last epoch of seed 5
-    assert Run("ps_envs/PendulumFixed-v0", "DMD", 5) not in finished(lacking, EPOCHS)
-    assert len(finished(lacking, EPOCHS)) == RUNS - 2
+    assert Run("ps_envs/PendulumFixed-v0", Label("DMD"), 5) not in finished(
+        as_rows(lacking), EPOCHS
+    )
+    assert len(finished(as_rows(lacking), EPOCHS)) == RUNS - 2
     out = _copy(reference, tmp_path, keep=lambda r: keep(r) or r["epoch"] < EPOCHS)
     assert main(["--out", str(out), *ARGS, "--jobs", "1", "--resume", "--quiet"]) == 0
     assert f"{RUNS - 2} of {RUNS} runs finished" in capsys.readouterr().out

@@ -8,10 +8,13 @@ import shutil
 from pathlib import Path
 
 import pytest
+from rowkit import as_rows, read_dicts
 
-from benchmarks.leaderboard import store, table, tune
+from benchmarks.leaderboard import store, table
 from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.config import parse
+from benchmarks.leaderboard.model import Label
+from benchmarks.leaderboard.presets import tuned as tune
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE = str(ROOT / "benchmarks" / "hyperparameters.json")
@@ -21,22 +24,27 @@ TINY += ["--seeds", "1", "--tune-seeds", "1", "--jobs", "1", "--quiet"]
 
 
 def _reading(label):
-    return next(r for r in tune.READINGS if r.label == label)
+    return next(r for r in tune.READINGS if str(r.label) == label)
+
+
+def _choose(points, scores):
+    return tune.choose(points, {Label.parse(str(k)): v for k, v in scores.items()})
 
 
 def _rows(path):
     drop = ("wall_time", "job_wall_time")
-    rows = store.read_rows(os.path.join(path, store.RESULTS))
+    rows = read_dicts(os.path.join(path, store.RESULTS))
     rows = [{k: v for k, v in r.items() if k not in drop} for r in rows]
     return sorted(rows, key=lambda r: (r["task"], r["label"], r["seed"], r["epoch"]))
 
 
 def test_score_is_the_mean_over_epochs_of_the_mean_over_seeds():
     def rows(values, key):
-        return [
-            {"epoch": e, "seed": s, "eval_return": 0.0, "gap": None, key: v}
+        task = LQR3 if key == "gap" else PF  # gaps count on the tasks with an exact optimum
+        return as_rows(
+            {"task": task, "label": "DMD", "epoch": e, "seed": s, "eval_return": 0.0, key: v}
             for (e, s), v in values.items()
-        ]
+        )
 
     # eval_return: epoch 1 mean (1 + 3) / 2 = 2, epoch 2 mean (5 + 7) / 2 = 6 -> 4
     assert (
@@ -58,26 +66,26 @@ def test_ties_go_to_the_smaller_step_then_the_earlier_point():
     full = _reading("DMD[full]")
     pts = [tune.Point(PF, full, {"eta": eta}) for eta in (10.0, 0.01, 1.0)]
     scores = {p.label: 1.0 for p in pts} | {"DMD[full,eta=10]": 0.5}
-    assert tune.choose(pts, scores).values == {"eta": 0.01}
-    assert tune.choose(pts, scores | {"DMD[full,eta=1]": 2.0}).values == {"eta": 1.0}
+    assert _choose(pts, scores).values == {"eta": 0.01}
+    assert _choose(pts, scores | {"DMD[full,eta=1]": 2.0}).values == {"eta": 1.0}
     rank = _reading("DMD[rank]")
     grid = tune._points(PF, rank, rank.grid)
-    assert [p.label for p in grid[:2]] == [
+    assert [str(p.label) for p in grid[:2]] == [
         "DMD[rank,eta=0.25,covariance=full]",
         "DMD[rank,eta=0.25,covariance=diagonal]",
     ]
     scores = {p.label: 0.0 for p in grid}
     scores |= {"DMD[rank,eta=1,covariance=full]": 3.0, "DMD[rank,eta=0.5,covariance=diagonal]": 3.0}
-    assert tune.choose(grid, scores).label == "DMD[rank,eta=0.5,covariance=diagonal]"
+    assert str(_choose(grid, scores).label) == "DMD[rank,eta=0.5,covariance=diagonal]"
     scores["DMD[rank,eta=0.5,covariance=full]"] = 3.0  # same step: the earlier point
-    assert tune.choose(grid, scores).label == "DMD[rank,eta=0.5,covariance=full]"
+    assert str(_choose(grid, scores).label) == "DMD[rank,eta=0.5,covariance=full]"
     reps = _reading("REPS[diagonal]")  # REPS's step is epsilon
     pts = [tune.Point(PF, reps, {"epsilon": e}) for e in (4.0, 0.25)]
-    assert tune.choose(pts, {p.label: 1.0 for p in pts}).values == {"epsilon": 0.25}
+    assert _choose(pts, {p.label: 1.0 for p in pts}).values == {"epsilon": 0.25}
 
 
 def test_readings_grids_and_the_source_value():
-    labels = [r.label for r in tune.READINGS]
+    labels = [str(r.label) for r in tune.READINGS]
     assert labels == [
         *(f"{s}[{r}]" for s in ("DMD", "ADMD-1", "ADMD-2") for r in ("full", "diagonal", "rank")),
         "REPS[full]", "REPS[diagonal]", "PGPE", "CMA-ES",
@@ -93,9 +101,11 @@ def test_readings_grids_and_the_source_value():
     # the source's values (DMD eta 0.01, ADMD-1 eta 0.1) are in the raw grid; the rank grid
     # is dimensionless and has no source value
     assert {p.values["eta"] for p in pts if p.reading.name == "full"} == set(tune.RAW_ETA)
-    odd = {**doc, "tasks": {PF: {**doc["tasks"][PF], "DMD": {"values": {"eta": 0.3},
-                                                             "source": "thesis"}}}}  # fmt: skip
-    etas = [p.values["eta"] for p in tune.first_points(cfg, odd) if p.label.startswith("DMD[f")]
+    odd = doc.with_doc({**doc.doc, "tasks": {PF: {**doc.doc["tasks"][PF], "DMD": {
+        "values": {"eta": 0.3}, "source": "thesis"}}}})  # fmt: skip
+    etas = [
+        p.values["eta"] for p in tune.first_points(cfg, odd) if str(p.label).startswith("DMD[f")
+    ]
     assert etas == sorted({*tune.RAW_ETA, 0.3})
 
 
@@ -106,20 +116,20 @@ def test_admd_second_grid_at_the_best_first_point():
     for p in tune.first_points(cfg, doc):  # best: eta 1 (full, diagonal), eta 2 (rank)
         target = 2.0 if p.reading.name == "rank" else 1.0
         value = -abs(math.log10(p.values["eta"] / target))
-        rows += [{"task": PF, "label": p.label, "seed": 1000, "epoch": e, "eval_return": value,
+        rows += [{"task": PF, "label": str(p.label), "seed": 1000, "epoch": e, "eval_return": value,
                   "gap": None} for e in (1, 2)]  # fmt: skip
-    second = tune.stage_two(cfg, doc, rows)
+    second = tune.stage_two(cfg, doc, as_rows(rows))
     # the thesis cell has v 30 and restart 50: restart 50 joins the raw readings' grid (3 v x 4
     # restarts; rank: 3 x 3); the point with v 10, no restart is the first grid's best, not rerun
     assert len(second.entries) == 2 * (3 * 4 - 1) + (3 * 3 - 1)
     assert second.seeds == (1000,)
     for e in second.entries:
-        assert e.hp["eta"] == (2.0 if "[rank" in e.label else 1.0)
+        assert e.hp["eta"] == (2.0 if "[rank" in str(e.label) else 1.0)
         assert (e.hp["v"], e.hp["restart"]) != (10.0, None)
         assert e.hp["gamma"] == 1.0
-    assert {e.hp["restart"] for e in second.entries if "[full" in e.label} == {None, 5, 30, 50}
-    assert {e.hp["restart"] for e in second.entries if "[rank" in e.label} == {None, 5, 30}
-    assert {e.hp["covariance"] for e in second.entries if "[rank" in e.label} == {"full"}
+    assert {e.hp["restart"] for e in second.entries if "[full" in str(e.label)} == {None, 5, 30, 50}
+    assert {e.hp["restart"] for e in second.entries if "[rank" in str(e.label)} == {None, 5, 30}
+    assert {e.hp["covariance"] for e in second.entries if "[rank" in str(e.label)} == {"full"}
 
 
 def _tuned(tmp_path, out, *extra):
@@ -137,9 +147,9 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     one, two = _rows(out / tune.STAGES[0]), _rows(out / tune.STAGES[1])
     final = _rows(out)
     assert {r["seed"] for r in one + two} == {1000} and {r["seed"] for r in final} == {0}
-    assert {r["label"] for r in final} == {r.label for r in tune.READINGS}
+    assert {r["label"] for r in final} == {str(r.label) for r in tune.READINGS}
     doc = table.load_table(cfg)  # the tuned section passes the table's validation
-    section = doc["tuned"]["tasks"][LQR3]
+    section = doc.doc["tuned"]["tasks"][LQR3]
     assert section == json.loads((out / tune.TUNING).read_text())[LQR3]
     by_label = {}
     for r in one + two:
@@ -152,7 +162,7 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
             assert key in entry
         assert entry["seeds"] == [1000] and entry["epochs"] == 2
         for res in entry["results"]:  # every grid point's score, from its rows
-            assert res["score"] == pytest.approx(tune.score(by_label[res["label"]]), abs=0)
+            assert res["score"] == pytest.approx(tune.score(as_rows(by_label[res["label"]])), abs=0)
         if label == "CMA-ES":
             assert entry["results"] == [] and "not tuned" in entry["source"]
             continue
@@ -187,7 +197,7 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     (again / tune.TUNING).write_text(json.dumps(doc))
     assert _tuned(tmp_path, again, "--resume")[0] == 0
     assert json.loads((again / tune.TUNING).read_text()) == doc
-    assert table.load_table(cfg)["tuned"]["tasks"][LQR3]["DMD[full]"]["git_commit"] == "0" * 40
+    assert table.load_table(cfg).doc["tuned"]["tasks"][LQR3]["DMD[full]"]["git_commit"] == "0" * 40
 
 
 @pytest.mark.parametrize(
@@ -210,4 +220,6 @@ def test_tuned_section_is_validated(tmp_path):
         with pytest.raises(ValueError):
             table.load_table(str(path))
     path.write_text(json.dumps({**doc, "tuned": {"tasks": {LQR3: {"DMD[rank]": entry}}}}))
-    assert table.load_table(str(path))["tuned"]["tasks"][LQR3]["DMD[rank]"]["values"]["eta"] == 1.0
+    assert (
+        table.load_table(str(path)).doc["tuned"]["tasks"][LQR3]["DMD[rank]"]["values"]["eta"] == 1.0
+    )

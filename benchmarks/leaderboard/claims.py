@@ -19,6 +19,7 @@ import numpy as np
 from benchmarks.leaderboard.model import Row, task_title
 from benchmarks.leaderboard.scoring import METRIC_EXACT, metric
 from benchmarks.leaderboard.stats import Key, Stats, difference, final_stats, holm, welch_p
+from ps_envs import short_name
 
 ALPHA = 0.05
 MIN_SEEDS = 10
@@ -170,7 +171,7 @@ def _claim3(st: dict[Key, Stats]) -> Outcome:
         d = difference(gaps[t]["DMD"], gaps[t][best])
         found.append(Comparison(t, "DMD", best, *d, float("nan"), float("nan"), METRIC_EXACT))
     adv = [c.diff for c in found]
-    ev = ", ".join(f"{task_title(t)} {a:.4g}" for t, a in zip(LQRS, adv, strict=True))
+    ev = ", ".join(f"{short_name(t)} {a:.4g}" for t, a in zip(LQRS, adv, strict=True))
     return _verdict(adv[0] < adv[1] < adv[2]), f"advantage {ev}", tuple(found)
 
 

@@ -189,7 +189,7 @@ def tuning_seeds(cfg: Config) -> tuple[int, ...]:
         ValueError: a tuning budget below 1, or final seeds that would reach the tuning seeds.
     """
     check_budgets(tune_seeds=cfg.tune_seeds, tune_epochs=cfg.tune_epochs)
-    final = SEEDS if cfg.seeds is None else cfg.seeds
+    final = len(final_budget(cfg, SEEDS, EPOCHS)[0])  # the final stage's budget, checked first
     if final > TUNE_SEED0:
         raise ValueError(f"--seeds {final} would reach the tuning seeds ({TUNE_SEED0}...)")
     return tuple(range(TUNE_SEED0, TUNE_SEED0 + cfg.tune_seeds))
