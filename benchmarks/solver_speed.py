@@ -50,7 +50,7 @@ def _loop_episodes(env_id: str, policy, thetas: np.ndarray, gamma: float, seed: 
         while not done:
             action = policy.act(w[None], obs[None])[0]
             obs, r, term, trunc, _ = env.step(action)
-            ret += scale * r
+            ret += scale * float(r)
             scale *= gamma
             done = term or trunc
     return time.perf_counter() - start

@@ -12,7 +12,7 @@ from scipy import stats as sps
 from benchmarks.leaderboard import readings, report_claims
 from benchmarks.leaderboard import report_crn as crn_report
 from benchmarks.leaderboard.model import Entry, Experiment, Label
-from benchmarks.leaderboard.presets import PRESETS
+from benchmarks.leaderboard.presets.registry import PRESETS
 from benchmarks.leaderboard.presets.standard import CRN_REPORT
 from benchmarks.leaderboard.report import write_report
 from ps_solvers.registry import default_hyperparameters

@@ -86,8 +86,8 @@ def _by_task(st: dict[Key, Stats]) -> dict[str, dict[str, np.ndarray]]:
     out: dict[str, dict[str, np.ndarray]] = {}
     for (task, label), s in sorted(st.items()):  # not in the rows' (completion) order
         if label.plain:
-            exact = metric(task) == METRIC_EXACT and s.gap is not None
-            out.setdefault(task, {})[label.solver] = s.gap if exact else s.final
+            gap = s.gap if metric(task) == METRIC_EXACT else None
+            out.setdefault(task, {})[label.solver] = s.final if gap is None else gap
     return out
 
 

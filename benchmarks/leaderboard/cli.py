@@ -17,10 +17,11 @@ from collections.abc import Sequence
 
 from tqdm.auto import tqdm
 
-from benchmarks.leaderboard import presets, store
+from benchmarks.leaderboard import store
 from benchmarks.leaderboard.config import PROG, Config, parse
 from benchmarks.leaderboard.execute import WorkerDied, execute
 from benchmarks.leaderboard.model import Experiment, Row, finished
+from benchmarks.leaderboard.presets import registry
 from benchmarks.leaderboard.presets.base import Context, Output, Preset, Stage
 from benchmarks.leaderboard.report import write_report
 from benchmarks.leaderboard.signals import Interrupted, StopOnSignals
@@ -166,13 +167,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         cfg = parse(argv)
-    except SystemExit as stop:  # --help (0) or bad syntax (2, message printed)
-        return stop.code if isinstance(stop.code, int) else 2
+    except SystemExit as exit_:  # --help (0) or bad syntax (2, message printed)
+        return exit_.code if isinstance(exit_.code, int) else 2
     try:
         table = load_table(cfg.config)
         if cfg.compare is not None:
             _compare_path(cfg.compare)
-        preset = presets.choose(cfg)
+        preset = registry.choose(cfg)
         driver = _Driver(cfg, preset, Context(cfg, table))
     except (ValueError, TypeError) as err:
         print(f"error: {err}", file=sys.stderr)

@@ -141,7 +141,7 @@ class _ByValue:
         return self.obj(*args)
 
     def __reduce__(self) -> tuple[Any, tuple[bytes]]:
-        import cloudpickle
+        import cloudpickle  # type: ignore[import-untyped]
 
         return cloudpickle.loads, (cloudpickle.dumps(self.obj),)
 

@@ -45,8 +45,11 @@ class Effect:
 
 
 def _same(without: Stats, with_: Stats) -> bool:
-    pairs = [(without.curve, with_.curve), (without.mean_return, with_.mean_return)]
-    pairs.append((without.gaps, with_.gaps))
+    pairs: list[tuple[np.ndarray | None, np.ndarray | None]] = [
+        (without.curve, with_.curve),
+        (without.mean_return, with_.mean_return),
+        (without.gaps, with_.gaps),
+    ]
     return all(
         (a is None and b is None) or (a is not None and b is not None and np.array_equal(a, b))
         for a, b in pairs
@@ -54,7 +57,8 @@ def _same(without: Stats, with_: Stats) -> bool:
 
 
 def _effect(task: str, label: Label, without: Stats, with_: Stats) -> Effect:
-    lqr = without.gap is not None and with_.gap is not None
+    gap, gap_with = without.gap, with_.gap
+    both = gap is not None and gap_with is not None
     return Effect(
         task,
         label,
@@ -62,8 +66,8 @@ def _effect(task: str, label: Label, without: Stats, with_: Stats) -> Effect:
         (without.curve.shape[1], with_.curve.shape[1]),
         (float(np.mean(without.final)), float(np.mean(with_.final))),
         difference(with_.final, without.final),
-        (float(np.mean(without.gap)), float(np.mean(with_.gap))) if lqr else None,
-        difference(with_.gap, without.gap) if lqr else None,
+        (float(np.mean(gap)), float(np.mean(gap_with))) if both else None,  # type: ignore[arg-type]
+        difference(gap_with, gap) if both else None,  # type: ignore[arg-type]
         _same(without, with_),
     )
 
@@ -103,7 +107,7 @@ def _table(found: list[Effect]) -> list[str]:
     lines = [head, "|---" * (head.count("|") - 1) + "|"]
     for e in found:
         cells = [f"{e.seeds[0]} / {e.seeds[1]}"]
-        pairs = [(e.gap, e.gap_diff)] if lqr else []
+        pairs = [(e.gap, e.gap_diff)] if e.gap is not None and e.gap_diff is not None else []
         for (a, b), d in [*pairs, (e.final, e.final_diff)]:
             cells += [num(a), num(b), num(*d)]
         lines.append(f"| {e.label} | {' | '.join(cells)} |")

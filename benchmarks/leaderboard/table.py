@@ -79,7 +79,7 @@ def _check_tuned(path: str, tuned: Any) -> dict[str, Any]:
     """The ``tuned`` section: each entry's solver, label and values (also every grid point's)."""
     if not isinstance(tuned, dict) or not isinstance(tuned.get("tasks"), dict):
         raise TypeError(f"{path}: tuned: expected an object with a 'tasks' object")
-    tasks = {}
+    tasks: dict[str, dict[str, Any]] = {}
     for task, labels in tuned["tasks"].items():
         if task not in ps_envs.TASKS or not isinstance(labels, dict):
             raise ValueError(f"{path}: tuned.tasks: unknown task {task!r} or not an object")

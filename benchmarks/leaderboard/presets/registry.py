@@ -1,0 +1,42 @@
+"""The one registry of presets: name -> :class:`.base.Preset` (``--preset NAME``).
+
+Adding a preset: one module with its :class:`.base.Preset` object, and one line here.
+"""
+
+from __future__ import annotations
+
+from benchmarks.leaderboard.config import Config
+from benchmarks.leaderboard.model import Experiment
+from benchmarks.leaderboard.presets.base import Context, Preset
+from benchmarks.leaderboard.presets.crn import CRN
+from benchmarks.leaderboard.presets.standard import ABLATIONS, FULL, QUICK
+from benchmarks.leaderboard.presets.sweep import Sweep
+from benchmarks.leaderboard.presets.tuned import Tuned
+from benchmarks.leaderboard.table import Table
+
+PRESETS: dict[str, Preset] = {p.name: p for p in (QUICK, FULL, *ABLATIONS, Tuned(), CRN())}
+"""The presets ``--preset`` names."""
+SWEEP = Sweep()
+"""``--sweep``: replaces the named preset (after that preset's checks)."""
+
+
+def choose(cfg: Config) -> Preset:
+    """The preset a configuration runs, after the named preset's option checks.
+
+    Raises:
+        ValueError: an unknown preset name (the allowed ones listed), or options it refuses.
+    """
+    if cfg.preset not in PRESETS:
+        raise ValueError(f"unknown preset {cfg.preset!r}; allowed: {list(PRESETS)}")
+    named = PRESETS[cfg.preset]
+    named.check(cfg)
+    return SWEEP if cfg.sweep else named
+
+
+def plan(cfg: Config, table: Table) -> Experiment:
+    """The experiment of the first stage of the configuration's preset.
+
+    Raises:
+        ValueError: bad options, a missing table cell, a budget below 1, or no runs at all.
+    """
+    return choose(cfg).stages(cfg)[0].plan(Context(cfg, table))
