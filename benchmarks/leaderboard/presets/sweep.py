@@ -28,7 +28,10 @@ from benchmarks.leaderboard.scoring import TUNING_CRITERION, best, tuning_score
 from benchmarks.leaderboard.stats import final_stats
 from benchmarks.leaderboard.table import Table
 
-GRID: dict[str, dict[str, tuple[Any, ...]]] = {"REPS": {"epsilon": (0.1, 0.5, 1.0, 2.0)}, "PGPE": {"eta": (0.01, 0.1, 1.0)}}
+GRID: dict[str, dict[str, tuple[Any, ...]]] = {
+    "REPS": {"epsilon": (0.1, 0.5, 1.0, 2.0)},
+    "PGPE": {"eta": (0.01, 0.1, 1.0)},
+}
 """The grids per solver (CMA-ES: pycma defaults, not swept)."""
 
 
