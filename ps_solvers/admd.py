@@ -52,7 +52,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ps_solvers.base import Algorithm, AskTell
-from ps_solvers.diagnostics import ADMD_KEYS, Diagnostics
+from ps_solvers.diagnostics import Diagnostics
 from ps_solvers.distributions import (
     COVARIANCES,
     Gaussian,
@@ -196,9 +196,7 @@ class ADMD(AskTell[ADMDParams, ADMDState]):
     ``make_solver("ADMD-1")``.
     """
 
-    algorithm = Algorithm(
-        ADMDParams, admd_init, admd_update, lambda state, _: state.x, diagnostics=ADMD_KEYS
-    )
+    algorithm = Algorithm(ADMDParams, admd_init, admd_update, lambda state, _: state.x)
 
     def __init__(self, params: ADMDParams | None = None) -> None:
         super().__init__(params)

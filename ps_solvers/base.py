@@ -11,7 +11,7 @@ dataclass returned by ``init`` and ``tell``; randomness comes in as an explicit 
         state = solver.tell(state, thetas, returns)
     solver.mean(state)                                # the current mean parameters
     solver.sample(state, rng, 100)                    # evaluation samples, never told
-    solver.diagnostics(state)                         # {"log_std": ..., "ess": ..., ...}
+    solver.diagnostics(state)                         # Diagnostics(log_std=..., ess=..., ...)
 
 The caller owns evaluation, so batching and parallelism stay outside the algorithm. All solvers
 **maximize** the returns they are told (pycma minimizes; the CMA-ES wrapper flips the sign).
@@ -38,7 +38,7 @@ from typing import Any, ClassVar, Generic, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
-from ps_solvers.diagnostics import KEYS, Diagnostics
+from ps_solvers.diagnostics import Diagnostics
 from ps_solvers.distributions import Gaussian
 from ps_solvers.validation import check_dim, check_n, check_told
 
@@ -85,11 +85,8 @@ class Solver(Protocol):
     def mean(self, state: Any) -> np.ndarray:
         """Mean parameter vector of the current search distribution, shape ``(dim,)``."""
 
-    def diagnostics(self, state: Any) -> dict[str, float | None]:
-        """Search diagnostics of the last update: ``log_std``, ``ess``, ``kl_step`` (and more).
-
-        See :mod:`ps_solvers.diagnostics`; None where not applicable or before the first update.
-        """
+    def diagnostics(self, state: Any) -> Diagnostics:
+        """Search diagnostics of the last update (fields None where not applicable or before it)."""
 
 
 class SearchDistribution(Protocol):
@@ -122,8 +119,6 @@ class Algorithm(Generic[P, S]):
             draws from it too unless ``ask`` is given.
         ask: ``ask(state, rng, n, params) -> samples``, for an algorithm whose ``ask`` is not
             a plain draw from the search distribution (pycma's fixes the population to tell).
-        diagnostics: The names of the :class:`ps_solvers.diagnostics.Diagnostics` fields that
-            the algorithm reports (``update`` stores them in ``state.diagnostics``).
     """
 
     params: type[P]
@@ -131,7 +126,6 @@ class Algorithm(Generic[P, S]):
     update: Callable[[S, np.ndarray, np.ndarray, P], S]
     search: Callable[[S, P], SearchDistribution]
     ask: Callable[[S, np.random.Generator, int, P], np.ndarray] | None = None
-    diagnostics: tuple[str, ...] = KEYS
 
 
 class AskTell(Generic[P, S]):
@@ -192,6 +186,6 @@ class AskTell(Generic[P, S]):
         """Mean of the search distribution, a fresh float64 array of shape ``(dim,)``."""
         return np.array(self._search(state).mean, dtype=np.float64, copy=True)
 
-    def diagnostics(self, state: S) -> dict[str, float | None]:
-        """The last update's diagnostics named by ``algorithm.diagnostics`` (None before it)."""
-        return {key: getattr(state.diagnostics, key) for key in self.algorithm.diagnostics}
+    def diagnostics(self, state: S) -> Diagnostics:
+        """The diagnostics that the last update stored in ``state`` (all None before it)."""
+        return state.diagnostics

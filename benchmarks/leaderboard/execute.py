@@ -8,7 +8,6 @@ Dask futures cancelled, before the exception goes on: no process started here ou
 
 from __future__ import annotations
 
-import dataclasses
 import multiprocessing
 import multiprocessing.pool
 import threading
@@ -45,7 +44,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     wall = time.perf_counter() - start
     keys = {"task": e.task, "label": e.label, "solver": e.solver}
     return [
-        {**keys, "seed": r.seed, **dataclasses.asdict(rec), "job_wall_time": wall}
+        {**keys, "seed": r.seed, **rec.to_dict(), "job_wall_time": wall}
         for r in results
         for rec in r.history
     ]
