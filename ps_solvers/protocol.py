@@ -12,7 +12,7 @@ The feature boxes are the observation bounds where those are finite; for the car
 the non-terminal range and omega's box is a choice (|omega| > pi still gets features, only the
 basis is no longer monotone there). For IDs outside this table, :func:`default_policy` builds a
 linear policy over the raw observation (argmax over the actions for ``Discrete`` action spaces).
-Discounts come from :data:`ps_envs.TASKS` (1.0 for IDs not listed there).
+Discounts come from :func:`ps_envs.task_info` (1.0 for other IDs).
 """
 
 from __future__ import annotations
@@ -45,12 +45,9 @@ _FOURIER: dict[str, tuple[FourierFeatures, bool]] = {
 
 
 def default_discount(env_id: str) -> float:
-    """The protocol's discount for ``env_id`` (LQR IDs 0.9; unlisted IDs 1.0)."""
-    if env_id in ps_envs.TASKS:
-        return ps_envs.TASKS[env_id].discount
-    if env_id.startswith("ps_envs/LQR"):
-        return ps_envs.LQR_DISCOUNT
-    return 1.0
+    """The protocol's discount for ``env_id``: its :func:`ps_envs.task_info` one, else 1.0."""
+    info = ps_envs.task_info(env_id)
+    return 1.0 if info is None else info.discount
 
 
 def default_policy(env_id: str, env: gym.Env | None = None) -> LinearPolicy:
