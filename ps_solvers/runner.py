@@ -1,39 +1,11 @@
-"""The convenience entry point: run a solver on a Gymnasium ID with the source's protocol.
+"""Run a solver on a Gymnasium ID with the source's protocol (:func:`optimize`).
 
-Protocol defaults (the accelerated policy search study, :mod:`ps_solvers.protocol`): an epoch is
-``ITERATIONS_PER_EPOCH`` (2) iterations of ``EPISODES_PER_ITERATION`` (100) episodes (one
-episode per sampled parameter vector); after each epoch, 100 episodes with parameters sampled
-from the current search distribution (their mean undiscounted return is the plotted metric) and
-100 episodes with the mean parameters. Solvers maximize the discounted return with the task's
-discount from :data:`ps_envs.TASKS`. ADMD's periodic restart counts epochs of the protocol's
-``ITERATIONS_PER_EPOCH`` iterations, whatever ``iterations_per_epoch`` a run uses.
-
-On a task that :data:`ps_envs.TASKS` declares ``deterministic`` (fixed start, no noise), made with
-its registered kwargs only, the mean-policy episodes are all the same: the runner runs one per
-seed and reports the mean of ``eval_episodes`` copies of its return, the number the full
-evaluation gives (a test checks this bit for bit).
-
-Every record also carries the search diagnostics of the epoch's last update (``log_std``,
-``ess``, ``kl_step``; ADMD also ``ess_z``, ``ess_y``; see :mod:`ps_solvers.diagnostics`), None
-where a solver does not report one. :meth:`Result.to_dict` (``ps-solve --out``) leaves out the
-ADMD-only keys of other solvers; ``dataclasses.asdict`` of a record (the leaderboard's rows) keeps
-them as None, so every row has the same columns.
-
-:func:`optimize_many` runs several seeds of one solver in lockstep and evaluates all their
-populations in ONE vector env (``len(seeds) * episodes`` sub-envs): each seed's solver is asked,
-the concatenated populations are rolled out together, and each solver is told its own returns.
-Solver randomness comes from ``np.random.default_rng(seed)`` per run; the episodes' start states
-and noise come from the batch env, seeded from all the seeds together, so a seed's numbers depend
-on which seeds share its batch (but are identical every time for the same call).
-
-``crn=True`` (common random numbers, this project's extension after PEGASUS, Ng & Jordan 2000;
-off by default, the source's protocol being independent episodes): in every training iteration
-each run's population is one group of ``shared_randomness`` (:func:`ps_solvers.evaluation.
-evaluate`): its episodes share one start state and, on noisy tasks, one noise sequence, drawn
-afresh for every iteration and differently for every run. The solver then compares its samples
-under the same luck. Only the training batches share: the evaluation episodes (sampled and mean
-policy) are the same independent draws as without CRN, and LQR gaps stay exact, so the reported
-performance is measured as in any other run.
+An epoch is ``iterations_per_epoch`` updates of ``episodes`` episodes each (one per sampled
+parameter vector), then two evaluations of ``eval_episodes`` episodes: of policies sampled from
+the search distribution and of the mean policy. Each epoch gives every run an
+:class:`EpochRecord`, each run a :class:`Result`. The protocol, the batching of seeds, the
+seeding and the common random numbers of ``crn=True`` are described in docs/solvers.md
+("The runner").
 """
 
 from __future__ import annotations
@@ -41,7 +13,7 @@ from __future__ import annotations
 import contextlib
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 import gymnasium as gym
@@ -50,6 +22,7 @@ from tqdm.auto import tqdm
 
 import ps_envs
 from ps_solvers.base import Solver
+from ps_solvers.diagnostics import Diagnostics
 from ps_solvers.evaluation import EpisodeReturns, evaluate, make_batch_env
 from ps_solvers.io import write_json_atomic
 from ps_solvers.policies import IdentityFeatures
@@ -82,26 +55,39 @@ class EpochRecord:
     mean_discounted: float
     """Mean discounted return of the mean policy."""
     expected_return: float | None
-    """LQR only: exact expected discounted return of the mean policy."""
+    """Exact expected discounted return of the mean policy, if the task has an exact optimum
+    (:attr:`ps_envs.TaskInfo.exact_optimum`) and the policy is linear in the state; else None."""
     gap: float | None
-    """LQR only: optimality gap ``(J* - J) / |J*|`` of the mean policy."""
+    """Optimality gap ``(J* - J) / |J*|`` of the mean policy (None where ``expected_return`` is)."""
     wall_time: float
     """Seconds since the start of the run."""
-    log_std: float | None = None
-    """Search diagnostics of the epoch's last update (:mod:`ps_solvers.diagnostics`): the mean
-    log standard deviation ``log det(Sigma) / (2 d)`` of the search distribution."""
-    ess: float | None = None
-    """Kish's effective sample size of the update's weights (ADMD: y weights; None without)."""
-    kl_step: float | None = None
-    """KL(x_{k+1} || x_k) of the update, in nats, between moment-matched Gaussians."""
-    ess_z: float | None = None
-    """ADMD only (else None, and left out of :meth:`Result.to_dict`): the z weights' ESS."""
-    ess_y: float | None = None
-    """ADMD only (else None, and left out of :meth:`Result.to_dict`): the y weights' ESS."""
+    diagnostics: Diagnostics
+    """Search diagnostics of the epoch's last update."""
 
+    def to_dict(self) -> dict[str, Any]:
+        """The record as one flat mapping, the fields of ``diagnostics`` in its place.
 
-_ADMD_ONLY = ("ess_z", "ess_y")
-"""Record fields that :meth:`Result.to_dict` leaves out where they are None."""
+        None values are kept, so every record has the same keys (e.g. ``ess_z`` None for DMD).
+        """
+        flat = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "diagnostics"}
+        return flat | asdict(self.diagnostics)
+
+    # ps_solvers.cli reads these three from the record; remove them once it reads
+    # ``rec.diagnostics`` instead.
+    @property
+    def log_std(self) -> float | None:
+        """``diagnostics.log_std``."""
+        return self.diagnostics.log_std
+
+    @property
+    def ess(self) -> float | None:
+        """``diagnostics.ess``."""
+        return self.diagnostics.ess
+
+    @property
+    def kl_step(self) -> float | None:
+        """``diagnostics.kl_step``."""
+        return self.diagnostics.kl_step
 
 
 @dataclass(frozen=True)
@@ -122,18 +108,15 @@ class Result:
     stop: str
     """Why the run ended: ``"epochs"`` (budget used) or ``"target"`` (target return reached)."""
     optimal_return: float | None
-    """LQR only: exact optimal expected discounted return J*."""
+    """Exact optimal expected discounted return J* (None where the records' ``gap`` is)."""
     crn: bool = False
     """Whether the training batches shared their randomness (``optimize(..., crn=True)``)."""
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-serializable dict (the mean as a list; ADMD-only record fields only if set)."""
+        """A JSON-serializable dict of the fields (history entries: :meth:`EpochRecord.to_dict`)."""
         d = asdict(self)
+        d["history"] = [rec.to_dict() for rec in self.history]
         d["mean"] = self.mean.tolist()
-        for rec in d["history"]:
-            for key in _ADMD_ONLY:
-                if rec[key] is None:
-                    del rec[key]
         return d
 
     def to_json(self, path: str) -> None:
@@ -166,7 +149,7 @@ def optimize_many(
         env_id: a registered Gymnasium ID.
         seeds: one run per seed (solver randomness: ``np.random.default_rng(seed)``).
         epochs: number of epochs.
-        iterations_per_epoch: solver updates per epoch (not ADMD's restart period, see above).
+        iterations_per_epoch: solver updates per epoch.
         episodes: samples (= episodes) per iteration.
         eval_episodes: episodes of each of the two evaluations after every epoch.
         gamma: discount the solver maximizes (default: the task's, see :data:`ps_envs.TASKS`).
@@ -203,10 +186,10 @@ def optimize_many(
             evals = _evaluate(solver, runs, task, envs, eval_episodes)
             used = episodes * iterations_per_epoch * epoch
             for i in list(runs.running):
-                mean = solver.mean(runs.states[i])
-                record = _record(task, epoch, used, train[i], [e[i] for e in evals], mean, start)
-                diagnostics: dict[str, Any] = solver.diagnostics(runs.states[i])
-                runs.add(i, replace(record, **diagnostics), target, callback)
+                state = runs.states[i]
+                ev = [e[i] for e in evals]
+                record = _record(solver, state, task, epoch, used, train[i], ev, start)
+                runs.add(i, record, target, callback)
             bar.update(1)
             if not runs.running:
                 break
@@ -259,6 +242,17 @@ def _one_mean_episode(env_id: str, env_kwargs: dict[str, Any]) -> bool:
     return info is not None and info.deterministic and not env_kwargs
 
 
+def _exact_env(env_id: str, env: gym.Env, policy: Any) -> Any:
+    """``env.unwrapped`` if it gives the exact expected return of ``policy``, else None.
+
+    That needs a task with an exact optimum and a linear state-feedback policy, whose gain is
+    what the env's ``expected_return`` takes.
+    """
+    info = ps_envs.task_info(env_id)
+    exact = info is not None and info.exact_optimum
+    return env.unwrapped if exact and isinstance(policy.features, IdentityFeatures) else None
+
+
 @dataclass(frozen=True)
 class _Task:
     """What the epochs need to know about the task."""
@@ -268,9 +262,9 @@ class _Task:
     policy: Any
     gamma: float
     lqr: Any
-    """The unwrapped env if it gives exact LQR returns of the (linear) policy, else None."""
+    """The unwrapped env if it gives the policy's exact expected return (:func:`_exact_env`)."""
     j_star: float | None
-    """LQR only: the exact optimal expected discounted return J*."""
+    """The exact optimal expected discounted return J* (None where ``lqr`` is)."""
     one_mean_episode: bool
     """One mean-policy episode per seed instead of ``eval_episodes`` (:func:`_one_mean_episode`)."""
 
@@ -286,9 +280,7 @@ class _Task:
         """Reads the policy spaces and the LQR reference from a probe env closed by ``stack``."""
         probe = stack.enter_context(contextlib.closing(gym.make(env_id, **env_kwargs)))
         policy = default_policy(env_id, probe) if policy is None else policy
-        env = probe.unwrapped
-        exact = isinstance(policy.features, IdentityFeatures) and hasattr(env, "expected_return")
-        lqr: Any = env if exact else None
+        lqr = _exact_env(env_id, probe, policy)
         return cls(
             env_id=env_id,
             env_kwargs=env_kwargs,
@@ -457,15 +449,17 @@ def _evaluate(
 
 
 def _record(
+    solver: Solver,
+    state: Any,
     task: _Task,
     epoch: int,
     episodes: int,
     train: np.ndarray,
     evals: list[np.ndarray],
-    mean: np.ndarray,
     start: float,
 ) -> EpochRecord:
-    """One run's record of an epoch from its returns (and, on LQR, its exact mean return)."""
+    """One run's record of an epoch from its returns, its state and the task's exact optimum."""
+    mean = solver.mean(state)
     expected = gap = None
     if task.lqr is not None and task.j_star is not None:
         gain = -task.policy.weights(mean[None])[0]  # u = W x = -K x
@@ -483,6 +477,7 @@ def _record(
         expected_return=expected,
         gap=gap,
         wall_time=time.perf_counter() - start,
+        diagnostics=solver.diagnostics(state),
     )
 
 

@@ -8,7 +8,15 @@ import numpy as np
 import pytest
 
 import ps_envs
-from ps_solvers import SOLVERS, make_solver, optimize, optimize_many, runner
+from ps_solvers import (
+    SOLVERS,
+    Diagnostics,
+    EpochRecord,
+    make_solver,
+    optimize,
+    optimize_many,
+    runner,
+)
 from ps_solvers.cli import main as cli_main
 from ps_solvers.evaluation import evaluate, make_batch_env
 from ps_solvers.policies import DiscretePolicy, FourierFeatures, IdentityFeatures, LinearPolicy
@@ -29,7 +37,7 @@ def test_fourier_features_by_hand():
     assert FourierFeatures((-1.0,) * 3, (1.0,) * 3, 2).n_features == 27
     with pytest.raises(ValueError, match="high > low"):
         FourierFeatures((0.0,), (0.0,), 2)
-    with pytest.raises(ValueError, match="order"):
+    with pytest.raises(ValueError, match="order must be a non-negative integer, got -1"):
         FourierFeatures((0.0,), (1.0,), -1)
 
 
@@ -91,9 +99,9 @@ def test_evaluate_stops_each_episode_at_termination():
     np.testing.assert_array_equal(out.undiscounted, -1.0)  # one -1 at the failure step
     np.testing.assert_allclose(out.discounted, -(0.95 ** (out.lengths - 1)))
     venv = make_batch_env("ps_envs/CartPole-v0", 2)
-    with pytest.raises(ValueError, match="sub-envs"):
+    with pytest.raises(ValueError, match="the vector env has 2 sub-envs but got 3 parameters"):
         evaluate(venv, policy, thetas)
-    with pytest.raises(ValueError, match="gamma"):
+    with pytest.raises(ValueError, match=r"gamma must be in \[0, 1\], got 1.5"):
         evaluate(venv, policy, thetas[:2], gamma=1.5)
 
 
@@ -139,7 +147,7 @@ def test_smoke_every_task_and_solver(env_id, name):
     assert r.stop == "epochs" and r.episodes == 16 and rec.episodes == 16
     assert np.isfinite([rec.eval_return, rec.mean_return, rec.train_return]).all()
     assert r.mean.shape == (default_policy(env_id).n_params,)
-    assert (rec.gap is not None) == env_id.startswith("ps_envs/LQR")
+    assert (rec.gap is not None) == ps_envs.TASKS[env_id].exact_optimum
 
 
 def test_same_seed_bit_identical_and_global_rng_untouched():
@@ -170,7 +178,7 @@ def test_target_stop_and_bad_budgets():
     first = next(i for i, x in enumerate(curve) if x >= target)  # same seed: same curve
     r = optimize(make_solver("CMA-ES"), "ps_envs/LQR3-v0", target=target, **kwargs)
     assert full.stop == "epochs" and r.stop == "target" and len(r.history) == first + 1
-    with pytest.raises(ValueError, match="epochs"):
+    with pytest.raises(ValueError, match="epochs must be a positive integer, got 0"):
         optimize(make_solver("DMD"), "ps_envs/LQR3-v0", epochs=0)
 
 
@@ -197,14 +205,38 @@ def test_cli_writes_json_and_rejects_bad_input(tmp_path, capsys):
     assert data["hyperparameters"]["epsilon"] == 0.5
     header = capsys.readouterr().out.splitlines()[0].split()
     assert header[4:7] == ["log_std", "ess", "kl_step"] and header[-1] == "lqr_gap"
-    assert "ess_z" not in data["history"][0] and data["history"][0]["ess"] > 1  # ADMD adds ess_z
+    assert data["history"][0]["ess_z"] is None and data["history"][0]["ess"] > 1  # REPS: no z
     assert cli_main(["ps_envs/LQR3-v0", "--solver", "REPS", "--set", "eps=1"]) == 2
     assert "unknown hyperparameter 'eps'" in capsys.readouterr().err
     assert cli_main(["ps_envs/LQR3-v0", "--solver", "DMD", "--set", "eta=abc"]) == 2
     assert cli_main(["ps_envs/Nope-v0", "--solver", "DMD"]) == 2
     assert cli_main(["ps_envs/LQR3-v0", "--solver", "DMD", "--set", "eta"]) == 2
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit, match="^2$"):  # argparse's usage-error exit status
         cli_main(["ps_envs/LQR3-v0", "--solver", "SGD"])
+    assert "invalid choice: 'SGD'" in capsys.readouterr().err
+
+
+def test_record_to_dict_is_flat_with_every_diagnostics_field():
+    """A record's mapping (JSON history entry, leaderboard row) inlines its diagnostics."""
+    r = optimize(make_solver("DMD"), "ps_envs/LQR3-v0", epochs=1, episodes=4, eval_episodes=2)
+    (rec,) = r.history
+    d = rec.to_dict()
+    names = [f.name for f in dataclasses.fields(EpochRecord) if f.name != "diagnostics"]
+    assert list(d) == names + [f.name for f in dataclasses.fields(Diagnostics)]
+    assert d["gap"] == rec.gap and d["ess"] == rec.diagnostics.ess > 1 and d["ess_z"] is None
+    assert r.to_dict()["history"] == [d]
+
+
+@pytest.mark.parametrize("env_id", ["ps_envs/LQR-v0", "ps_envs/Segway-v0", "Pendulum-v1"])
+def test_gap_exactly_where_the_task_has_an_exact_optimum(env_id):
+    """ps_envs.task_info decides: LQR-v0 (configurable) yes; Segway (linear policy) and a
+    Gymnasium ID (no task info) no."""
+    kwargs = {"env_kwargs": {"dim": 2}} if env_id == "ps_envs/LQR-v0" else {}
+    r = optimize(make_solver("DMD"), env_id, epochs=1, episodes=4, eval_episodes=2, **kwargs)
+    info = ps_envs.task_info(env_id)
+    exact = info is not None and info.exact_optimum
+    assert (r.optimal_return is not None) == (r.history[0].gap is not None) == exact
+    assert exact == (env_id == "ps_envs/LQR-v0")
 
 
 def test_diverged_episodes_end_with_minus_inf():
@@ -224,9 +256,11 @@ def test_nonfinite_option():
     np.testing.assert_array_equal(
         _worst_for_nonfinite(np.array([-1.0, -np.inf, -3.0, np.nan])), [-1.0, -3.0, -3.0, -3.0]
     )
-    with pytest.raises(ValueError, match="diverged"):
+    with pytest.raises(
+        ValueError, match=r"every return of the batch is non-finite \(all episodes diverged\)"
+    ):
         _worst_for_nonfinite(np.array([np.nan, -np.inf]))
-    with pytest.raises(ValueError, match="nonfinite"):
+    with pytest.raises(ValueError, match="nonfinite must be 'raise' or 'worst', got 'ignore'"):
         optimize(make_solver("DMD"), "ps_envs/LQR3-v0", epochs=1, nonfinite="ignore")
 
 
