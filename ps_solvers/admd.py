@@ -24,10 +24,8 @@ size gamma * eta taken from x_k (the samples' distribution), as in Krichene et a
 Restarts (k <- 0 and z_{k+1} <- moment-matched x_{k+1}, applied after the update):
 
 * periodic: ``restart=R`` restarts after every ``R * ITERATIONS_PER_EPOCH`` iterations, i.e.
-  every R epochs of the protocol (the source counts restarts in epochs;
-  :data:`ps_solvers.protocol.ITERATIONS_PER_EPOCH` is the one home of the epoch length, so a
-  runner with a different ``iterations_per_epoch`` leaves the period in iterations unchanged);
-  ``restart=None`` never.
+  every R epochs of the protocol (:data:`ps_solvers.protocol.ITERATIONS_PER_EPOCH`, whatever
+  ``iterations_per_epoch`` a runner uses); ``restart=None`` never.
 * ``adaptive_restart="function"`` (Krichene et al.'s function restart): restart when the
   self-normalized importance-sampling estimate of J(x_{k+1}) - J(x_k) from this iteration's
   samples is negative: ``sum_m w_m r_m - mean(r)``, ``log w_m = log x_{k+1}(theta_m) -

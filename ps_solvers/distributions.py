@@ -24,10 +24,7 @@ collapsing. Any covariance is symmetrized, and if its Cholesky factorization sti
 
 Diagonal fit (``diagonal=True``, the solvers' ``covariance="diagonal"``, this project's
 extension): only the per-coordinate variances ``factor * sum_m w_m (theta_mj - mu_j)^2``, with
-the same factor, the same degeneracy test n_eff < d + 1 and the same floor. The source fixes a
-diagonal *initial* covariance but does not say whether the fitted one is full or diagonal
-(MushroomRL offers both), so both readings are available; a diagonal fit needs far fewer
-effective samples per parameter than a full one (d instead of d (d + 1) / 2 entries).
+the same factor, the same degeneracy test n_eff < d + 1 and the same floor.
 """
 
 from __future__ import annotations

@@ -60,7 +60,7 @@ def make_batch_env(env_id: str, num_envs: int, **kwargs: Any) -> gym.vector.Vect
 class _Actor:
     """Actions for a batch; once fewer than half the episodes run, only for the running ones.
 
-    (Finished sub-envs keep getting their last, valid action; their steps are ignored.)
+    Finished sub-envs keep getting their last action; their steps are ignored.
     """
 
     def __init__(self, policy: Any, weights: np.ndarray):
@@ -91,41 +91,39 @@ def evaluate(
     max_steps: int | None = None,
     shared_randomness: np.ndarray | None = None,
 ) -> EpisodeReturns:
-    """Runs one episode per row of ``thetas`` in a single batch and returns the returns.
+    """Runs one episode per row of ``thetas``, all in one vector env, and returns the returns.
 
-    Episodes end at termination or truncation; steps after a sub-env's episode ended (autoresets)
-    are ignored. Works with any autoreset mode. A diverged episode (its policy outputs a
-    non-finite action, e.g. from an overflowing unstable LQR state, or its return becomes NaN)
-    ends at once with both returns ``-inf``; the env gets a zero action in its place.
+    An episode ends at termination or truncation; a diverged one (non-finite action or return)
+    ends at once with both returns ``-inf``. Details: docs/solvers.md ("The runner").
 
     Args:
-        env: a Gymnasium ID (a batch env is made and closed here) or a vector env with
-            ``num_envs == len(thetas)`` (reused; it is reset here).
-        policy: an object with ``weights(thetas)`` and ``act(weights, obs)``
-            (see :mod:`ps_solvers.policies`).
-        thetas: ``(M, n_params)`` parameter vectors.
-        gamma: discount factor in ``[0, 1]``.
-        seed: seed for the batch reset (sub-env ``i`` of a ``SyncVectorEnv`` gets ``seed + i``,
-            unless ``shared_randomness`` is given).
-        max_steps: optional safety cap on the number of batch steps (for envs with no time limit).
-        shared_randomness: common random numbers: an integer array of shape ``(M,)``, a group
-            id per row of ``thetas`` (any integers). Episodes of one group get the same start
-            state and step noise; groups draw independently. A native env
-            (:class:`ps_envs.core.ControlVectorEnv`, also inside wrappers) is reset with
-            ``options={"shared_randomness": groups}`` (see its docstring); any other vector env
-            with a list of seeds, one per group drawn by ``np.random.default_rng(seed)
-            .integers(2**31 - 1, size=k)`` for the ``k`` ids in increasing order and repeated
-            for its members (it must accept a list of seeds, as ``SyncVectorEnv`` and
-            ``AsyncVectorEnv`` do; its sub-envs must draw only from their own seeded
-            generators). None (default): every episode draws on its own, as without the
-            argument.
+        env: A Gymnasium ID (a batch env is made and closed here) or a vector env with
+            ``num_envs == len(thetas)`` (reset here).
+        policy: An object with ``weights(thetas)`` and ``act(weights, obs)``
+            (:mod:`ps_solvers.policies`).
+        thetas: Parameter vectors, shape ``(M, n_params)``.
+        gamma: Discount factor in ``[0, 1]``.
+        seed: Seed of the batch reset.
+        max_steps: Optional cap on the number of batch steps.
+        shared_randomness: Common random numbers: a group id per row of ``thetas``, shape
+            ``(M,)``; the episodes of one group share their start state and step noise (a
+            vector env other than a native ``ps_envs`` one must take a list of seeds in
+            ``reset``, as ``SyncVectorEnv`` does). None: independent episodes.
 
     Returns:
         Discounted and undiscounted returns and lengths, each of shape ``(M,)``.
 
     Raises:
-        ValueError: if the batch size does not match, ``gamma`` is outside ``[0, 1]`` or
+        ValueError: If the batch size does not match, ``gamma`` is outside ``[0, 1]`` or
             ``shared_randomness`` is not an integer array of shape ``(M,)``.
+
+    Example:
+        >>> import numpy as np, ps_envs
+        >>> from ps_solvers.protocol import default_policy
+        >>> policy = default_policy("ps_envs/LQR3-v0")
+        >>> out = evaluate("ps_envs/LQR3-v0", policy, np.zeros((4, 9)), gamma=0.9, seed=0)
+        >>> out.discounted.shape, out.lengths.tolist()
+        ((4,), [50, 50, 50, 50])
     """
     if not 0.0 <= gamma <= 1.0:
         raise ValueError(f"gamma must be in [0, 1], got {gamma}")

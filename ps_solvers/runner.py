@@ -152,7 +152,7 @@ def optimize_many(
         iterations_per_epoch: solver updates per epoch.
         episodes: samples (= episodes) per iteration.
         eval_episodes: episodes of each of the two evaluations after every epoch.
-        gamma: discount the solver maximizes (default: the task's, see :data:`ps_envs.TASKS`).
+        gamma: discount to maximize (default :func:`ps_solvers.protocol.default_discount`).
         policy: the policy (default :func:`ps_solvers.protocol.default_policy`).
         target: stop a run once its ``eval_return`` reaches this value.
         env_kwargs: keyword arguments for the env (e.g. ``dim`` for ``ps_envs/LQR-v0``).
@@ -162,13 +162,14 @@ def optimize_many(
         progress: show a tqdm bar over epochs.
         callback: called as ``callback(run_index, record)`` after every epoch of every run.
         crn: train under common random numbers: each run's population of an iteration shares
-            its start state and noise (see the module docstring). Evaluations are unaffected.
+            its start state and noise (docs/solvers.md). Evaluations are unaffected.
 
     Returns:
         One :class:`Result` per seed, in order.
 
     Raises:
-        ValueError: for non-positive budgets or an empty ``seeds``.
+        ValueError: for non-positive budgets, an empty ``seeds``, an unknown ``nonfinite`` or a
+            ``crn`` that is not a bool.
     """
     _check_arguments(epochs, iterations_per_epoch, episodes, eval_episodes, seeds, nonfinite)
     if not isinstance(crn, (bool, np.bool_)):

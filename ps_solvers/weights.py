@@ -9,12 +9,9 @@ score ``s`` is chosen by the ``returns`` hyperparameter (:func:`scores`):
 * ``"rank"``: ``s_m = Phi^-1((rank_m - 1/2) / n)``, the normal scores of the returns' ranks
   (rank 1 the lowest return, ties share their mean rank, ``-inf`` ranks last).
 
-The last two are **this project's extension, not the source's**. With raw returns eta is in
-1 / return units and ``exp(eta r)`` degenerates on the returns of these tasks: the effective
-sample size falls to about 8 (DMD) and 1 (ADMD's y step) of 100 in the first iterations, the
-covariance collapses and the search stalls. Standardized and rank scores make eta dimensionless
-(a temperature per standard deviation of the batch), so one eta fits every task; ranks are also
-robust to the heavy tails of LQR returns (1e0..1e25 in one batch), where standardizing fails.
+The last two are **this project's extension, not the source's**: they make eta dimensionless
+(a temperature per standard deviation of the batch); why, and what raw returns do to the
+weights, is in docs/solvers.md ("Options", "Why DMD and ADMD stall").
 
 Both are exact functions of the order or of the affine class of the returns: rank scores use
 only comparisons, and standardized scores are computed in integer arithmetic and rounded once
