@@ -67,7 +67,7 @@ class EpochRecord:
     def to_dict(self) -> dict[str, Any]:
         """The record as one flat mapping, the fields of ``diagnostics`` in its place.
 
-        None values are kept, so every record has the same keys (e.g. ``ess_z`` None for DMD).
+        None values are kept, so the records of every solver have the same keys.
         """
         flat = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "diagnostics"}
         return flat | asdict(self.diagnostics)
