@@ -13,21 +13,12 @@ dataclass returned by ``init`` and ``tell``; randomness comes in as an explicit 
     solver.sample(state, rng, 100)                    # evaluation samples, never told
     solver.diagnostics(state)                         # Diagnostics(log_std=..., ess=..., ...)
 
-The caller owns evaluation, so batching and parallelism stay outside the algorithm. All solvers
-**maximize** the returns they are told (pycma minimizes; the CMA-ES wrapper flips the sign).
+The caller owns evaluation. All solvers **maximize** the returns they are told.
 
-The plumbing is written once (evosax keeps it in its base class): an algorithm file holds its
-Params and State dataclasses and pure functions, bundled in an :class:`Algorithm`, and its solver
-class only names them::
-
-    class DMD(AskTell[DMDParams, DMDState]):
-        name = "DMD"
-        algorithm = Algorithm(DMDParams, DMDState, dmd_update, search=lambda state, _: state.dist)
-
-:class:`AskTell` builds every solver's start N(0, init_cov I) (each Params has ``init_cov``),
-validates every input, samples the state's search distribution, reads its mean and the search
-diagnostics that each update stores in its state (:mod:`ps_solvers.diagnostics`), so no solver
-repeats that code.
+An algorithm file holds its Params and State dataclasses and pure functions, bundled in an
+:class:`Algorithm`; its solver class only names them (``class DMD(AskTell[DMDParams,
+DMDState])`` sets ``name`` and ``algorithm``). :class:`AskTell` does the rest for every solver:
+the start N(0, init_cov I), input validation, sampling, the mean and the diagnostics.
 """
 
 from __future__ import annotations
