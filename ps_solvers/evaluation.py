@@ -60,7 +60,7 @@ def make_batch_env(env_id: str, num_envs: int, **kwargs: Any) -> gym.vector.Vect
 class _Actor:
     """Actions for a batch; once fewer than half the episodes run, only for the running ones.
 
-    Finished sub-envs keep getting their last action; their steps are ignored.
+    (Finished sub-envs keep getting their last, valid action; their steps are ignored.)
     """
 
     def __init__(self, policy: Any, weights: np.ndarray):
