@@ -50,9 +50,10 @@ _HEADER = (
 
 def _row(rec: EpochRecord) -> str:
     gap = "" if rec.gap is None else f"{rec.gap:10.4f}"
-    ess = "-" if rec.ess is None else f"{rec.ess:.1f}"
-    log_std = "-" if rec.log_std is None else f"{rec.log_std:.3f}"
-    kl_step = "-" if rec.kl_step is None else f"{rec.kl_step:.2e}"
+    d = rec.diagnostics
+    ess = "-" if d.ess is None else f"{d.ess:.1f}"
+    log_std = "-" if d.log_std is None else f"{d.log_std:.3f}"
+    kl_step = "-" if d.kl_step is None else f"{d.kl_step:.2e}"
     return (
         f"{rec.epoch:5d} {rec.episodes:8d} {rec.eval_return:14.6g} {rec.mean_return:14.6g} "
         f"{log_std:>7} {ess:>6} {kl_step:>8} {rec.wall_time:8.2f} {gap}"
