@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.vector import AutoresetMode
 
 from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
 from ps_envs.integrators import DOP853, ExplicitRK, sin_cos
@@ -189,8 +188,7 @@ class CartPoleEnv(ControlEnv):
         (array([0., 0.], dtype=float32), 0.0, False)
     """
 
-    def __init__(self, render_mode: str | None = None, noise: float = 10.0):
-        super().__init__(CartPoleTask(noise=noise), render_mode)
+    task_class = CartPoleTask
 
 
 class CartPoleVectorEnv(ControlVectorEnv):
@@ -200,14 +198,4 @@ class CartPoleVectorEnv(ControlVectorEnv):
     sharing their randomness instead (see :class:`ps_envs.core.ControlVectorEnv`).
     """
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        max_episode_steps: int | None = None,
-        render_mode: str | None = None,
-        noise: float = 10.0,
-        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-    ):
-        super().__init__(
-            CartPoleTask(noise=noise), num_envs, max_episode_steps, render_mode, autoreset_mode
-        )
+    task_class = CartPoleTask

@@ -9,6 +9,7 @@ vector env cannot drift apart (unlike Gymnasium's ``CartPoleEnv`` / ``CartPoleVe
 from __future__ import annotations
 
 import abc
+import inspect
 from typing import Any
 
 import gymnasium as gym
@@ -243,21 +244,80 @@ def _check_options(options: dict[str, Any] | None, allowed: tuple[str, ...]) -> 
 
 RENDER_SIZE = 500  # px, square frames
 
+_TASK_ONLY = ("self", "params")  # task constructor arguments that the envs do not take
+
+
+def _sign(env_class: type, env_args: tuple[str, ...]) -> None:
+    """Gives a task's env class the signature ``(env_args..., *, task arguments...)``.
+
+    Runs for the classes that set ``task_class``; stores the task's argument names in
+    ``env_class._task_args``.
+    """
+    task_class = env_class.__dict__.get("task_class")
+    if task_class is None:
+        return
+    own = inspect.signature(env_class.__init__).parameters  # type: ignore[misc]
+    task = [
+        p.replace(kind=inspect.Parameter.KEYWORD_ONLY)
+        for name, p in inspect.signature(task_class).parameters.items()
+        if name not in _TASK_ONLY
+    ]
+    env_class._task_args = tuple(p.name for p in task)  # type: ignore[attr-defined]
+    env_class.__signature__ = inspect.Signature(  # type: ignore[attr-defined]
+        [own[name] for name in env_args] + task
+    )
+
+
+def _make_task(env_class: type, task_kwargs: dict[str, Any]) -> Task:
+    """``env_class.task_class(**task_kwargs)``, refusing the arguments the env does not take.
+
+    Raises:
+        TypeError: an argument that is not one of the task's.
+    """
+    allowed: tuple[str, ...] = getattr(env_class, "_task_args", ())
+    unknown = sorted(set(task_kwargs) - set(allowed))
+    if unknown:
+        raise TypeError(
+            f"{env_class.__name__} got unexpected keyword argument(s) {unknown}; "
+            f"its task arguments are {list(allowed)}"
+        )
+    return env_class.task_class(**task_kwargs)
+
 
 class ControlEnv(gym.Env):
     """A single Gymnasium env over a :class:`Task` (the batched step with ``n = 1``).
 
-    ``self.state`` is the float64 internal state; observations are fresh float32 arrays.
-    Time limits come from the registry's ``TimeLimit`` wrapper, so ``truncated`` is always False.
+    A task's env is a subclass that names its task in :attr:`task_class`; the constructor's
+    keyword arguments other than ``render_mode`` build the task.
+
+    Args:
+        render_mode: ``"human"``, ``"rgb_array"`` or None.
+        **task_kwargs: the task's arguments (the class docstring's Arguments table).
+
+    Raises:
+        TypeError: an argument the task does not take.
+        ValueError: an invalid ``render_mode`` or task argument.
+
+    Attributes:
+        task: the :class:`Task` instance.
+        state: the float64 internal state (None before the first reset); observations are
+            fresh float32 arrays. ``truncated`` is always False: the registry's ``TimeLimit``
+            wrapper truncates.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
+    task_class: type[Task]
+    """The task this env runs (set by each task's env class)."""
 
-    def __init__(self, task: Task, render_mode: str | None = None):
-        self.task = task
-        self.observation_space = task.observation_space
-        self.action_space = task.action_space
-        self.metadata = {**self.metadata, "render_fps": task.render_fps}
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        _sign(cls, ("render_mode",))
+
+    def __init__(self, render_mode: str | None = None, **task_kwargs: Any):
+        self.task = _make_task(type(self), task_kwargs)
+        self.observation_space = self.task.observation_space
+        self.action_space = self.task.action_space
+        self.metadata = {**self.metadata, "render_fps": self.task.render_fps}
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, "
@@ -278,6 +338,7 @@ class ControlEnv(gym.Env):
         else:
             s = self.task.initial_state(self.np_random, 1)
         self.state = s[0]
+        self._applied(None)
         if self.render_mode == "human":
             self.render()
         return self.task.observe(s)[0], {}
@@ -289,6 +350,7 @@ class ControlEnv(gym.Env):
         a = self.task.validate_action(action, None)
         s, r, term = self.task.step(self.state[None, :], a[None], self.np_random)
         self.state = s[0]
+        self._applied(a)
         if self.render_mode == "human":
             self.render()
         return self.task.observe(s)[0], float(r[0]), bool(term[0]), False, {}
@@ -310,8 +372,11 @@ class ControlEnv(gym.Env):
             return None
         return frame
 
+    def _applied(self, action: np.ndarray | None) -> None:
+        """Hook called with each step's validated action, and with None by reset (a no-op)."""
+
     def _frame(self) -> np.ndarray:
-        """The RGB frame of the current state (a hook for envs that draw more than the state)."""
+        """Hook: the RGB frame of the current state (envs that draw more override it)."""
         assert self.state is not None
         return self.task.draw(self.state, RENDER_SIZE)
 
@@ -325,52 +390,56 @@ class ControlEnv(gym.Env):
 class ControlVectorEnv(VectorEnv):
     """A native batched env over a :class:`Task` (the batched step with ``n = num_envs``).
 
-    It truncates episodes itself at ``max_episode_steps`` (``make_vec`` applies no wrappers) and
-    autoresets finished sub-envs as Gymnasium's vector envs do, in ``autoreset_mode`` ``NEXT_STEP``
-    (default: the step after an episode ends resets that sub-env, ignoring its action and
-    returning reward 0), ``SAME_STEP`` (the reset observation is returned at once and the last
-    one is in ``info["final_obs"]``, masked by ``info["_final_obs"]``) or ``DISABLED`` (reset
-    finished sub-envs yourself with ``reset(options={"reset_mask": mask})``).
+    A task's vector env is a subclass that names its task in :attr:`task_class`. It truncates
+    episodes itself at ``max_episode_steps`` and autoresets finished sub-envs per
+    ``autoreset_mode``: ``NEXT_STEP`` (the step after an episode ends resets that sub-env,
+    ignoring its action and returning reward 0), ``SAME_STEP`` (the reset observation is returned
+    at once, the last one in ``info["final_obs"]`` masked by ``info["_final_obs"]``) or
+    ``DISABLED`` (reset finished sub-envs with ``reset(options={"reset_mask": mask})``). In
+    ``DISABLED`` mode a finished sub-env that is not reset is frozen: its dynamics are not
+    computed, and each step returns its last observation, reward 0 and the flags its episode
+    ended with; its step counter stops, and its step noise is still drawn.
 
-    In ``DISABLED`` mode a finished sub-env that is not reset is *frozen*: its dynamics are not
-    computed, and every further step returns its last observation, reward 0 and the
-    ``terminated`` / ``truncated`` flags its episode ended with; its step counter stops. Noise
-    (the cart-pole's force noise) is still drawn for it, so the other sub-envs get the same random
-    numbers as when every sub-env is stepped. Policy evaluation (one episode per sub-env, as in
-    :func:`ps_solvers.evaluation.evaluate`) then costs only the steps of running episodes.
+    ``reset(options={"shared_randomness": groups})`` gives the sub-envs with equal group ids one
+    start state and, until their next reset, the same step noise (common random numbers).
 
-    Common random numbers: ``reset(options={"shared_randomness": groups})``, ``groups`` an
-    integer array of shape ``(num_envs,)`` (any ids), makes the sub-envs with equal ids share
-    their randomness for the episode that starts: the same start state and, until their next
-    reset, the same step noise (the cart-pole's force noise); different groups draw
-    independently from ``self.np_random``. The sub-envs that share noise form a *slot* (a
-    sub-env on its own is a slot too). A step draws ``task.draw_noise(np_random, k)`` for the
-    ``k`` slots and gives row ``i`` to the slot whose lowest sub-env index is the ``i``-th
-    smallest. Without the option every sub-env is its own slot, so a step draws
-    ``draw_noise(np_random, num_envs)``, row ``i`` for sub-env ``i``, exactly as an env that
-    never shared. A sub-env that is reset without the option (an autoreset in ``NEXT_STEP`` or
-    ``SAME_STEP`` mode, a ``reset_mask`` reset) leaves its group and becomes a slot of its own;
-    the rest of its group keeps sharing. Frozen sub-envs (``DISABLED`` mode) keep their slot,
-    and every slot's noise is drawn as before. See :meth:`reset` for how the option combines
-    with ``"reset_mask"`` and ``"state"``.
+    Args:
+        num_envs: number of sub-envs, a positive integer.
+        max_episode_steps: truncation length, or None (no truncation).
+        render_mode: ``"rgb_array"`` or None.
+        autoreset_mode: a :class:`gymnasium.vector.AutoresetMode` or its value.
+        **task_kwargs: the task's arguments (the single env's Arguments table).
+
+    Raises:
+        TypeError: an argument the task does not take.
+        ValueError: an invalid env or task argument.
+
+    Example:
+        >>> import gymnasium as gym, ps_envs
+        >>> envs = gym.make_vec("ps_envs/PendulumFixed-v0", num_envs=2)
+        >>> envs.reset(seed=0)[0].shape
+        (2, 3)
     """
-
-    _skip_idle = True
-    """Skip the dynamics of idle sub-envs (False only in tests: the path without the skip)."""
 
     metadata: dict[str, Any] = {
         "render_modes": ["rgb_array"],
         "render_fps": 30,
         "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
+    task_class: type[Task]
+    """The task this env runs (set by each task's vector env class)."""
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        _sign(cls, ("num_envs", "max_episode_steps", "render_mode", "autoreset_mode"))
 
     def __init__(
         self,
-        task: Task,
         num_envs: int = 1,
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        **task_kwargs: Any,
     ):
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
@@ -389,7 +458,7 @@ class ControlVectorEnv(VectorEnv):
             ) from None
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
-        self.task = task
+        task = self.task = _make_task(type(self), task_kwargs)
         self.num_envs = int(num_envs)
         self.max_episode_steps = max_episode_steps
         self.render_mode = render_mode
@@ -411,21 +480,22 @@ class ControlVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Resets all sub-envs, or those in ``options["reset_mask"]``.
 
-        Options:
-            ``"state"``: shape ``(state_dim,)`` or ``(num_envs, state_dim)``, exact start states.
-            ``"reset_mask"``: bool array of shape ``(num_envs,)``, limits the reset to its True
-                entries (ignored on the first reset, which resets every sub-env).
-            ``"shared_randomness"``: integer array of shape ``(num_envs,)``, a group id per
-                sub-env (common random numbers, see the class docstring). The reset sub-envs
-                with equal ids share one start state and, until their next reset, the step
-                noise. The ``k`` groups, ordered by their lowest sub-env index, get the start
-                states ``task.initial_state(np_random, k)`` in that order. Ids are local to this
-                call: with ``"reset_mask"`` only the masked entries count (the others are
-                ignored, as are the unmasked rows of ``"state"``), and a reset sub-env never
-                joins the noise of one that is not reset, whatever their ids. With ``"state"``
-                the start states are the given ones and the groups share only the noise. A
-                reset without this option makes each reset sub-env a noise slot of its own
-                (after a full reset the env draws as one that never shared).
+        Args:
+            seed: seeds ``self.np_random`` (None: keep the generator).
+            options: a dict with any of
+
+                * ``"state"``: ``(state_dim,)`` or ``(num_envs, state_dim)`` exact start states
+                  (only the reset rows are used).
+                * ``"reset_mask"``: ``(num_envs,)`` bool array, the sub-envs to reset (the first
+                  reset resets all).
+                * ``"shared_randomness"``: ``(num_envs,)`` integer group ids of the reset
+                  sub-envs: equal ids share one start state (unless ``"state"`` is given) and
+                  the step noise until their next reset. The ``k`` groups, ordered by their
+                  lowest sub-env index, get ``task.initial_state(np_random, k)`` in that order.
+                  Without this option every reset sub-env draws its own noise.
+
+        Returns:
+            ``(observations, {})``: the ``(num_envs, obs_dim)`` observations of all sub-envs.
 
         Raises:
             ValueError: unknown options, or an option of the wrong shape or dtype.
@@ -460,6 +530,7 @@ class ControlVectorEnv(VectorEnv):
         self.prev_done[mask] = False
         self._terminated[mask] = False
         self._regroup(mask, inverse)
+        self._applied(None, np.zeros(self.num_envs, dtype=bool), mask)
         return self.task.observe(self.state), {}
 
     def _group_index(self, groups: Any, mask: np.ndarray) -> np.ndarray:
@@ -498,9 +569,16 @@ class ControlVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Steps every sub-env; finished ones are autoreset per ``autoreset_mode``.
 
-        In ``DISABLED`` mode the dynamics of finished sub-envs that were not reset are skipped
-        (they stay frozen, see the class docstring). Noise is drawn for every sub-env all the
-        same, so the random numbers of the others are those of stepping the whole batch.
+        Args:
+            actions: one action per sub-env, in the batched :attr:`action_space`.
+
+        Returns:
+            ``(observations, rewards, terminated, truncated, info)``, arrays over the sub-envs;
+            ``info`` holds ``"final_obs"`` / ``"_final_obs"`` in ``SAME_STEP`` mode.
+
+        Raises:
+            gymnasium.error.ResetNeeded: before the first reset.
+            ValueError: actions of the wrong shape, non-finite or invalid.
         """
         if self.state is None:
             raise gym.error.ResetNeeded("call reset() before step()")
@@ -528,7 +606,9 @@ class ControlVectorEnv(VectorEnv):
         self.state = state
         done = terminated | truncated
         obs = self.task.observe(state)
+        started = self.prev_done if mode is AutoresetMode.NEXT_STEP else None
         if mode is AutoresetMode.SAME_STEP and done.any():
+            started = done
             final = np.empty(self.num_envs, dtype=object)
             for i in np.flatnonzero(done):
                 final[i] = obs[i].copy()
@@ -537,9 +617,20 @@ class ControlVectorEnv(VectorEnv):
             self._regroup(done, None)  # they leave their sharing groups
             self.steps[done] = 0
             obs[done] = self.task.observe(state[done])
+        acted = ~self.prev_done if mode is not AutoresetMode.SAME_STEP else np.ones_like(done)
+        self._applied(a, acted, np.zeros_like(done) if started is None else started)
         self.prev_done = done
         self._terminated = terminated
         return obs, reward, terminated, truncated, info
+
+    def _applied(self, actions: np.ndarray | None, acted: np.ndarray, started: np.ndarray) -> None:
+        """Hook called at the end of every reset and step (a no-op here).
+
+        Args:
+            actions: the step's validated actions (None for a reset).
+            acted: the sub-envs whose action was applied (not autoreset or frozen).
+            started: the sub-envs that now start a new episode (reset or autoreset).
+        """
 
     def _transition(
         self, action: np.ndarray, idle: np.ndarray | None
@@ -547,9 +638,9 @@ class ControlVectorEnv(VectorEnv):
         """The task's transition of the batch; ``idle`` rows keep their state.
 
         Idle rows get reward 0 and ``terminated=False`` (the caller sets what they return).
-        Their dynamics are skipped once they are at least an eighth of the batch (below that,
-        gathering the running rows costs more than it saves); the transition is elementwise,
-        so either way every row gets the same bits. Every row's noise is drawn first.
+        Every row's noise is drawn first. The transition is elementwise, so the running rows get
+        the same bits whether the idle rows are computed and discarded (while fewer than an
+        eighth of the batch is idle) or skipped.
         """
         assert self.state is not None
         noise = self._draw_noise()
@@ -558,7 +649,7 @@ class ControlVectorEnv(VectorEnv):
             if n_idle == 0:
                 return self.task.transition(self.state, action, noise)
             assert idle is not None
-            if 8 * n_idle < self.num_envs or not self._skip_idle:
+            if 8 * n_idle < self.num_envs:  # gathering the running rows would cost more
                 state, reward, terminated = self.task.transition(self.state, action, noise)
                 state[idle] = self.state[idle]
                 reward[idle] = 0.0
@@ -576,7 +667,12 @@ class ControlVectorEnv(VectorEnv):
         return state, reward, terminated
 
     def render(self) -> tuple[np.ndarray, ...] | None:
-        """Returns one RGB frame per sub-env (``render_mode="rgb_array"``)."""
+        """One RGB frame per sub-env (``render_mode="rgb_array"``; None without it or a reset)."""
         if self.render_mode is None or self.state is None:
             return None
-        return tuple(self.task.draw(s, RENDER_SIZE) for s in self.state)
+        return tuple(self._frame(i) for i in range(self.num_envs))
+
+    def _frame(self, i: int) -> np.ndarray:
+        """Hook: the RGB frame of sub-env ``i`` (envs that draw more override it)."""
+        assert self.state is not None
+        return self.task.draw(self.state[i], RENDER_SIZE)

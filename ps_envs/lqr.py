@@ -8,7 +8,6 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.vector import AutoresetMode
 
 from ps_envs import LQR_DISCOUNT, LQR_HORIZON, lqr_math
 from ps_envs.core import RENDER_SIZE, ControlEnv, ControlVectorEnv, Task
@@ -344,40 +343,16 @@ class LQREnv(_LQROptimality, ControlEnv):
     """
 
     task: LQRTask
+    task_class = LQRTask
+    horizon: int = LQR_HORIZON
+    """Horizon of the optimality methods (the registered max_episode_steps)."""
+    last_action: np.ndarray | None = None
+    """The action of the last step as applied (clipped), for rendering; None after a reset
+    and when ``render_mode`` is None."""
 
-    def __init__(
-        self,
-        render_mode: str | None = None,
-        dim: int | None = None,
-        A: Any = None,
-        B: Any = None,
-        Q: Any = None,
-        R: Any = None,
-        max_pos: float = math.inf,
-        max_action: float = math.inf,
-        episodic: bool = False,
-        random_init: bool = False,
-    ):
-        task = LQRTask(dim, A, B, Q, R, max_pos, max_action, episodic, random_init)
-        super().__init__(task, render_mode)
-        self.horizon = LQR_HORIZON
-        """Horizon of the optimality methods (the registered max_episode_steps)."""
-        self.last_action: np.ndarray | None = None
-        """The action of the last step as applied (clipped), for rendering; None after a reset
-        and when ``render_mode`` is None."""
-
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Starts an episode (see :class:`ControlEnv`); forgets the last action."""
-        self.last_action = None
-        return super().reset(seed=seed, options=options)
-
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """One step of the dynamics; when rendering, remembers the action for the frame."""
-        if self.render_mode is not None and self.state is not None:
-            self.last_action = self.task.validate_action(action, None)
-        return super().step(action)
+    def _applied(self, action: np.ndarray | None) -> None:
+        """Remembers the applied action when rendering (None: a reset)."""
+        self.last_action = action if self.render_mode is not None else None
 
     def _frame(self) -> np.ndarray:
         """The frame of :class:`ControlEnv`, with the last action drawn as well."""
@@ -389,63 +364,26 @@ class LQRVectorEnv(_LQROptimality, ControlVectorEnv):
     """Native batched :class:`LQREnv`; its optimality methods use ``max_episode_steps``."""
 
     task: LQRTask
+    task_class = LQRTask
+    last_action: np.ndarray | None = None
+    """Each sub-env's last applied (clipped) action, for rendering, ``(num_envs, m)``: NaN rows
+    for sub-envs that have not acted since their reset; None before the first reset. Steps
+    update it only when ``render_mode`` is set."""
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        max_episode_steps: int | None = None,
-        render_mode: str | None = None,
-        dim: int | None = None,
-        A: Any = None,
-        B: Any = None,
-        Q: Any = None,
-        R: Any = None,
-        max_pos: float = math.inf,
-        max_action: float = math.inf,
-        episodic: bool = False,
-        random_init: bool = False,
-        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-    ):
-        task = LQRTask(dim, A, B, Q, R, max_pos, max_action, episodic, random_init)
-        super().__init__(task, num_envs, max_episode_steps, render_mode, autoreset_mode)
-        self.last_action = np.full((self.num_envs, task.action_dim), np.nan)
-        """Each sub-env's last applied (clipped) action, for rendering; NaN rows for sub-envs
-        that have not acted since their reset. Only kept when ``render_mode`` is set."""
+    def _applied(self, actions: np.ndarray | None, acted: np.ndarray, started: np.ndarray) -> None:
+        """Keeps :attr:`last_action`: acted rows' actions (when rendering), NaN for new episodes."""
+        if self.last_action is None:
+            self.last_action = np.full((self.num_envs, self.task.action_dim), np.nan)
+        if actions is not None:
+            if self.render_mode is None:
+                return
+            self.last_action[acted] = actions[acted]
+        self.last_action[started] = np.nan
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Resets as :class:`ControlVectorEnv`; the reset sub-envs forget their last action."""
-        first = self.state is None
-        out = super().reset(seed=seed, options=options)
-        mask = None if first or options is None else options.get("reset_mask")
-        self.last_action[slice(None) if mask is None else mask] = np.nan
-        return out
-
-    def step(
-        self, actions: Any
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        """Steps as :class:`ControlVectorEnv`; when rendering, remembers the applied actions."""
-        if self.render_mode is None:
-            return super().step(actions)
-        ignored = self.prev_done.copy()  # reset (NEXT_STEP) or frozen (DISABLED): action unused
-        out = super().step(actions)
-        acted = ~ignored
-        self.last_action[acted] = self.task.validate_action(actions, self.num_envs)[acted]
-        if self.autoreset_mode is AutoresetMode.NEXT_STEP:
-            self.last_action[ignored] = np.nan  # they start a new episode
-        elif self.autoreset_mode is AutoresetMode.SAME_STEP:
-            self.last_action[out[2] | out[3]] = np.nan  # already reset to a new episode
-        return out
-
-    def render(self) -> tuple[np.ndarray, ...] | None:
-        """One RGB frame per sub-env (``render_mode="rgb_array"``): its state and last action."""
-        if self.render_mode is None or self.state is None:
-            return None
-        return tuple(
-            self.task.draw(s, RENDER_SIZE, a)
-            for s, a in zip(self.state, self.last_action, strict=True)
-        )
+    def _frame(self, i: int) -> np.ndarray:
+        """The frame of sub-env ``i``: its state and last action."""
+        assert self.state is not None and self.last_action is not None
+        return self.task.draw(self.state[i], RENDER_SIZE, self.last_action[i])
 
     @property
     def horizon(self) -> int:  # type: ignore[override]  # read-only here: max_episode_steps

@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.vector import AutoresetMode
 
 from ps_envs.core import ControlEnv, ControlVectorEnv, Task
 
@@ -132,25 +131,10 @@ class PendulumEnv(ControlEnv):
         array([-1.0000000e+00,  1.2246469e-16,  0.0000000e+00], dtype=float32)
     """
 
-    def __init__(self, render_mode: str | None = None, fixed_start: bool = False):
-        super().__init__(PendulumTask(fixed_start=fixed_start), render_mode)
+    task_class = PendulumTask
 
 
 class PendulumVectorEnv(ControlVectorEnv):
     """Native batched :class:`PendulumEnv` (``fixed_start=True`` for the hanging start)."""
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        max_episode_steps: int | None = None,
-        render_mode: str | None = None,
-        fixed_start: bool = False,
-        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-    ):
-        super().__init__(
-            PendulumTask(fixed_start=fixed_start),
-            num_envs,
-            max_episode_steps,
-            render_mode,
-            autoreset_mode,
-        )
+    task_class = PendulumTask

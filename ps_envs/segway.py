@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.vector import AutoresetMode
 
 from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
 from ps_envs.integrators import DOP853, ExplicitRK, sin_cos
@@ -184,25 +183,10 @@ class SegwayEnv(ControlEnv):
         array([-0.3926991,  0.       ,  0.       ], dtype=float32)
     """
 
-    def __init__(self, render_mode: str | None = None, random_start: bool = False):
-        super().__init__(SegwayTask(random_start=random_start), render_mode)
+    task_class = SegwayTask
 
 
 class SegwayVectorEnv(ControlVectorEnv):
     """Native batched :class:`SegwayEnv` (``random_start=True`` for a random start pitch)."""
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        max_episode_steps: int | None = None,
-        render_mode: str | None = None,
-        random_start: bool = False,
-        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-    ):
-        super().__init__(
-            SegwayTask(random_start=random_start),
-            num_envs,
-            max_episode_steps,
-            render_mode,
-            autoreset_mode,
-        )
+    task_class = SegwayTask

@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.vector import AutoresetMode
 
 from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
 
@@ -264,21 +263,10 @@ class ShipSteeringEnv(ControlEnv):
         array([0.       , 0.       , 1.5707964, 0.       ], dtype=float32)
     """
 
-    def __init__(self, render_mode: str | None = None, small: bool = True):
-        super().__init__(ShipSteeringTask(small=small), render_mode)
+    task_class = ShipSteeringTask
 
 
 class ShipSteeringVectorEnv(ControlVectorEnv):
     """Native batched :class:`ShipSteeringEnv` (``small=False`` for the large field)."""
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        max_episode_steps: int | None = None,
-        render_mode: str | None = None,
-        small: bool = True,
-        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-    ):
-        super().__init__(
-            ShipSteeringTask(small=small), num_envs, max_episode_steps, render_mode, autoreset_mode
-        )
+    task_class = ShipSteeringTask
