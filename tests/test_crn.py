@@ -126,25 +126,26 @@ def test_groups_of_distinct_ids_in_index_order_are_the_no_option_numbers():
         np.testing.assert_array_equal(x, y)
 
 
-@pytest.mark.parametrize("skip", [True, False])
-def test_disabled_mode_frozen_members_keep_their_group_noise(skip):
+def test_disabled_mode_frozen_members_keep_their_group_noise():
     """Members act differently, so they fall at different steps and freeze; the running ones
-    still see ``draw_noise(rng, 3)[slot]`` (groups ordered by their lowest sub-env: 7, 1, 4)."""
+    still see ``draw_noise(rng, 3)[slot]`` (groups ordered by their lowest sub-env: 7, 1, 4),
+    both while one sub-env is frozen (its dynamics computed and discarded) and while more are
+    (their dynamics skipped)."""
     groups = np.array([7, 1, 4] * 4)
     env = _native(CARTPOLE, 12, autoreset_mode="Disabled")
-    env.unwrapped._skip_idle = skip
     env.reset(seed=4, options={"shared_randomness": groups})
     task, rng = env.unwrapped.task, seeding.np_random(4)[0]
     ref = task.initial_state(rng, 3)[np.arange(12) % 3]
-    running, mixed = np.ones(12, dtype=bool), 0
-    for a in np.random.default_rng(1).integers(0, 3, (60, 12)):
+    running, one, mixed = np.ones(12, dtype=bool), 0, 0
+    for a in np.random.default_rng(2).integers(0, 3, (60, 12)):
         obs, _, term, trunc, _ = env.step(a)
         ref, _, ref_term = task.transition(ref, a, task.draw_noise(rng, 3)[np.arange(12) % 3])
         np.testing.assert_array_equal(obs[running], task.observe(ref)[running])
         np.testing.assert_array_equal(term[running], ref_term[running])
-        running &= ~(term | trunc)
+        one += (~running).sum() == 1  # frozen this step: one sub-env, below 1/8 of 12
         mixed += 2 <= (~running).sum() < 12  # enough frozen for the skip path (1/8 of 12)
-    assert mixed >= 2
+        running &= ~(term | trunc)
+    assert one >= 1 and mixed >= 2
 
 
 def test_an_autoreset_member_leaves_its_group():

@@ -1,5 +1,7 @@
 """Every speed-up of the env side gives exactly the numbers of the path without it."""
 
+import copy
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -12,24 +14,6 @@ from ps_solvers.protocol import default_policy
 IDS = list(ps_envs.TASKS)
 
 
-def _rollout(env_id, skip, steps, n=40, seed=5, **kwargs):
-    """Steps a DISABLED-mode env with random actions, resetting some finished sub-envs."""
-    env = gym.make_vec(
-        env_id, num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode="Disabled"
-    )
-    env.unwrapped._skip_idle = skip
-    rng = np.random.default_rng(0)
-    out = [env.reset(seed=seed)[0]]
-    for t in range(steps):
-        obs, reward, term, trunc, _ = env.step(_actions(env, rng))
-        out += [obs, reward, term, trunc, env.unwrapped.steps.copy()]
-        if t % 7 == 6:  # reset half of the finished sub-envs now and then
-            mask = (term | trunc) & (rng.random(n) < 0.5)
-            out.append(env.reset(options={"reset_mask": mask})[0])
-    env.close()
-    return out
-
-
 def _actions(env, rng):
     space = env.action_space
     if isinstance(space, gym.spaces.MultiDiscrete):
@@ -39,13 +23,40 @@ def _actions(env, rng):
 
 
 @pytest.mark.parametrize("env_id", IDS)
-def test_frozen_subenvs_skip_gives_the_full_batch_numbers(env_id):
-    """DISABLED mode: skipping finished sub-envs == stepping all and discarding (bitwise)."""
-    steps = 2 * ps_envs.TASKS[env_id].horizon
-    fast, slow = _rollout(env_id, True, steps), _rollout(env_id, False, steps)
-    assert len(fast) == len(slow)
-    for a, b in zip(fast, slow, strict=True):
-        np.testing.assert_array_equal(a, b)
+def test_frozen_subenvs_do_not_change_the_running_ones(env_id):
+    """DISABLED mode: each step's running sub-envs get the bits of stepping the whole batch.
+
+    The reference is the task's transition of every sub-env from the env's state before the
+    step, with the noise drawn from a copy of the env's generator. Finished sub-envs freeze;
+    half of them are reset now and then, so steps see few and many frozen sub-envs.
+    """
+    n, steps = 40, 2 * ps_envs.TASKS[env_id].horizon
+    env = gym.make_vec(
+        env_id, num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode="Disabled"
+    )
+    task, rng = env.unwrapped.task, np.random.default_rng(0)
+    env.reset(seed=5)
+    frozen_counts = set()
+    for t in range(steps):
+        before, noise_rng = env.unwrapped.state.copy(), copy.deepcopy(env.unwrapped.np_random)
+        frozen = env.unwrapped.prev_done.copy()
+        actions = _actions(env, rng)
+        obs, reward, term, trunc, _ = env.step(actions)
+        with np.errstate(over="ignore", invalid="ignore"):
+            ref_state, ref_reward, ref_term = task.transition(
+                before, task.validate_action(actions, n), task.draw_noise(noise_rng, n)
+            )
+        run = ~frozen
+        np.testing.assert_array_equal(env.unwrapped.state[run], ref_state[run])
+        np.testing.assert_array_equal(reward[run], ref_reward[run])
+        np.testing.assert_array_equal(term[run], ref_term[run])
+        np.testing.assert_array_equal(env.unwrapped.state[frozen], before[frozen])
+        assert np.all(reward[frozen] == 0.0)
+        assert env.unwrapped.np_random.random() == noise_rng.random()  # same draws consumed
+        frozen_counts.add(int(frozen.sum()))
+        if t % 7 == 6:
+            env.reset(options={"reset_mask": (term | trunc) & (rng.random(n) < 0.5)})
+    assert any(n / 8 <= k < n for k in frozen_counts)  # the steps that skip frozen dynamics
 
 
 def test_frozen_subenv_returns_last_obs_zero_reward_and_its_flags():
