@@ -15,10 +15,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import load_env_creator
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-__all__ = ["ControlEnv", "ControlVectorEnv", "Task", "group_ids", "wrap_angle"]
+__all__ = ["ControlEnv", "ControlVectorEnv", "Task", "draws_step_noise", "group_ids", "wrap_angle"]
 
 
 def wrap_angle(x: np.ndarray) -> np.ndarray:
@@ -247,7 +248,7 @@ RENDER_SIZE = 500  # px, square frames
 _TASK_ONLY = ("self", "params")  # task constructor arguments that the envs do not take
 
 
-def _sign(env_class: type, env_args: tuple[str, ...]) -> None:
+def _sign(env_class: Any, env_args: tuple[str, ...]) -> None:
     """Gives a task's env class the signature ``(env_args..., *, task arguments...)``.
 
     Runs for the classes that set ``task_class``; stores the task's argument names in
@@ -256,25 +257,23 @@ def _sign(env_class: type, env_args: tuple[str, ...]) -> None:
     task_class = env_class.__dict__.get("task_class")
     if task_class is None:
         return
-    own = inspect.signature(env_class.__init__).parameters  # type: ignore[misc]
+    own = inspect.signature(env_class.__init__).parameters
     task = [
         p.replace(kind=inspect.Parameter.KEYWORD_ONLY)
         for name, p in inspect.signature(task_class).parameters.items()
         if name not in _TASK_ONLY
     ]
-    env_class._task_args = tuple(p.name for p in task)  # type: ignore[attr-defined]
-    env_class.__signature__ = inspect.Signature(  # type: ignore[attr-defined]
-        [own[name] for name in env_args] + task
-    )
+    env_class._task_args = tuple(p.name for p in task)
+    env_class.__signature__ = inspect.Signature([own[name] for name in env_args] + task)
 
 
-def _make_task(env_class: type, task_kwargs: dict[str, Any]) -> Task:
+def _make_task(env_class: Any, task_kwargs: dict[str, Any]) -> Task:
     """``env_class.task_class(**task_kwargs)``, refusing the arguments the env does not take.
 
     Raises:
         TypeError: an argument that is not one of the task's.
     """
-    allowed: tuple[str, ...] = getattr(env_class, "_task_args", ())
+    allowed: tuple[str, ...] = env_class._task_args
     unknown = sorted(set(task_kwargs) - set(allowed))
     if unknown:
         raise TypeError(
@@ -308,6 +307,7 @@ class ControlEnv(gym.Env):
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
     task_class: type[Task]
     """The task this env runs (set by each task's env class)."""
+    _task_args: tuple[str, ...] = ()  # the task's argument names (set with task_class)
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -428,6 +428,7 @@ class ControlVectorEnv(VectorEnv):
     }
     task_class: type[Task]
     """The task this env runs (set by each task's vector env class)."""
+    _task_args: tuple[str, ...] = ()  # the task's argument names (set with task_class)
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -676,3 +677,32 @@ class ControlVectorEnv(VectorEnv):
         """Hook: the RGB frame of sub-env ``i`` (envs that draw more override it)."""
         assert self.state is not None
         return self.task.draw(self.state[i], RENDER_SIZE)
+
+
+def draws_step_noise(env_id: str, **kwargs: Any) -> bool | None:
+    """Whether the native vector env of ``env_id`` made with ``kwargs`` draws step noise.
+
+    Decided from its task (:attr:`Task.noisy` of ``task_class`` built with the registered and
+    the given task arguments), without building the env.
+
+    Args:
+        env_id: a registered Gymnasium ID.
+        **kwargs: the keyword arguments ``gymnasium.make_vec`` would get.
+
+    Returns:
+        True or False for an ID whose ``vector_entry_point`` is a :class:`ControlVectorEnv`,
+        None for any other ID.
+
+    Raises:
+        gymnasium.error.Error: if ``env_id`` is not registered.
+        ValueError: an invalid task argument.
+    """
+    spec = gym.spec(env_id)
+    creator = spec.vector_entry_point
+    if isinstance(creator, str):
+        creator = load_env_creator(creator)
+    if not (isinstance(creator, type) and issubclass(creator, ControlVectorEnv)):
+        return None
+    given = {**spec.kwargs, **kwargs}
+    task_kwargs = {k: v for k, v in given.items() if k in creator._task_args}
+    return _make_task(creator, task_kwargs).noisy

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
-from ps_envs.core import ControlVectorEnv, group_ids
+from ps_envs.core import ControlVectorEnv, draws_step_noise, group_ids
 
 __all__ = ["EpisodeReturns", "evaluate", "make_batch_env"]
 
@@ -43,17 +43,10 @@ def make_batch_env(env_id: str, num_envs: int, **kwargs: Any) -> gym.vector.Vect
     spec = gym.spec(env_id)
     if spec.vector_entry_point is None:
         return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="sync", **kwargs)
-    env = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
-    task = getattr(env, "task", None)
-    if "autoreset_mode" in kwargs or task is None or task.noisy:
-        return env
-    env.close()
+    if "autoreset_mode" not in kwargs and draws_step_noise(env_id, **kwargs) is False:
+        kwargs = {**kwargs, "autoreset_mode": AutoresetMode.DISABLED}
     return gym.make_vec(
-        env_id,
-        num_envs=num_envs,
-        vectorization_mode="vector_entry_point",
-        autoreset_mode=AutoresetMode.DISABLED,
-        **kwargs,
+        env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs
     )
 
 
