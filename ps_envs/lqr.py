@@ -25,13 +25,17 @@ class LQRParams:
     out_penalty: float = 10.0  # episodic: leaving +-max_pos gives reward -10 * max_pos^2
 
 
-def default_system(dim: int, params: LQRParams = LQRParams()) -> tuple[np.ndarray, ...]:
-    """The default ``(A, B, Q, R)`` of dimension ``dim`` (A = B = I, diagonal Q, R; see LQREnv)."""
+def default_system(dim: int, params: LQRParams = LQRParams()) -> lqr_math.LQRSystem:
+    """The default system of dimension ``dim``: A = B = I, diagonal Q, R (see LQREnv).
+
+    Raises:
+        ValueError: if ``dim`` is not a positive integer.
+    """
     if not isinstance(dim, (int, np.integer)) or isinstance(dim, bool) or dim < 1:
         raise ValueError(f"dim must be a positive integer, got {dim!r}")
     q, r = np.full(dim, params.eps), np.full(dim, 1.0 - params.eps)
     q[0], r[0] = 1.0 - params.eps, params.eps
-    return np.eye(dim), np.eye(dim), np.diag(q), np.diag(r)
+    return lqr_math.LQRSystem(np.eye(dim), np.eye(dim), np.diag(q), np.diag(r))
 
 
 def _positive(name: str, value: Any) -> float:
@@ -64,7 +68,8 @@ class LQRTask(Task):
     """Batched LQR dynamics ``x' = A x + B u``; the state is x, the action u (float64).
 
     Attributes:
-        A, B, Q, R: the read-only float64 system matrices, shapes (d, d), (d, m), (d, d), (m, m).
+        system: the :class:`ps_envs.lqr_math.LQRSystem`.
+        A, B, Q, R: its read-only float64 matrices, shapes (d, d), (d, m), (d, d), (m, m).
         state_dim, action_dim: d and m.
         max_pos, max_action: the state and action bounds (inf: none).
         episodic: terminate (True) or clip the state (False) beyond ``+-max_pos``.
@@ -95,15 +100,14 @@ class LQRTask(Task):
             missing = sorted({"A", "B", "Q", "R"} - set(given))
             raise ValueError(f"give all of A, B, Q, R or none of them; missing {missing}")
         if given:
-            A, B, Q, R = lqr_math.check_system(A, B, Q, R)
-            if dim is not None and dim != A.shape[0]:
-                raise ValueError(f"dim={dim!r} does not match A of shape {A.shape}")
+            system = lqr_math.LQRSystem(A, B, Q, R)
+            if dim is not None and dim != system.state_dim:
+                raise ValueError(f"dim={dim!r} does not match A of shape {system.A.shape}")
         else:
-            A, B, Q, R = default_system(params.default_dim if dim is None else dim, params)
-        for m in (A, B, Q, R):
-            m.flags.writeable = False
-        self.A, self.B, self.Q, self.R = A, B, Q, R
-        self.state_dim, self.action_dim = B.shape
+            system = default_system(params.default_dim if dim is None else dim, params)
+        self.system = system
+        A, B, Q, R = self.A, self.B, self.Q, self.R = system.A, system.B, system.Q, system.R
+        self.state_dim, self.action_dim = system.state_dim, system.action_dim
         self.max_pos = _positive("max_pos", max_pos)
         self.max_action = _positive("max_action", max_action)
         self.episodic, self.random_init, self.params = bool(episodic), bool(random_init), params
@@ -206,6 +210,11 @@ class _LQROptimality:
     horizon: int
 
     @property
+    def system(self) -> lqr_math.LQRSystem:
+        """The env's :class:`ps_envs.lqr_math.LQRSystem` (A, B, Q, R)."""
+        return self.task.system
+
+    @property
     def A(self) -> np.ndarray:
         """``(d, d)`` dynamics matrix (read-only)."""
         return self.task.A
@@ -227,8 +236,7 @@ class _LQROptimality:
 
     def optimal_gain(self, discount: float | None = None) -> np.ndarray:
         """The optimal gain ``K*`` (``u = -K* x``, ``(m, d)``) of :func:`lqr_math.optimal_gain`."""
-        t = self.task
-        return lqr_math.optimal_gain(t.A, t.B, t.Q, t.R, self._discount(discount))
+        return lqr_math.optimal_gain(self.task.system, self._discount(discount))
 
     def expected_return(
         self, K: np.ndarray, horizon: int | None = None, discount: float | None = None
@@ -242,7 +250,7 @@ class _LQROptimality:
         t = self.task
         start = {"Sigma0": t.start_moment()} if t.random_init else {"x0": t.x0}
         h = self.horizon if horizon is None else horizon
-        return lqr_math.expected_return(K, t.A, t.B, t.Q, t.R, self._discount(discount), h, **start)
+        return lqr_math.expected_return(K, t.system, self._discount(discount), h, **start)
 
     def optimal_return(self, horizon: int | None = None, discount: float | None = None) -> float:
         """:meth:`expected_return` of :meth:`optimal_gain` (the reference J*)."""

@@ -4,18 +4,27 @@ System ``x' = A x + B u`` with the linear policy ``u = -K x`` and reward
 ``r_t = -(x_t' Q x_t + u_t' R u_t)`` on the state before the transition; the return is
 ``sum_{t < horizon} gamma^t r_t``. Discounting by ``gamma`` is the undiscounted problem for
 ``(sqrt(gamma) A, sqrt(gamma) B)``, so the infinite-horizon optimum comes from the discrete
-algebraic Riccati equation (DARE) of the scaled system.
+algebraic Riccati equation (DARE) of the scaled system. Every function takes the system as one
+validated :class:`LQRSystem`.
+
+Example:
+    >>> import numpy as np
+    >>> from ps_envs import lqr_math
+    >>> one = lqr_math.LQRSystem(A=np.eye(1), B=np.eye(1), Q=np.eye(1), R=np.eye(1))
+    >>> round(float(lqr_math.riccati(one, 1.0)[0, 0]), 12)  # the golden ratio
+    1.618033988749
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
 import scipy.linalg
 
-__all__ = ["check_system", "expected_return", "optimal_gain", "optimal_return", "riccati"]
+__all__ = ["LQRSystem", "expected_return", "optimal_gain", "optimal_return", "riccati"]
 
 _LOG_MAX = math.log(np.finfo(np.float64).max)  # largest finite exponent of float64
 
@@ -42,10 +51,11 @@ def _symmetric(name: str, m: np.ndarray, positive: bool) -> np.ndarray:
     return m
 
 
-def check_system(
-    A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Validates an LQR system and returns float64 copies (Q and R exactly symmetrized).
+@dataclass(frozen=True, eq=False)
+class LQRSystem:
+    """A validated LQR system ``x' = A x + B u`` with reward ``-(x'Qx + u'Ru)``.
+
+    The fields are read-only float64 copies of the arguments, Q and R exactly symmetrized.
 
     Args:
         A: ``(d, d)`` dynamics matrix.
@@ -53,24 +63,51 @@ def check_system(
         Q: ``(d, d)`` symmetric positive semidefinite state cost.
         R: ``(m, m)`` symmetric positive definite action cost.
 
-    Returns:
-        ``(A, B, Q, R)`` as float64 arrays.
-
     Raises:
         ValueError: wrong shapes, non-finite entries, asymmetric or indefinite Q or R.
     """
-    a = np.asarray(A)
-    if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] < 1:
-        raise ValueError(f"A must be a square (d, d) matrix with d >= 1, got shape {a.shape}")
-    d = a.shape[0]
-    b = np.asarray(B)
-    if b.ndim != 2 or b.shape[0] != d or b.shape[1] < 1:
-        raise ValueError(f"B must have shape ({d}, m) with m >= 1 to match A, got {b.shape}")
-    m = b.shape[1]
-    A, B = _matrix("A", A, (d, d)), _matrix("B", B, (d, m))
-    Q = _symmetric("Q", _matrix("Q", Q, (d, d)), positive=False)
-    R = _symmetric("R", _matrix("R", R, (m, m)), positive=True)
-    return A, B, Q, R
+
+    A: np.ndarray
+    B: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
+
+    def __post_init__(self) -> None:
+        a = np.asarray(self.A)
+        if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] < 1:
+            raise ValueError(f"A must be a square (d, d) matrix with d >= 1, got shape {a.shape}")
+        d = a.shape[0]
+        b = np.asarray(self.B)
+        if b.ndim != 2 or b.shape[0] != d or b.shape[1] < 1:
+            raise ValueError(f"B must have shape ({d}, m) with m >= 1 to match A, got {b.shape}")
+        m = b.shape[1]
+        fields = {
+            "A": _matrix("A", self.A, (d, d)),
+            "B": _matrix("B", self.B, (d, m)),
+            "Q": _symmetric("Q", _matrix("Q", self.Q, (d, d)), positive=False),
+            "R": _symmetric("R", _matrix("R", self.R, (m, m)), positive=True),
+        }
+        for name, value in fields.items():
+            value.flags.writeable = False
+            object.__setattr__(self, name, value)
+
+    @property
+    def state_dim(self) -> int:
+        """d, the length of x."""
+        return int(self.B.shape[0])
+
+    @property
+    def action_dim(self) -> int:
+        """m, the length of u."""
+        return int(self.B.shape[1])
+
+
+def _check_system(system: LQRSystem) -> LQRSystem:
+    if not isinstance(system, LQRSystem):
+        raise TypeError(
+            f"system must be an LQRSystem (LQRSystem(A, B, Q, R)), got {type(system).__name__}"
+        )
+    return system
 
 
 def _check_gamma(gamma: float) -> float:
@@ -79,7 +116,7 @@ def _check_gamma(gamma: float) -> float:
     return float(gamma)
 
 
-def riccati(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, gamma: float) -> np.ndarray:
+def riccati(system: LQRSystem, gamma: float) -> np.ndarray:
     """Solves the discounted DARE ``P = Q + g A'PA - g^2 A'PB (R + g B'PB)^-1 B'PA``, g = gamma.
 
     This is the standard DARE of ``(sqrt(gamma) A, sqrt(gamma) B, Q, R)``, solved with
@@ -87,23 +124,21 @@ def riccati(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, gamma: f
     discounted return from ``x``.
 
     Args:
-        A: ``(d, d)`` dynamics matrix.
-        B: ``(d, m)`` input matrix.
-        Q: ``(d, d)`` symmetric positive semidefinite state cost.
-        R: ``(m, m)`` symmetric positive definite action cost.
+        system: the :class:`LQRSystem`.
         gamma: discount in (0, 1].
 
     Returns:
         The stabilizing solution ``P``, ``(d, d)`` symmetric positive semidefinite.
 
     Raises:
-        ValueError: invalid inputs, or no stabilizing solution exists (the scaled system must
+        TypeError: ``system`` is not an :class:`LQRSystem`.
+        ValueError: invalid gamma, or no stabilizing solution exists (the scaled system must
             be stabilizable and have no unobservable modes on the unit circle).
     """
-    A, B, Q, R = check_system(A, B, Q, R)
+    system = _check_system(system)
     s = math.sqrt(_check_gamma(gamma))
     try:
-        P = scipy.linalg.solve_discrete_are(s * A, s * B, Q, R)
+        P = scipy.linalg.solve_discrete_are(s * system.A, s * system.B, system.Q, system.R)
     except (np.linalg.LinAlgError, ValueError) as e:
         raise ValueError(
             f"the discounted Riccati equation has no stabilizing solution for gamma={gamma}: "
@@ -112,28 +147,24 @@ def riccati(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, gamma: f
     return 0.5 * (P + P.T)
 
 
-def optimal_gain(
-    A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, gamma: float
-) -> np.ndarray:
+def optimal_gain(system: LQRSystem, gamma: float) -> np.ndarray:
     """The optimal infinite-horizon discounted gain ``K* = (R + g B'PB)^-1 g B'PA``, u = -K* x.
 
     Equal to ``control.dlqr(sqrt(gamma) A, sqrt(gamma) B, Q, R)[0]``.
 
     Args:
-        A: ``(d, d)`` dynamics matrix.
-        B: ``(d, m)`` input matrix.
-        Q: ``(d, d)`` symmetric positive semidefinite state cost.
-        R: ``(m, m)`` symmetric positive definite action cost.
+        system: the :class:`LQRSystem`.
         gamma: discount in (0, 1].
 
     Returns:
         ``K*`` of shape ``(m, d)``.
 
     Raises:
+        TypeError: ``system`` is not an :class:`LQRSystem`.
         ValueError: as :func:`riccati`.
     """
-    P = riccati(A, B, Q, R, gamma)
-    A, B, Q, R = check_system(A, B, Q, R)
+    P = riccati(system, gamma)
+    A, B, R = system.A, system.B, system.R
     g = float(gamma)
     return np.linalg.solve(R + g * B.T @ P @ B, g * B.T @ P @ A)
 
@@ -159,10 +190,7 @@ def _start_moment(d: int, x0: object, Sigma0: object) -> np.ndarray:
 
 def expected_return(
     K: np.ndarray,
-    A: np.ndarray,
-    B: np.ndarray,
-    Q: np.ndarray,
-    R: np.ndarray,
+    system: LQRSystem,
     gamma: float,
     horizon: int,
     x0: np.ndarray | None = None,
@@ -185,10 +213,7 @@ def expected_return(
 
     Args:
         K: ``(m, d)`` gain of the policy ``u = -K x``.
-        A: ``(d, d)`` dynamics matrix.
-        B: ``(d, m)`` input matrix.
-        Q: ``(d, d)`` symmetric positive semidefinite state cost.
-        R: ``(m, m)`` symmetric positive definite action cost.
+        system: the :class:`LQRSystem`.
         gamma: discount in (0, 1].
         horizon: number of rewards summed, a positive integer.
         x0: fixed start state ``(d,)``; give this or ``Sigma0``.
@@ -198,9 +223,11 @@ def expected_return(
         The expected return (``<= 0``), a float.
 
     Raises:
-        ValueError: invalid system, gain shape, gamma, horizon, or start distribution.
+        TypeError: ``system`` is not an :class:`LQRSystem`.
+        ValueError: invalid gain shape, gamma, horizon, or start distribution.
     """
-    A, B, Q, R = check_system(A, B, Q, R)
+    system = _check_system(system)
+    A, B, Q, R = system.A, system.B, system.Q, system.R
     d, m = B.shape
     K = _matrix("K", K, (m, d))
     gamma = _check_gamma(gamma)
@@ -249,16 +276,13 @@ def _log_scale_return(
 
 
 def optimal_return(
-    A: np.ndarray,
-    B: np.ndarray,
-    Q: np.ndarray,
-    R: np.ndarray,
+    system: LQRSystem,
     gamma: float,
     horizon: int,
     x0: np.ndarray | None = None,
     Sigma0: np.ndarray | None = None,
 ) -> float:
-    """:func:`expected_return` of the optimal gain ``K* = optimal_gain(A, B, Q, R, gamma)``.
+    """:func:`expected_return` of the optimal gain ``K* = optimal_gain(system, gamma)``.
 
     ``K*`` is optimal for the infinite horizon; over a finite horizon the optimal policy is
     time-varying, and ``K*`` is best among stationary gains up to tail terms that vanish
@@ -266,10 +290,7 @@ def optimal_return(
     about 1e-12 relative for the default LQRs at gamma = 0.9, horizon = 50).
 
     Args:
-        A: ``(d, d)`` dynamics matrix.
-        B: ``(d, m)`` input matrix.
-        Q: ``(d, d)`` symmetric positive semidefinite state cost.
-        R: ``(m, m)`` symmetric positive definite action cost.
+        system: the :class:`LQRSystem`.
         gamma: discount in (0, 1].
         horizon: number of rewards summed, a positive integer.
         x0: fixed start state ``(d,)``; give this or ``Sigma0``.
@@ -279,7 +300,8 @@ def optimal_return(
         The expected return of ``u = -K* x``.
 
     Raises:
+        TypeError: ``system`` is not an :class:`LQRSystem`.
         ValueError: as :func:`riccati` and :func:`expected_return`.
     """
-    K = optimal_gain(A, B, Q, R, gamma)
-    return expected_return(K, A, B, Q, R, gamma, horizon, x0=x0, Sigma0=Sigma0)
+    K = optimal_gain(system, gamma)
+    return expected_return(K, system, gamma, horizon, x0=x0, Sigma0=Sigma0)

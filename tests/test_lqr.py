@@ -13,32 +13,33 @@ import pytest
 import ps_envs
 from ps_envs import lqr_math
 from ps_envs.lqr import LQREnv, LQRTask, LQRVectorEnv, default_system
+from ps_envs.lqr_math import LQRSystem
 
 GAMMA = ps_envs.LQR_DISCOUNT
 SEED = 20240611
 
 
-def random_system(rng: np.random.Generator, d: int, m: int):
+def random_system(rng: np.random.Generator, d: int, m: int) -> LQRSystem:
     """A random (a.s. controllable) system with full-rank PSD Q and PD R."""
     A = rng.normal(size=(d, d))
     B = rng.normal(size=(d, m))
     C = rng.normal(size=(d, d))
     D = rng.normal(size=(m, m))
-    return A, B, C @ C.T + 0.1 * np.eye(d), D @ D.T + 0.5 * np.eye(m)
+    return LQRSystem(A, B, C @ C.T + 0.1 * np.eye(d), D @ D.T + 0.5 * np.eye(m))
 
 
-def dlqr_gain(A, B, Q, R, gamma):
+def dlqr_gain(system: LQRSystem, gamma):
     s = math.sqrt(gamma)
-    return np.asarray(control.dlqr(s * A, s * B, Q, R)[0])
+    return np.asarray(control.dlqr(s * system.A, s * system.B, system.Q, system.R)[0])
 
 
 # ---------------------------------------------------------------------------- optimality maths
 @pytest.mark.parametrize("d", range(1, 8))
 def test_gain_matches_dlqr_default_systems(d):
-    A, B, Q, R = default_system(d)
-    K = lqr_math.optimal_gain(A, B, Q, R, GAMMA)
+    system = default_system(d)
+    K = lqr_math.optimal_gain(system, GAMMA)
     assert K.shape == (d, d)
-    assert np.max(np.abs(K - dlqr_gain(A, B, Q, R, GAMMA))) < 1e-10
+    assert np.max(np.abs(K - dlqr_gain(system, GAMMA))) < 1e-10
 
 
 @pytest.mark.parametrize("case", range(6))
@@ -46,12 +47,13 @@ def test_gain_and_riccati_residual_random_systems(case):
     rng = np.random.default_rng(SEED + case)
     d, m = int(rng.integers(2, 7)), int(rng.integers(1, 4))
     gamma = float(rng.uniform(0.5, 1.0))
-    A, B, Q, R = random_system(rng, d, m)
-    K = lqr_math.optimal_gain(A, B, Q, R, gamma)
-    K_ref = dlqr_gain(A, B, Q, R, gamma)
+    system = random_system(rng, d, m)
+    A, B, Q, R = system.A, system.B, system.Q, system.R
+    K = lqr_math.optimal_gain(system, gamma)
+    K_ref = dlqr_gain(system, gamma)
     assert K.shape == (m, d)
     assert np.max(np.abs(K - K_ref)) < 1e-10 * max(1.0, np.max(np.abs(K_ref)))
-    P = lqr_math.riccati(A, B, Q, R, gamma)
+    P = lqr_math.riccati(system, gamma)
     g = gamma
     rhs = (
         Q + g * A.T @ P @ A - g**2 * A.T @ P @ B @ np.linalg.solve(R + g * B.T @ P @ B, B.T @ P @ A)
@@ -64,8 +66,9 @@ def test_gain_and_riccati_residual_random_systems(case):
 
 def test_scalar_case_is_the_golden_ratio():
     one = np.ones((1, 1))
-    P = lqr_math.riccati(one, one, one, one, 1.0)
-    K = lqr_math.optimal_gain(one, one, one, one, 1.0)
+    system = LQRSystem(one, one, one, one)
+    P = lqr_math.riccati(system, 1.0)
+    K = lqr_math.optimal_gain(system, 1.0)
     phi = (1 + math.sqrt(5)) / 2
     assert P[0, 0] == pytest.approx(phi, abs=1e-12)
     assert K[0, 0] == pytest.approx(phi / (1 + phi), abs=1e-12)
@@ -73,56 +76,56 @@ def test_scalar_case_is_the_golden_ratio():
 
 @pytest.mark.parametrize(("d", "ref"), [(3, -162.2364), (5, -225.4819)])
 def test_reference_optimal_returns(d, ref):
-    A, B, Q, R = default_system(d)
+    system = default_system(d)
     x0 = 10 * np.ones(d)
-    assert lqr_math.optimal_return(A, B, Q, R, GAMMA, 50, x0=x0) == pytest.approx(ref, abs=1e-4)
+    assert lqr_math.optimal_return(system, GAMMA, 50, x0=x0) == pytest.approx(ref, abs=1e-4)
     env = gym.make("ps_envs/LQR-v0", dim=d)
     assert env.unwrapped.optimal_return() == pytest.approx(ref, abs=1e-4)
     # Over 50 steps the value equals the infinite-horizon -x0' P x0 up to O(gamma^50) terms.
-    P = lqr_math.riccati(A, B, Q, R, GAMMA)
+    P = lqr_math.riccati(system, GAMMA)
     assert env.unwrapped.optimal_return() == pytest.approx(-x0 @ P @ x0, rel=1e-10)
 
 
 def test_expected_return_closed_form_for_unstable_gains():
     # A = B = I, K = k I: x_t = (1 - k)^t x0, so the return is a geometric sum.
     d, x0 = 3, np.array([1.0, -2.0, 0.5])
-    A, B, Q, R = default_system(d)
+    system = default_system(d)
+    Q, R = system.Q, system.R
     for k, horizon in [(3.0, 50), (1.0 + 1e6, 20)]:
         c = x0 @ (Q + k**2 * R) @ x0
         ratio = GAMMA * (1 - k) ** 2
         ref = -c * (ratio**horizon - 1) / (ratio - 1)
-        got = lqr_math.expected_return(k * np.eye(d), A, B, Q, R, GAMMA, horizon, x0=x0)
+        got = lqr_math.expected_return(k * np.eye(d), system, GAMMA, horizon, x0=x0)
         assert got == pytest.approx(ref, rel=1e-12)
     assert abs(ref) > 1e230  # no overflow warning (warnings are errors) and still finite
     # P_0 ~ 1e359 overflows, x0' P_0 x0 ~ 1e159 does not: the log-scale recursion is used.
     k, horizon, tiny = 1.0 + 1e6, 30, 1e-100 * x0
     c, ratio = tiny @ (Q + k**2 * R) @ tiny, GAMMA * (1 - k) ** 2
     ref = -sum(math.exp(math.log(c) + t * math.log(ratio)) for t in range(horizon))
-    got = lqr_math.expected_return(k * np.eye(d), A, B, Q, R, GAMMA, horizon, x0=tiny)
+    got = lqr_math.expected_return(k * np.eye(d), system, GAMMA, horizon, x0=tiny)
     assert got == pytest.approx(ref, rel=1e-11) and 1e150 < -got < 1e170
-    huge = lqr_math.expected_return(1e200 * np.eye(d), A, B, Q, R, GAMMA, 50, x0=x0)
+    huge = lqr_math.expected_return(1e200 * np.eye(d), system, GAMMA, 50, x0=x0)
     assert huge == -math.inf
-    assert lqr_math.expected_return(np.eye(d), A, B, Q, R, GAMMA, 50, x0=np.zeros(d)) == 0.0
+    assert lqr_math.expected_return(np.eye(d), system, GAMMA, 50, x0=np.zeros(d)) == 0.0
 
 
 def test_optimal_gain_beats_perturbations():
     rng = np.random.default_rng(SEED)
     systems = [default_system(3), random_system(rng, 4, 2)]
-    for A, B, Q, R in systems:
-        d, m = B.shape
-        K = lqr_math.optimal_gain(A, B, Q, R, GAMMA)
-        best = lqr_math.expected_return(K, A, B, Q, R, GAMMA, 50, Sigma0=3 * np.eye(d))
+    for system in systems:
+        d, m = system.B.shape
+        K = lqr_math.optimal_gain(system, GAMMA)
+        best = lqr_math.expected_return(K, system, GAMMA, 50, Sigma0=3 * np.eye(d))
         assert best == pytest.approx(
-            lqr_math.optimal_return(A, B, Q, R, GAMMA, 50, Sigma0=3 * np.eye(d))
+            lqr_math.optimal_return(system, GAMMA, 50, Sigma0=3 * np.eye(d))
         )
         for _ in range(20):
             noisy = K + 1e-2 * rng.normal(size=(m, d))
-            assert (
-                lqr_math.expected_return(noisy, A, B, Q, R, GAMMA, 50, Sigma0=3 * np.eye(d)) < best
-            )
+            assert lqr_math.expected_return(noisy, system, GAMMA, 50, Sigma0=3 * np.eye(d)) < best
 
 
-A2, B2, Q2, R2 = default_system(2)
+S2 = default_system(2)
+A2, B2, Q2, R2 = S2.A, S2.B, S2.Q, S2.R
 K2, X2 = np.eye(2), np.ones(2)
 
 
@@ -130,74 +133,74 @@ K2, X2 = np.eye(2), np.ones(2)
     ("call", "match"),
     [
         pytest.param(
-            partial(lqr_math.check_system, np.ones((2, 3)), B2, Q2, R2),
+            partial(LQRSystem, np.ones((2, 3)), B2, Q2, R2),
             "A must be a square",
             id="A-not-square",
         ),
         pytest.param(
-            partial(lqr_math.check_system, A2, np.ones((3, 2)), Q2, R2),
+            partial(LQRSystem, A2, np.ones((3, 2)), Q2, R2),
             "B must have shape",
             id="B-shape",
         ),
         pytest.param(
-            partial(lqr_math.check_system, A2, B2, np.ones((3, 3)), R2),
+            partial(LQRSystem, A2, B2, np.ones((3, 3)), R2),
             "Q must have shape",
             id="Q-shape",
         ),
         pytest.param(
-            partial(lqr_math.check_system, A2, B2, [[1, 1], [0, 1]], R2),
+            partial(LQRSystem, A2, B2, [[1, 1], [0, 1]], R2),
             "Q must be symmetric",
             id="Q-asymmetric",
         ),
         pytest.param(
-            partial(lqr_math.check_system, A2, B2, -np.eye(2), R2),
+            partial(LQRSystem, A2, B2, -np.eye(2), R2),
             "Q must be positive semidefinite",
             id="Q-indefinite",
         ),
         pytest.param(
-            partial(lqr_math.check_system, A2, B2, Q2, np.diag([1, 0])),
+            partial(LQRSystem, A2, B2, Q2, np.diag([1, 0])),
             "R must be positive definite",
             id="R-singular",
         ),
         pytest.param(
-            partial(lqr_math.check_system, [[np.nan, 0], [0, 1]], B2, Q2, R2),
+            partial(LQRSystem, [[np.nan, 0], [0, 1]], B2, Q2, R2),
             "A must be finite",
             id="A-nan",
         ),
-        pytest.param(partial(lqr_math.riccati, A2, B2, Q2, R2, 0.0), "gamma", id="gamma-0"),
-        pytest.param(partial(lqr_math.riccati, A2, B2, Q2, R2, 1.5), "gamma", id="gamma-1.5"),
+        pytest.param(partial(lqr_math.riccati, S2, 0.0), "gamma", id="gamma-0"),
+        pytest.param(partial(lqr_math.riccati, S2, 1.5), "gamma", id="gamma-1.5"),
         pytest.param(
-            partial(lqr_math.riccati, 2 * A2, 0 * B2, Q2, R2, 1.0),
+            partial(lqr_math.riccati, LQRSystem(2 * A2, 0 * B2, Q2, R2), 1.0),
             "stabilizable",
             id="not-stabilizable",
         ),
         pytest.param(
-            partial(lqr_math.expected_return, np.eye(3), A2, B2, Q2, R2, 0.9, 5, x0=X2),
+            partial(lqr_math.expected_return, np.eye(3), S2, 0.9, 5, x0=X2),
             "K must have",
             id="K-shape",
         ),
         pytest.param(
-            partial(lqr_math.expected_return, K2, A2, B2, Q2, R2, 0.9, 0, x0=X2),
+            partial(lqr_math.expected_return, K2, S2, 0.9, 0, x0=X2),
             "horizon",
             id="horizon-0",
         ),
         pytest.param(
-            partial(lqr_math.expected_return, K2, A2, B2, Q2, R2, 0.9, 5),
+            partial(lqr_math.expected_return, K2, S2, 0.9, 5),
             "exactly one of x0",
             id="no-start",
         ),
         pytest.param(
-            partial(lqr_math.expected_return, K2, A2, B2, Q2, R2, 0.9, 5, X2, np.eye(2)),
+            partial(lqr_math.expected_return, K2, S2, 0.9, 5, X2, np.eye(2)),
             "exactly one",
             id="x0-and-Sigma0",
         ),
         pytest.param(
-            partial(lqr_math.expected_return, K2, A2, B2, Q2, R2, 0.9, 5, x0=np.ones(3)),
+            partial(lqr_math.expected_return, K2, S2, 0.9, 5, x0=np.ones(3)),
             "x0 must",
             id="x0-shape",
         ),
         pytest.param(
-            partial(lqr_math.expected_return, K2, A2, B2, Q2, R2, 0.9, 5, Sigma0=-A2),
+            partial(lqr_math.expected_return, K2, S2, 0.9, 5, Sigma0=-A2),
             "Sigma0 must",
             id="Sigma0-indefinite",
         ),
@@ -206,6 +209,32 @@ K2, X2 = np.eye(2), np.ones(2)
 def test_math_validation_errors(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        partial(lqr_math.riccati, (A2, B2, Q2, R2), 0.9),
+        partial(lqr_math.optimal_gain, (A2, B2, Q2, R2), 0.9),
+        partial(lqr_math.expected_return, K2, (A2, B2, Q2, R2), 0.9, 5, x0=X2),
+        partial(lqr_math.optimal_return, (A2, B2, Q2, R2), 0.9, 5, x0=X2),
+    ],
+)
+def test_math_functions_take_an_lqr_system(call):
+    with pytest.raises(TypeError, match="system must be an LQRSystem"):
+        call()
+
+
+def test_lqr_system_holds_read_only_float64_copies_with_exactly_symmetric_costs():
+    Q = np.array([[2.0, 1.0], [1.0 + 1e-13, 3.0]])  # asymmetric within the tolerance
+    A = [[1, 0], [0, 1]]
+    system = LQRSystem(A, np.eye(2), Q, np.eye(2))
+    assert system.A.dtype == np.float64 and system.A is not A
+    assert np.array_equal(system.Q, system.Q.T) and system.Q[0, 1] == 0.5 * (Q[0, 1] + Q[1, 0])
+    for m in (system.A, system.B, system.Q, system.R):
+        with pytest.raises(ValueError, match="read-only"):
+            m[0, 0] = 5.0
+    assert (system.state_dim, system.action_dim) == (2, 2)
 
 
 # ---------------------------------------------------------------------------- env vs maths
@@ -224,7 +253,8 @@ def discounted_rollout(env, K, gamma):
 
 def test_deterministic_rollout_equals_expected_return():
     rng = np.random.default_rng(SEED)
-    A, B, Q, R = random_system(rng, 3, 2)
+    system = random_system(rng, 3, 2)
+    A, B, Q, R = system.A, system.B, system.Q, system.R
     A = 0.6 * A / np.max(np.abs(np.linalg.eigvals(A)))  # stable, so any small K is fine
     envs = [gym.make("ps_envs/LQR-v0", dim=3), gym.make("ps_envs/LQR-v0", A=A, B=B, Q=Q, R=R)]
     for env in envs:
@@ -271,7 +301,7 @@ def test_env_methods_agree_between_single_and_vector():
         assert np.array_equal(getattr(single, name), getattr(single.task, name))
     assert np.array_equal(single.optimal_gain(), vector.optimal_gain())
     assert single.optimal_return() == vector.optimal_return()
-    ref = lqr_math.optimal_return(*default_system(5), GAMMA, 50, Sigma0=3 * np.eye(5))
+    ref = lqr_math.optimal_return(default_system(5), GAMMA, 50, Sigma0=3 * np.eye(5))
     assert single.optimal_return() == ref
     assert single.discount == vector.discount == GAMMA
     assert single.horizon == vector.horizon == gym.spec("ps_envs/LQR5-v0").max_episode_steps
@@ -284,7 +314,8 @@ def test_env_methods_agree_between_single_and_vector():
 # ---------------------------------------------------------------------------- env rules
 def test_step_matches_matrix_formula():
     rng = np.random.default_rng(SEED)
-    A, B, Q, R = random_system(rng, 3, 2)
+    system = random_system(rng, 3, 2)
+    A, B, Q, R = system.A, system.B, system.Q, system.R
     for task in (LQRTask(dim=4), LQRTask(A=A, B=B, Q=Q, R=R)):  # fast and general path
         d, m = task.B.shape
         x, u = rng.normal(size=(64, d)), rng.normal(size=(64, m))
@@ -356,7 +387,9 @@ def test_custom_system_via_make():
     _, r, *_ = env.step(u)
     assert np.allclose(env.unwrapped.state, A @ [1.0, -1.0, 2.0] + B @ u, rtol=1e-15)
     assert r == pytest.approx(-(1.0 + 0.5 + u @ R @ u), rel=1e-15)
-    assert np.array_equal(env.unwrapped.optimal_gain(), lqr_math.optimal_gain(A, B, Q, R, GAMMA))
+    assert np.array_equal(
+        env.unwrapped.optimal_gain(), lqr_math.optimal_gain(LQRSystem(A, B, Q, R), GAMMA)
+    )
 
 
 LQR_WARNINGS = [  # conftest.py's names for Gymnasium's full warning texts
