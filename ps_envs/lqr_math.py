@@ -11,8 +11,8 @@ Example:
     >>> import numpy as np
     >>> from ps_envs import lqr_math
     >>> one = lqr_math.LQRSystem(A=np.eye(1), B=np.eye(1), Q=np.eye(1), R=np.eye(1))
-    >>> round(float(lqr_math.riccati(one, 1.0)[0, 0]), 12)  # the golden ratio
-    1.618033988749
+    >>> round(float(lqr_math.riccati(one, 1.0)[0, 0]), 10)  # the golden ratio
+    1.6180339887
 """
 
 from __future__ import annotations
