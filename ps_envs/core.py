@@ -698,7 +698,7 @@ def draws_step_noise(env_id: str, **kwargs: Any) -> bool | None:
         ValueError: an invalid task argument.
     """
     spec = gym.spec(env_id)
-    creator = spec.vector_entry_point
+    creator: Any = spec.vector_entry_point
     if isinstance(creator, str):
         creator = load_env_creator(creator)
     if not (isinstance(creator, type) and issubclass(creator, ControlVectorEnv)):

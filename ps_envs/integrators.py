@@ -4,23 +4,8 @@ The tasks integrate ``y' = f(y, args)`` over one env step with ``substeps`` equa
 explicit Runge-Kutta scheme, the inputs (force, torque) held constant, in vectorized numpy over a
 batch of ``n`` states. The default scheme is the 8th-order, 12-stage Dormand-Prince method
 (DOP853; Hairer, Norsett & Wanner, *Solving Ordinary Differential Equations I*, 2nd ed., 1993,
-Sec. II.10) without its error estimator. Its Butcher coefficients are imported at module load
-from ``scipy.integrate._ivp.dop853_coefficients`` (the table SciPy's own ``DOP853`` solver uses)
-instead of being retyped; ``tests/test_integrators.py`` checks the row sums and the 8th order.
-
-Why DOP853: for one env step to agree with ``solve_ivp(method="DOP853", rtol=atol=1e-12)`` to
-1e-6 over the issue's state boxes, the cheapest scheme measured (right-hand-side evaluations =
-stages x sub-steps, worst case over a dense grid of states and forces) was
-
-========== ====================== ====================== ======================
-task       RK4 (4 stages)         Dormand-Prince 5 (6)   DOP853 (12)
-========== ====================== ====================== ======================
-cart-pole  15 sub-steps, 60 evals 4 sub-steps, 24 evals  2 sub-steps, 24 evals
-segway     7 sub-steps, 28 evals  2 sub-steps, 12 evals  1 sub-step, 12 evals
-========== ====================== ====================== ======================
-
-and DOP853 is the most accurate at equal cost (worst errors 8.2e-7 and 9.2e-8 versus 7.0e-7
-and 3.0e-7 for Dormand-Prince 5).
+Sec. II.10) without its error estimator, with the Butcher coefficients of SciPy's DOP853 solver.
+The choice of scheme and its accuracy are in docs/envs.md (Integration).
 """
 
 from __future__ import annotations
@@ -29,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop853
+import scipy.integrate
 
 __all__ = ["DOP853", "ButcherTableau", "ExplicitRK", "sin_cos"]
 
@@ -65,13 +50,15 @@ class ButcherTableau:
         return len(self.b)
 
 
-_S = _dop853.N_STAGES  # 12 (SciPy's arrays also hold the dense-output stages; dropped)
+# SciPy documents no tableau API; the public solver class holds its 12-stage table as the class
+# attributes A, B, C (public names, without the dense-output stages).
+_SCIPY_DOP853 = scipy.integrate.DOP853
 DOP853 = ButcherTableau(
     name="DOP853",
-    order=8,
-    a=np.array(_dop853.A[:_S, :_S], dtype=np.float64),
-    b=np.array(_dop853.B, dtype=np.float64),
-    c=np.array(_dop853.C[:_S], dtype=np.float64),
+    order=_SCIPY_DOP853.order,
+    a=np.array(_SCIPY_DOP853.A, dtype=np.float64),
+    b=np.array(_SCIPY_DOP853.B, dtype=np.float64),
+    c=np.array(_SCIPY_DOP853.C, dtype=np.float64),
 )
 """Dormand-Prince 8th order, 12 stages (coefficients from SciPy)."""
 
