@@ -21,7 +21,7 @@ class CartPoleParams:
     g: float = 9.8  # m/s^2
     dt: float = 0.1  # s, one env step
     force: float = 50.0  # N, magnitude of the pushing force of actions 0 and 2
-    substeps: int = 2  # DOP853 steps per env step (worst error 8.2e-7 vs solve_ivp, see tests)
+    substeps: int = 2  # DOP853 steps per env step (accuracy: docs/envs.md, Integration)
 
     @property
     def alpha(self) -> float:
@@ -151,8 +151,8 @@ class CartPoleEnv(ControlEnv):
     m = 2 kg, M = 8 kg, l = 0.5 m, g = 9.8 m/s^2, alpha = 1 / (m + M), dt = 0.1 s:
     ``omega_dot = (g sin(theta) - alpha m (l/2) omega^2 sin(2 theta)/2 - alpha cos(theta) u) /
     (2l/3 - alpha m (l/2) cos^2(theta))``, ``theta_dot = omega``, integrated over the step with
-    two DOP853 steps (agrees with ``scipy.integrate.solve_ivp`` at tolerance 1e-12 to better than
-    1e-6 for |omega| <= 10, |u| <= 60).
+    two DOP853 steps (to within 1e-6 of ``scipy.integrate.solve_ivp`` at tolerance 1e-12, see
+    docs/envs.md).
 
     ## Starting State
     theta ~ U(-pi/8, pi/8), omega = 0. ``reset(options={"state": [theta, omega]})`` sets an

@@ -2,8 +2,8 @@
 
 Every task in ``ps_envs`` is a :class:`Task`: its spaces, its start distribution and ONE batched,
 pure-numpy ``step(state, action, rng)`` over arrays of shape ``(n, state_dim)``. :class:`ControlEnv`
-calls it with ``n = 1`` and :class:`ControlVectorEnv` with ``n = num_envs``, so the single and the
-vector env cannot drift apart (unlike Gymnasium's ``CartPoleEnv`` / ``CartPoleVectorEnv``).
+calls it with ``n = 1`` and :class:`ControlVectorEnv` with ``n = num_envs``; a task's two env
+classes only name the task in ``task_class``.
 """
 
 from __future__ import annotations

@@ -151,12 +151,10 @@ def _combine(z, k, terms, out, tmp) -> None:
 def sin_cos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(sin x, cos x)`` via the half-angle tangent, for right-hand sides that need both.
 
-    With ``t = tan(x/2)`` and ``r = 2 / (1 + t^2)``: ``sin x = t r`` and ``cos x = r - 1``. About
-    twice as fast as ``np.sin`` plus ``np.cos`` here (NumPy's float64 ``tan`` is SIMD-vectorized,
-    its ``sin`` and ``cos`` are not), with absolute errors below 4e-16 (measured for
-    ``|x| <= 100``). Elementwise, so batch-size independent like the rest of the integration.
-    No double is closer than about 1e-19 to an odd multiple of pi/2, so ``|t| < 1e19`` and
-    ``t^2`` never overflows.
+    With ``t = tan(x/2)`` and ``r = 2 / (1 + t^2)``: ``sin x = t r`` and ``cos x = r - 1``, with
+    absolute errors below 4e-16 for ``|x| <= 100``. Elementwise, so batch-size independent like
+    the rest of the integration. No double is closer than about 1e-19 to an odd multiple of
+    pi/2, so ``|t| < 1e19`` and ``t^2`` never overflows.
 
     Args:
         x: finite angles (rad), any shape.

@@ -267,10 +267,8 @@ class LQREnv(_LQROptimality, ControlEnv):
     The linear system ``x' = A x + B u`` must be driven to the origin at a quadratic cost, the
     LQR benchmark of the policy-search literature (MushroomRL's ``LQR``). Its optimum is known
     exactly: :meth:`optimal_gain`, :meth:`expected_return` and :meth:`optimal_return` compute it
-    for the env's own matrices, horizon, discount (0.9) and start distribution (on a
-    ``gym.make`` env call them via ``env.unwrapped``). Reference values, gamma = 0.9, horizon 50:
-    J* = -162.2364 (d = 3) and -225.4819 (d = 5) from x0 = 10 ones (``LQR-v0`` with ``dim``);
-    -4.8671 (``LQR3-v0``), -6.7645 (``LQR5-v0``), -8.6618 (``LQR7-v0``) over x0 ~ U(-3, 3)^d.
+    for the env's own :attr:`system`, horizon, discount (0.9) and start distribution (on a
+    ``gym.make`` env call them via ``env.unwrapped``); reference values are in docs/envs.md.
 
     ## Action Space
     | Num | Action | Min | Max |
@@ -284,8 +282,6 @@ class LQREnv(_LQROptimality, ControlEnv):
 
     The bounds are ``+-max_pos`` only for the non-episodic task (its state is clipped there); the
     episodic task declares ``+-inf`` since its terminal observation lies outside ``+-max_pos``.
-    Actions are float64 so that rollouts of ``u = -K env.unwrapped.state`` match
-    :meth:`expected_return` to round-off (policies on the float32 observation: to ~1e-7).
 
     ## Rewards
     ``-(x'Qx + u'Ru)`` on the state before the transition, in ``(-inf, 0]``. Episodic task: the
@@ -316,16 +312,9 @@ class LQREnv(_LQROptimality, ControlEnv):
     | ``episodic`` | False | terminate instead of clipping at ``max_pos`` |
     | ``random_init`` | False | x0 ~ U(-3, 3)^d instead of the fixed start |
 
-    ``check_env`` warns about the infinite default bounds; that is accepted.
-
-    The default ``max_action = inf`` is the source's: its LQR has unbounded actions, and the
-    exact optimum (:meth:`optimal_gain`, :meth:`expected_return`) holds only where no bound acts.
-    Stable-Baselines3 needs a finite action box (its ``check_env`` refuses an infinite one, and
-    its Gaussian policies squash or clip to the bounds): pass a finite ``max_action``, e.g.
-    ``gym.make("ps_envs/LQR3-v0", max_action=10.0)``. The optimal gain of the default system is
-    diagonal with entries below 0.9, so the optimal actions stay below 2.7 in magnitude from the
-    ``LQR3/5/7-v0`` starts (``|x0| <= 3``) and below 9 from ``LQR-v0``'s ``x0 = 10 ones``: a
-    bound of 10 never acts on the optimal controller, and J* is unchanged.
+    The exact optimum holds only where no bound acts. Stable-Baselines3 needs a finite
+    ``max_action``; 10 never acts on the optimal controller of the default systems
+    (docs/envs.md, LQR optimality).
 
     ## Rendering
     There is no physical picture: the frame shows one bar per state component (upper half)

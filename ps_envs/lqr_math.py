@@ -286,8 +286,7 @@ def optimal_return(
 
     ``K*`` is optimal for the infinite horizon; over a finite horizon the optimal policy is
     time-varying, and ``K*`` is best among stationary gains up to tail terms that vanish
-    geometrically in the horizon (the value matches the infinite-horizon ``-x0' P x0`` to
-    about 1e-12 relative for the default LQRs at gamma = 0.9, horizon = 50).
+    geometrically in the horizon.
 
     Args:
         system: the :class:`LQRSystem`.

@@ -24,7 +24,7 @@ class SegwayParams:
     g: float = 9.81  # m/s^2
     dt: float = 0.01  # s, one env step
     max_torque: float = 5.0  # N m
-    substeps: int = 1  # DOP853 steps per env step (worst error 9.2e-8 vs solve_ivp, see tests)
+    substeps: int = 1  # DOP853 steps per env step (accuracy: docs/envs.md, Integration)
 
 
 class SegwayTask(Task):
@@ -41,7 +41,7 @@ class SegwayTask(Task):
         self.params = p = params
         self.integrator = ExplicitRK(DOP853, p.dt, p.substeps)
         # With P = Mp r l (so h2 = P cos(alpha)), E = h2, A1 = P sin(alpha) omega_p^2 + u and
-        # A2 = u - g l Mp sin(alpha), the formulas are
+        # A2 = u - g l Mp sin(alpha), the formulas of SegwayEnv's Rewards section are
         # omega_p_dot = -(E A1 + h1 A2) / D and omega_r_dot = (h3 A1 + E A2) / D, D = h1 h3 - E^2.
         # (0-d arrays: faster ufunc operands than Python floats)
         self._P = np.array(p.Mp * p.r * p.l)
@@ -148,8 +148,8 @@ class SegwayEnv(ControlEnv):
     ``alpha_dot = omega_p``,
     ``omega_p_dot = -(h2 l Mp r sin(alpha) omega_p^2 - g h1 l Mp sin(alpha) + (h2 + h1) u) / D``,
     ``omega_r_dot = (h3 l Mp r sin(alpha) omega_p^2 - g h2 l Mp sin(alpha) + (h3 + h2) u) / D``,
-    integrated over the step with one DOP853 step (agrees with ``scipy.integrate.solve_ivp`` at
-    tolerance 1e-12 to better than 1e-6 for |alpha| < pi/2, |omega_p| <= 20, |omega_r| <= 50).
+    integrated over the step with one DOP853 step (to within 1e-6 of
+    ``scipy.integrate.solve_ivp`` at tolerance 1e-12, see docs/envs.md).
 
     ## Starting State
     ``[-pi/8, 0, 0]``; with ``random_start=True`` alpha ~ U(-pi/2, pi/2) and zero rates.
