@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import ps_envs  # noqa: F401
+import ps_envs
 
 pytest.importorskip(
     "stable_baselines3",
@@ -26,9 +26,9 @@ def _sb3_logs_in_tmp_path(tmp_path, monkeypatch):
 
 
 IDS = sorted(k for k in gym.registry if k.startswith("ps_envs/"))
-LQR_IDS = [i for i in IDS if i.startswith("ps_envs/LQR")]
+LQR_IDS = [i for i in IDS if ps_envs.task_info(i).exact_optimum]
 SB3_KWARGS = {i: {"max_action": 10.0} for i in LQR_IDS}
-"""What an SB3 user passes (README, LQREnv docstring): a finite action box for the LQR IDs."""
+"""What an SB3 user passes (README, docs/envs.md): a finite action box for the LQR IDs."""
 
 # SB3's check_env warnings by the start of their text; any other warning fails the test.
 SB3_WARNINGS = {
