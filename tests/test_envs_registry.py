@@ -1,10 +1,12 @@
 """Registry-driven tests: every registered ps_envs ID gets the same checks."""
 
+import inspect
 import pickle
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.envs.registration import load_env_creator
 
 import ps_envs
 
@@ -157,3 +159,34 @@ def test_reset_options(env_id):
         env.reset(options={"state": np.append(s, 0.0)})
     with pytest.raises(ValueError, match="finite"):
         env.reset(options={"state": np.full_like(s, np.nan)})
+
+
+def _classes(env_id):
+    spec = gym.spec(env_id)
+    return [load_env_creator(spec.entry_point), load_env_creator(spec.vector_entry_point)]
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_env_classes_take_their_tasks_arguments(env_id):
+    """Both env classes of an ID build their task from its keyword arguments (but ``params``)."""
+    single, vector = _classes(env_id)
+    assert single.task_class is vector.task_class
+    task_args = [p for p in inspect.signature(single.task_class).parameters if p != "params"]
+    assert list(inspect.signature(single).parameters) == ["render_mode", *task_args]
+    env_args = ["num_envs", "max_episode_steps", "render_mode", "autoreset_mode"]
+    assert list(inspect.signature(vector).parameters) == [*env_args, *task_args]
+    for cls in (single, vector):
+        env = gym.make(env_id) if cls is single else gym.make_vec(env_id, num_envs=2)
+        assert type(env.unwrapped.task) is single.task_class
+        with pytest.raises(TypeError, match=rf"{cls.__name__} got unexpected .*\['colour'\]"):
+            cls(colour=1)
+        with pytest.raises(TypeError, match=r"\['params'\]"):
+            cls(params=None)
+
+
+def test_env_classes_pass_task_arguments_to_the_task():
+    single, vector = _classes("ps_envs/CartPole-v0")
+    assert single(noise=0.0).task.noise == 0.0
+    assert vector(3, noise=2.5).task.noise == 2.5
+    with pytest.raises(ValueError, match="noise must be a finite number >= 0"):
+        vector(2, noise=-1.0)

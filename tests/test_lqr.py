@@ -504,3 +504,10 @@ def test_bad_action_rejected(action, match):
     env.reset(seed=0)
     with pytest.raises(ValueError, match=match):
         env.step(action)
+
+
+def test_env_system_is_the_tasks_lqr_system():
+    env = gym.make("ps_envs/LQR-v0", dim=2).unwrapped
+    assert isinstance(env.system, LQRSystem) and env.system is env.task.system
+    assert env.A is env.system.A and env.R is env.system.R
+    np.testing.assert_array_equal(env.system.Q, default_system(2).Q)

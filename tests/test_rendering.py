@@ -231,3 +231,17 @@ def test_lqr_vector_frames_forget_the_action_at_reset(mode, second_step_shows_ac
         np.testing.assert_array_equal(f, expected)
     venv.reset(options={"reset_mask": np.array([True, False])})
     assert np.isnan(venv.last_action[0]).all()
+
+
+def test_lqr_vector_same_step_frame_shows_the_first_action_after_an_autoreset():
+    venv = LQRVectorEnv(
+        2, max_episode_steps=2, render_mode="rgb_array", dim=2, autoreset_mode="SameStep"
+    )
+    venv.reset(seed=0)
+    venv.step(np.zeros((2, 2)))
+    venv.step(np.zeros((2, 2)))  # both episodes end and are reset at once
+    assert np.isnan(venv.last_action).all()
+    a = np.array([[1.0, 2.0], [-3.0, 0.5]])
+    venv.step(a)  # the new episodes' first action
+    for f, x, u in zip(venv.render(), venv.state, a, strict=True):
+        np.testing.assert_array_equal(f, R.draw_lqr(x, u, 500, 10.0, 10.0))

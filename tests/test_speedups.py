@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import ps_envs
-from ps_envs.core import ControlVectorEnv
+from ps_envs.core import ControlVectorEnv, draws_step_noise
 from ps_solvers.evaluation import evaluate, make_batch_env
 from ps_solvers.protocol import default_policy
 
@@ -101,6 +101,16 @@ def test_batch_env_mode_follows_step_noise():
     for env_id in IDS:
         env = make_batch_env(env_id, 2)
         assert (env.autoreset_mode is gym.vector.AutoresetMode.DISABLED) == (not env.task.noisy)
+
+
+def test_step_noise_is_known_without_building_the_env():
+    assert draws_step_noise("ps_envs/CartPole-v0") is True
+    assert draws_step_noise("ps_envs/CartPole-v0", noise=0.0, num_envs=3) is False
+    assert draws_step_noise("ps_envs/LQR-v0", dim=4) is False
+    assert draws_step_noise("CartPole-v1") is None  # Gymnasium's own vector env
+    assert draws_step_noise("Pendulum-v1") is None  # no vector entry point
+    with pytest.raises(ValueError, match="noise must be a finite number"):
+        draws_step_noise("ps_envs/CartPole-v0", noise=-1.0)
 
 
 @pytest.mark.parametrize("env_id", [k for k, t in ps_envs.TASKS.items() if t.deterministic])
