@@ -531,7 +531,7 @@ class ControlVectorEnv(VectorEnv):
         self.prev_done[mask] = False
         self._terminated[mask] = False
         self._regroup(mask, inverse)
-        self._applied(None, np.zeros(self.num_envs, dtype=bool), mask)
+        self._applied(None, None, mask)
         return self.task.observe(self.state), {}
 
     def _group_index(self, groups: Any, mask: np.ndarray) -> np.ndarray:
@@ -618,19 +618,23 @@ class ControlVectorEnv(VectorEnv):
             self._regroup(done, None)  # they leave their sharing groups
             self.steps[done] = 0
             obs[done] = self.task.observe(state[done])
-        acted = ~self.prev_done if mode is not AutoresetMode.SAME_STEP else np.ones_like(done)
-        self._applied(a, acted, np.zeros_like(done) if started is None else started)
+        skipped = None if mode is AutoresetMode.SAME_STEP else self.prev_done
+        self._applied(a, skipped, started)
         self.prev_done = done
-        self._terminated = terminated
+        self._terminated = terminated.copy()  # reset writes to it; the caller keeps its own
         return obs, reward, terminated, truncated, info
 
-    def _applied(self, actions: np.ndarray | None, acted: np.ndarray, started: np.ndarray) -> None:
+    def _applied(
+        self, actions: np.ndarray | None, skipped: np.ndarray | None, started: np.ndarray | None
+    ) -> None:
         """Hook called at the end of every reset and step (a no-op here).
 
         Args:
             actions: the step's validated actions (None for a reset).
-            acted: the sub-envs whose action was applied (not autoreset or frozen).
-            started: the sub-envs that now start a new episode (reset or autoreset).
+            skipped: bool mask of the sub-envs whose action was not applied (autoreset in
+                ``NEXT_STEP`` mode, or frozen); None: every action was applied.
+            started: bool mask of the sub-envs that now start a new episode (reset or
+                autoreset); None: none.
         """
 
     def _transition(

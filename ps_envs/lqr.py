@@ -367,15 +367,19 @@ class LQRVectorEnv(_LQROptimality, ControlVectorEnv):
     for sub-envs that have not acted since their reset; None before the first reset. Steps
     update it only when ``render_mode`` is set."""
 
-    def _applied(self, actions: np.ndarray | None, acted: np.ndarray, started: np.ndarray) -> None:
-        """Keeps :attr:`last_action`: acted rows' actions (when rendering), NaN for new episodes."""
+    def _applied(
+        self, actions: np.ndarray | None, skipped: np.ndarray | None, started: np.ndarray | None
+    ) -> None:
+        """Keeps :attr:`last_action`: applied actions (when rendering), NaN for new episodes."""
         if self.last_action is None:
             self.last_action = np.full((self.num_envs, self.task.action_dim), np.nan)
         if actions is not None:
             if self.render_mode is None:
                 return
+            acted = slice(None) if skipped is None else ~skipped
             self.last_action[acted] = actions[acted]
-        self.last_action[started] = np.nan
+        if started is not None:
+            self.last_action[started] = np.nan
 
     def _frame(self, i: int) -> np.ndarray:
         """The frame of sub-env ``i``: its state and last action."""

@@ -158,3 +158,20 @@ def test_next_step_autoreset_matches_sync_vector_env(env_id, horizon):
             np.testing.assert_array_equal(x, y, err_msg=f"{name} differ at step {t}")
         ends += got[2] | got[3]
     assert (ends >= 2).all(), ends  # episodes after an autoreset were compared
+
+
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep", "Disabled"])
+def test_returned_arrays_are_not_written_by_later_calls(mode):
+    """A caller may keep what a step returned: later steps and resets leave it as it was."""
+    env = gym.make_vec(
+        "ps_envs/CartPole-v0", num_envs=3, vectorization_mode="vector_entry_point",
+        autoreset_mode=mode, noise=0.0,
+    )  # fmt: skip
+    env.reset(options={"state": np.array([[1.57, 5.0], [0.0, 0.0], [0.0, 0.0]])})
+    out = env.step(np.array([1, 1, 1]))  # sub-env 0 falls
+    kept = [np.copy(x) for x in out[:4]]
+    assert kept[2].tolist() == [True, False, False]
+    env.reset(options={"reset_mask": np.array([True, False, False])})
+    env.step(np.array([0, 2, 1]))
+    for x, y in zip(out[:4], kept, strict=True):
+        np.testing.assert_array_equal(x, y)
