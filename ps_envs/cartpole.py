@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.vector import AutoresetMode
 
 from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
 from ps_envs.integrators import DOP853, ExplicitRK, sin_cos
@@ -22,7 +21,7 @@ class CartPoleParams:
     g: float = 9.8  # m/s^2
     dt: float = 0.1  # s, one env step
     force: float = 50.0  # N, magnitude of the pushing force of actions 0 and 2
-    substeps: int = 2  # DOP853 steps per env step (worst error 8.2e-7 vs solve_ivp, see tests)
+    substeps: int = 2  # DOP853 steps per env step (accuracy: docs/envs.md, Integration)
 
     @property
     def alpha(self) -> float:
@@ -152,8 +151,8 @@ class CartPoleEnv(ControlEnv):
     m = 2 kg, M = 8 kg, l = 0.5 m, g = 9.8 m/s^2, alpha = 1 / (m + M), dt = 0.1 s:
     ``omega_dot = (g sin(theta) - alpha m (l/2) omega^2 sin(2 theta)/2 - alpha cos(theta) u) /
     (2l/3 - alpha m (l/2) cos^2(theta))``, ``theta_dot = omega``, integrated over the step with
-    two DOP853 steps (agrees with ``scipy.integrate.solve_ivp`` at tolerance 1e-12 to better than
-    1e-6 for |omega| <= 10, |u| <= 60).
+    two DOP853 steps (to within 1e-6 of ``scipy.integrate.solve_ivp`` at tolerance 1e-12, see
+    docs/envs.md).
 
     ## Starting State
     theta ~ U(-pi/8, pi/8), omega = 0. ``reset(options={"state": [theta, omega]})`` sets an
@@ -189,8 +188,7 @@ class CartPoleEnv(ControlEnv):
         (array([0., 0.], dtype=float32), 0.0, False)
     """
 
-    def __init__(self, render_mode: str | None = None, noise: float = 10.0):
-        super().__init__(CartPoleTask(noise=noise), render_mode)
+    task_class = CartPoleTask
 
 
 class CartPoleVectorEnv(ControlVectorEnv):
@@ -200,14 +198,4 @@ class CartPoleVectorEnv(ControlVectorEnv):
     sharing their randomness instead (see :class:`ps_envs.core.ControlVectorEnv`).
     """
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        max_episode_steps: int | None = None,
-        render_mode: str | None = None,
-        noise: float = 10.0,
-        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-    ):
-        super().__init__(
-            CartPoleTask(noise=noise), num_envs, max_episode_steps, render_mode, autoreset_mode
-        )
+    task_class = CartPoleTask

@@ -8,7 +8,6 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.vector import AutoresetMode
 
 from ps_envs import LQR_DISCOUNT, LQR_HORIZON, lqr_math
 from ps_envs.core import RENDER_SIZE, ControlEnv, ControlVectorEnv, Task
@@ -26,13 +25,17 @@ class LQRParams:
     out_penalty: float = 10.0  # episodic: leaving +-max_pos gives reward -10 * max_pos^2
 
 
-def default_system(dim: int, params: LQRParams = LQRParams()) -> tuple[np.ndarray, ...]:
-    """The default ``(A, B, Q, R)`` of dimension ``dim`` (A = B = I, diagonal Q, R; see LQREnv)."""
+def default_system(dim: int, params: LQRParams = LQRParams()) -> lqr_math.LQRSystem:
+    """The default system of dimension ``dim``: A = B = I, diagonal Q, R (see LQREnv).
+
+    Raises:
+        ValueError: if ``dim`` is not a positive integer.
+    """
     if not isinstance(dim, (int, np.integer)) or isinstance(dim, bool) or dim < 1:
         raise ValueError(f"dim must be a positive integer, got {dim!r}")
     q, r = np.full(dim, params.eps), np.full(dim, 1.0 - params.eps)
     q[0], r[0] = 1.0 - params.eps, params.eps
-    return np.eye(dim), np.eye(dim), np.diag(q), np.diag(r)
+    return lqr_math.LQRSystem(np.eye(dim), np.eye(dim), np.diag(q), np.diag(r))
 
 
 def _positive(name: str, value: Any) -> float:
@@ -65,7 +68,8 @@ class LQRTask(Task):
     """Batched LQR dynamics ``x' = A x + B u``; the state is x, the action u (float64).
 
     Attributes:
-        A, B, Q, R: the read-only float64 system matrices, shapes (d, d), (d, m), (d, d), (m, m).
+        system: the :class:`ps_envs.lqr_math.LQRSystem`.
+        A, B, Q, R: its read-only float64 matrices, shapes (d, d), (d, m), (d, d), (m, m).
         state_dim, action_dim: d and m.
         max_pos, max_action: the state and action bounds (inf: none).
         episodic: terminate (True) or clip the state (False) beyond ``+-max_pos``.
@@ -96,15 +100,14 @@ class LQRTask(Task):
             missing = sorted({"A", "B", "Q", "R"} - set(given))
             raise ValueError(f"give all of A, B, Q, R or none of them; missing {missing}")
         if given:
-            A, B, Q, R = lqr_math.check_system(A, B, Q, R)
-            if dim is not None and dim != A.shape[0]:
-                raise ValueError(f"dim={dim!r} does not match A of shape {A.shape}")
+            system = lqr_math.LQRSystem(A, B, Q, R)
+            if dim is not None and dim != system.state_dim:
+                raise ValueError(f"dim={dim!r} does not match A of shape {system.A.shape}")
         else:
-            A, B, Q, R = default_system(params.default_dim if dim is None else dim, params)
-        for m in (A, B, Q, R):
-            m.flags.writeable = False
-        self.A, self.B, self.Q, self.R = A, B, Q, R
-        self.state_dim, self.action_dim = B.shape
+            system = default_system(params.default_dim if dim is None else dim, params)
+        self.system = system
+        A, B, Q, R = self.A, self.B, self.Q, self.R = system.A, system.B, system.Q, system.R
+        self.state_dim, self.action_dim = system.state_dim, system.action_dim
         self.max_pos = _positive("max_pos", max_pos)
         self.max_action = _positive("max_action", max_action)
         self.episodic, self.random_init, self.params = bool(episodic), bool(random_init), params
@@ -207,6 +210,11 @@ class _LQROptimality:
     horizon: int
 
     @property
+    def system(self) -> lqr_math.LQRSystem:
+        """The env's :class:`ps_envs.lqr_math.LQRSystem` (A, B, Q, R)."""
+        return self.task.system
+
+    @property
     def A(self) -> np.ndarray:
         """``(d, d)`` dynamics matrix (read-only)."""
         return self.task.A
@@ -228,8 +236,7 @@ class _LQROptimality:
 
     def optimal_gain(self, discount: float | None = None) -> np.ndarray:
         """The optimal gain ``K*`` (``u = -K* x``, ``(m, d)``) of :func:`lqr_math.optimal_gain`."""
-        t = self.task
-        return lqr_math.optimal_gain(t.A, t.B, t.Q, t.R, self._discount(discount))
+        return lqr_math.optimal_gain(self.task.system, self._discount(discount))
 
     def expected_return(
         self, K: np.ndarray, horizon: int | None = None, discount: float | None = None
@@ -243,7 +250,7 @@ class _LQROptimality:
         t = self.task
         start = {"Sigma0": t.start_moment()} if t.random_init else {"x0": t.x0}
         h = self.horizon if horizon is None else horizon
-        return lqr_math.expected_return(K, t.A, t.B, t.Q, t.R, self._discount(discount), h, **start)
+        return lqr_math.expected_return(K, t.system, self._discount(discount), h, **start)
 
     def optimal_return(self, horizon: int | None = None, discount: float | None = None) -> float:
         """:meth:`expected_return` of :meth:`optimal_gain` (the reference J*)."""
@@ -260,10 +267,8 @@ class LQREnv(_LQROptimality, ControlEnv):
     The linear system ``x' = A x + B u`` must be driven to the origin at a quadratic cost, the
     LQR benchmark of the policy-search literature (MushroomRL's ``LQR``). Its optimum is known
     exactly: :meth:`optimal_gain`, :meth:`expected_return` and :meth:`optimal_return` compute it
-    for the env's own matrices, horizon, discount (0.9) and start distribution (on a
-    ``gym.make`` env call them via ``env.unwrapped``). Reference values, gamma = 0.9, horizon 50:
-    J* = -162.2364 (d = 3) and -225.4819 (d = 5) from x0 = 10 ones (``LQR-v0`` with ``dim``);
-    -4.8671 (``LQR3-v0``), -6.7645 (``LQR5-v0``), -8.6618 (``LQR7-v0``) over x0 ~ U(-3, 3)^d.
+    for the env's own :attr:`system`, horizon, discount (0.9) and start distribution (on a
+    ``gym.make`` env call them via ``env.unwrapped``); reference values are in docs/envs.md.
 
     ## Action Space
     | Num | Action | Min | Max |
@@ -277,8 +282,6 @@ class LQREnv(_LQROptimality, ControlEnv):
 
     The bounds are ``+-max_pos`` only for the non-episodic task (its state is clipped there); the
     episodic task declares ``+-inf`` since its terminal observation lies outside ``+-max_pos``.
-    Actions are float64 so that rollouts of ``u = -K env.unwrapped.state`` match
-    :meth:`expected_return` to round-off (policies on the float32 observation: to ~1e-7).
 
     ## Rewards
     ``-(x'Qx + u'Ru)`` on the state before the transition, in ``(-inf, 0]``. Episodic task: the
@@ -309,16 +312,9 @@ class LQREnv(_LQROptimality, ControlEnv):
     | ``episodic`` | False | terminate instead of clipping at ``max_pos`` |
     | ``random_init`` | False | x0 ~ U(-3, 3)^d instead of the fixed start |
 
-    ``check_env`` warns about the infinite default bounds; that is accepted.
-
-    The default ``max_action = inf`` is the source's: its LQR has unbounded actions, and the
-    exact optimum (:meth:`optimal_gain`, :meth:`expected_return`) holds only where no bound acts.
-    Stable-Baselines3 needs a finite action box (its ``check_env`` refuses an infinite one, and
-    its Gaussian policies squash or clip to the bounds): pass a finite ``max_action``, e.g.
-    ``gym.make("ps_envs/LQR3-v0", max_action=10.0)``. The optimal gain of the default system is
-    diagonal with entries below 0.9, so the optimal actions stay below 2.7 in magnitude from the
-    ``LQR3/5/7-v0`` starts (``|x0| <= 3``) and below 9 from ``LQR-v0``'s ``x0 = 10 ones``: a
-    bound of 10 never acts on the optimal controller, and J* is unchanged.
+    The exact optimum holds only where no bound acts. Stable-Baselines3 needs a finite
+    ``max_action``; 10 never acts on the optimal controller of the default systems
+    (docs/envs.md, LQR optimality).
 
     ## Rendering
     There is no physical picture: the frame shows one bar per state component (upper half)
@@ -344,40 +340,16 @@ class LQREnv(_LQROptimality, ControlEnv):
     """
 
     task: LQRTask
+    task_class = LQRTask
+    horizon: int = LQR_HORIZON
+    """Horizon of the optimality methods (the registered max_episode_steps)."""
+    last_action: np.ndarray | None = None
+    """The action of the last step as applied (clipped), for rendering; None after a reset
+    and when ``render_mode`` is None."""
 
-    def __init__(
-        self,
-        render_mode: str | None = None,
-        dim: int | None = None,
-        A: Any = None,
-        B: Any = None,
-        Q: Any = None,
-        R: Any = None,
-        max_pos: float = math.inf,
-        max_action: float = math.inf,
-        episodic: bool = False,
-        random_init: bool = False,
-    ):
-        task = LQRTask(dim, A, B, Q, R, max_pos, max_action, episodic, random_init)
-        super().__init__(task, render_mode)
-        self.horizon = LQR_HORIZON
-        """Horizon of the optimality methods (the registered max_episode_steps)."""
-        self.last_action: np.ndarray | None = None
-        """The action of the last step as applied (clipped), for rendering; None after a reset
-        and when ``render_mode`` is None."""
-
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Starts an episode (see :class:`ControlEnv`); forgets the last action."""
-        self.last_action = None
-        return super().reset(seed=seed, options=options)
-
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """One step of the dynamics; when rendering, remembers the action for the frame."""
-        if self.render_mode is not None and self.state is not None:
-            self.last_action = self.task.validate_action(action, None)
-        return super().step(action)
+    def _applied(self, action: np.ndarray | None) -> None:
+        """Remembers the applied action when rendering (None: a reset)."""
+        self.last_action = action if self.render_mode is not None else None
 
     def _frame(self) -> np.ndarray:
         """The frame of :class:`ControlEnv`, with the last action drawn as well."""
@@ -389,63 +361,30 @@ class LQRVectorEnv(_LQROptimality, ControlVectorEnv):
     """Native batched :class:`LQREnv`; its optimality methods use ``max_episode_steps``."""
 
     task: LQRTask
+    task_class = LQRTask
+    last_action: np.ndarray | None = None
+    """Each sub-env's last applied (clipped) action, for rendering, ``(num_envs, m)``: NaN rows
+    for sub-envs that have not acted since their reset; None before the first reset. Steps
+    update it only when ``render_mode`` is set."""
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        max_episode_steps: int | None = None,
-        render_mode: str | None = None,
-        dim: int | None = None,
-        A: Any = None,
-        B: Any = None,
-        Q: Any = None,
-        R: Any = None,
-        max_pos: float = math.inf,
-        max_action: float = math.inf,
-        episodic: bool = False,
-        random_init: bool = False,
-        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-    ):
-        task = LQRTask(dim, A, B, Q, R, max_pos, max_action, episodic, random_init)
-        super().__init__(task, num_envs, max_episode_steps, render_mode, autoreset_mode)
-        self.last_action = np.full((self.num_envs, task.action_dim), np.nan)
-        """Each sub-env's last applied (clipped) action, for rendering; NaN rows for sub-envs
-        that have not acted since their reset. Only kept when ``render_mode`` is set."""
+    def _applied(
+        self, actions: np.ndarray | None, skipped: np.ndarray | None, started: np.ndarray | None
+    ) -> None:
+        """Keeps :attr:`last_action`: applied actions (when rendering), NaN for new episodes."""
+        if self.last_action is None:
+            self.last_action = np.full((self.num_envs, self.task.action_dim), np.nan)
+        if actions is not None:
+            if self.render_mode is None:
+                return
+            acted = slice(None) if skipped is None else ~skipped
+            self.last_action[acted] = actions[acted]
+        if started is not None:
+            self.last_action[started] = np.nan
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Resets as :class:`ControlVectorEnv`; the reset sub-envs forget their last action."""
-        first = self.state is None
-        out = super().reset(seed=seed, options=options)
-        mask = None if first or options is None else options.get("reset_mask")
-        self.last_action[slice(None) if mask is None else mask] = np.nan
-        return out
-
-    def step(
-        self, actions: Any
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        """Steps as :class:`ControlVectorEnv`; when rendering, remembers the applied actions."""
-        if self.render_mode is None:
-            return super().step(actions)
-        ignored = self.prev_done.copy()  # reset (NEXT_STEP) or frozen (DISABLED): action unused
-        out = super().step(actions)
-        acted = ~ignored
-        self.last_action[acted] = self.task.validate_action(actions, self.num_envs)[acted]
-        if self.autoreset_mode is AutoresetMode.NEXT_STEP:
-            self.last_action[ignored] = np.nan  # they start a new episode
-        elif self.autoreset_mode is AutoresetMode.SAME_STEP:
-            self.last_action[out[2] | out[3]] = np.nan  # already reset to a new episode
-        return out
-
-    def render(self) -> tuple[np.ndarray, ...] | None:
-        """One RGB frame per sub-env (``render_mode="rgb_array"``): its state and last action."""
-        if self.render_mode is None or self.state is None:
-            return None
-        return tuple(
-            self.task.draw(s, RENDER_SIZE, a)
-            for s, a in zip(self.state, self.last_action, strict=True)
-        )
+    def _frame(self, i: int) -> np.ndarray:
+        """The frame of sub-env ``i``: its state and last action."""
+        assert self.state is not None and self.last_action is not None
+        return self.task.draw(self.state[i], RENDER_SIZE, self.last_action[i])
 
     @property
     def horizon(self) -> int:  # type: ignore[override]  # read-only here: max_episode_steps
