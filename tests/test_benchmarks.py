@@ -49,5 +49,5 @@ def test_solver_speed_rows():
 def test_lqr_gaps_rejects_short_runs():
     import pytest
 
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit, match="^2$"):
         lqr_gaps.main(["--epochs", "5"])

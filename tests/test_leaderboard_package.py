@@ -1,5 +1,7 @@
 """benchmarks.leaderboard as a package: its --help, its imports, and single-threaded workers."""
 
+import dataclasses
+import inspect
 import json
 import os
 import re
@@ -9,38 +11,26 @@ import sys
 from pathlib import Path
 
 from benchmarks.leaderboard.cli import main
+from benchmarks.leaderboard.config import Config
 from benchmarks.leaderboard.execute import local_pool
 from benchmarks.leaderboard.threads import THREAD_VARIABLES
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _options(help_text):
-    """Option -> its help text (joined lines), from tyro's boxed --help."""
-    options, current = {}, None
-    for line in help_text.splitlines():
-        line = line.strip("│ ")
-        if line.startswith("--"):
-            current, _, line = line.partition(" ")
-            options[current] = ""
-        if current is not None:
-            options[current] = f"{options[current]} {line}".strip()
-    return {k: " ".join(v.split()) for k, v in options.items()}
-
-
-def test_help_shows_the_defaults_and_marks_out_required(capsys):
+def test_help_exits_0_and_names_every_option_with_its_meaning(capsys):
     assert main(["--help"]) == 0
-    options = _options(capsys.readouterr().out)
-    assert options["--out"].startswith("STR") and options["--out"].endswith("(required)")
-    for option, default in [
-        ("--preset", "quick"),
-        ("--tasks", "the preset's"),
-        ("--seeds", "the preset's"),
-        ("--episodes", "100"),
-        ("--seeds-per-job", "all seeds"),
-        ("--resume", "False"),
-    ]:
-        assert options[option].endswith(f"(default: {default})"), options[option]
+    text = " ".join(capsys.readouterr().out.split())
+    for field in dataclasses.fields(Config):
+        option = "--" + field.name.replace("_", "-")
+        assert option in text, option
+    # tyro takes each option's help from the field's docstring: every field has one
+    source = inspect.getsource(Config)
+    for field in dataclasses.fields(Config):
+        after = source.split(f"    {field.name}:", 1)[1].split("\n", 2)[1].strip()
+        assert after.startswith('"""'), field.name
+    for default in ("(default: quick)", "(default: the preset's)", "(default: all seeds)"):
+        assert default in text  # the defaults this package states for tyro (config._shown)
 
 
 def test_importing_the_package_writes_no_environment_variable():

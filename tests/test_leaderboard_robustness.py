@@ -221,7 +221,7 @@ def test_ps_solve_never_leaves_a_truncated_out(tmp_path, monkeypatch):
         return {"history": [1], "mean": object()}
 
     monkeypatch.setattr(runner.Result, "to_dict", half_serializable)
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match="not JSON serializable"):
         ps_solve([*SOLVE, "--out", str(out)])
     assert out.read_text() == '{"old": true}'
     assert os.listdir(tmp_path) == ["result.json"]

@@ -213,11 +213,14 @@ def test_bad_tuned_options_are_refused(tmp_path, extra):
 def test_tuned_section_is_validated(tmp_path):
     doc = json.loads(Path(TABLE).read_text())
     entry = {"solver": "DMD", "reading": "rank", "values": {"eta": 1, "returns": "rank"}}
-    for bad in ({"DMD[full]": entry}, {"DMD[rank]": {**entry, "values": {"v": 3.0}}},
-                {"DMD[rank]": {**entry, "extra": 1}}):  # fmt: skip
+    for bad, why in (
+        ({"DMD[full]": entry}, "label does not match solver 'DMD', reading 'rank'"),
+        ({"DMD[rank]": {**entry, "values": {"v": 3.0}}}, "unknown hyperparameter 'v' for DMD"),
+        ({"DMD[rank]": {**entry, "extra": 1}}, r"unknown key\(s\) \['extra'\]"),
+    ):
         path = tmp_path / "t.json"
         path.write_text(json.dumps({**doc, "tuned": {"tasks": {LQR3: bad}}}))
-        with pytest.raises(ValueError):
+        with pytest.raises(ValueError, match=why):
             table.load_table(str(path))
     path.write_text(json.dumps({**doc, "tuned": {"tasks": {LQR3: {"DMD[rank]": entry}}}}))
     assert (

@@ -36,12 +36,15 @@ Diverged episodes (e.g. PGPE's mean drifting to an unstable LQR gain until the s
 do not abort a run: their training return is replaced by the worst finite return of the batch
 (``optimize_many(..., nonfinite="worst")``), and evaluation means keep ``-inf``.
 
-Modules: :mod:`.config` (options, presets), :mod:`.plan` (entries, runs, jobs), :mod:`.table`
-(the hyperparameter table), :mod:`.store` (``results.jsonl``, ``run.json``), :mod:`.execute` (in
-process, process pool, Dask), :mod:`.signals`, :mod:`.stats`, :mod:`.claims`, :mod:`.report`,
-:mod:`.readings` (the claims per reading of the source), :mod:`.plots`, :mod:`.sweep`, :mod:`.tune`
-(``--preset tuned``), :mod:`.crn` and :mod:`.crn_report` (``--preset crn``, common random
-numbers), and the entry point :mod:`.cli` (``__main__``). This package's
+Modules, in layers (each imports only the layers below it; ``lint-imports`` checks this in CI,
+see ``[tool.importlinter]`` in ``pyproject.toml`` and ``docs/leaderboard.md``): the data,
+:mod:`.model` (``Label``, ``Entry``, ``Run``, ``Job``, ``Experiment``, ``Row``), :mod:`.config`
+(the options), :mod:`.provenance`, :mod:`.signals`, :mod:`.threads`; the one ranking rule
+:mod:`.scoring`; pure analysis :mod:`.stats`, :mod:`.claims`, :mod:`.readings`; storage
+:mod:`.store` (``results.jsonl``, ``run.json``) and :mod:`.table` (the hyperparameter table);
+the presets :mod:`.presets` (strategy objects and their one registry); reporting :mod:`.text`,
+:mod:`.plots`, :mod:`.report_claims`, :mod:`.report_crn`, :mod:`.report`; then :mod:`.execute`
+(in process, process pool, Dask) and the entry point :mod:`.cli` (``__main__``). This package's
 ``__init__`` imports nothing, so that a spawned worker can set its thread variables
 (:mod:`.threads`) before numpy loads.
 """
