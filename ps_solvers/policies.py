@@ -75,11 +75,13 @@ class FourierFeatures:
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         """Features of a batch of observations ``(M, k)`` -> ``(M, n_features)`` float32.
 
-        Computed in float32, the observations' own precision (absolute error below 1e-5 against
-        float64 for angles up to 100 rad; NumPy's float32 cosine is vectorized and about ten
-        times faster than its float64 one here, and features are most of a rollout's cost).
+        Computed in float32, the observations' own precision, elementwise in a fixed order
+        (dimension by dimension), so that a row's features do not depend on the batch it is in.
         """
-        angles = np.asarray(obs, dtype=np.float32) @ self._scaled
+        obs = np.asarray(obs, dtype=np.float32)
+        angles = obs[:, :1] * self._scaled[0]
+        for j in range(1, obs.shape[1]):
+            angles += obs[:, j : j + 1] * self._scaled[j]
         angles -= self._offset
         return np.cos(angles, out=angles)
 
@@ -114,9 +116,13 @@ class LinearPolicy:
         return thetas.reshape(len(thetas), self.n_out, self.features.n_features)
 
     def scores(self, weights: np.ndarray, obs: np.ndarray) -> np.ndarray:
-        """``W phi(s)`` for each of the M rows: ``(M, n_out)``."""
-        phi = self.features(obs)
-        return np.einsum("mof,mf->mo", weights, phi)
+        """``W phi(s)`` for each of the M rows: ``(M, n_out)`` float64.
+
+        One matrix-vector product per row (``matmul`` over the stack), so a row's result does
+        not depend on the batch it is in.
+        """
+        phi = self.features(obs).astype(np.float64)
+        return np.matmul(weights, phi[:, :, None])[:, :, 0]
 
     def act(self, weights: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """Actions ``(M, n_out)`` float64 for observations ``(M, k)`` (the env casts them)."""
