@@ -239,8 +239,10 @@ def test_sweep_writes_choice_and_results(tmp_path):
     shutil.copy(BENCH / "hyperparameters.json", config)
     argv = ["--sweep", "--tasks", "LQR3", "--seeds", "2", "--epochs", "1", "--jobs", "1"]
     argv += ["--episodes", "5", "--eval-episodes", "5", "--quiet", "--config", config]
+    before_run = Path(config).read_bytes()
     assert main([*argv, "--out", str(tmp_path / "sweep")]) == 0
-    tasks = table.load_table(config).doc["tasks"]
+    assert Path(config).read_bytes() == before_run  # the table in use is not changed
+    tasks = table.load_table(str(tmp_path / "sweep" / "hyperparameters.json")).doc["tasks"]
     rows = read_dicts(tmp_path / "sweep" / store.RESULTS)
     for solver, name, grid in (("REPS", "epsilon", 4), ("PGPE", "eta", 3)):
         cell = tasks["ps_envs/LQR3-v0"][solver]

@@ -79,6 +79,8 @@ class _Driver:
 
     def __init__(self, cfg: Config, preset: Preset, ctx: Context):
         self.cfg, self.preset, self.ctx = cfg, preset, ctx
+        if os.path.exists(cfg.out) and not os.path.isdir(cfg.out):
+            raise ValueError(f"--out {cfg.out} is a file, not a directory; choose another --out")
         self.stages = preset.stages(cfg)
         multi = len(self.stages) > 1
         if multi and not cfg.resume and os.path.exists(os.path.join(cfg.out, store.RUN)):
@@ -104,14 +106,15 @@ class _Driver:
             if stage.after is not None:
                 self._write(stage.after(self.ctx, rows))
         reference = None if self.cfg.compare is None else _reference(self.cfg.compare)
+        times = store.record_invocation(self.cfg.out, time.perf_counter() - start)
         return write_report(
             self.cfg.out,
             self.experiment,
             rows,
-            time.perf_counter() - start,
+            times,
             self.preset.report(self.cfg),
             reference,
-            self.preset.title(),
+            self.preset.title(self.cfg),
         )
 
     def _write(self, output: Output) -> None:
@@ -125,6 +128,8 @@ class _Driver:
         if output.table is not None:
             write_table(output.table)
             self.ctx.table = load_table(output.table.path)
+        if output.note:
+            print(output.note)
 
 
 def _reference(directory: str) -> list[Row]:

@@ -61,7 +61,8 @@ class Config:
     resume: bool = False
     """Continue the run in --out: skip its finished runs (all finished: only rewrite the report)."""
     sweep: bool = False
-    """Sweep the table cells not from the thesis (REPS, PGPE) and write the choice back."""
+    """Sweep the table cells not from the thesis (REPS, PGPE); the table with the choice goes
+    to --out (hyperparameters.json), with the command that applies it."""
     sweep_seeds: int = 3
     """Seeds per grid value of --sweep."""
     sweep_epochs: int = 20

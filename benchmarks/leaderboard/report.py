@@ -91,6 +91,16 @@ def _task_md(task: str, table: list[dict], entries: dict[Label, Entry]) -> list[
     return [*lines, "", f"![{task} learning curves]({png_name(task)})", ""]
 
 
+def _wall(times: tuple[list[float], bool]) -> str:
+    """This invocation's wall time and the run's total over the recorded invocations."""
+    recorded, missing = times
+    this = f"this invocation {recorded[-1]:.1f} s"
+    if len(recorded) == 1 and not missing:
+        return f"{this} (the only one)"
+    total = f"the run's total {sum(recorded):.1f} s over {len(recorded)} invocations"
+    return f"{this}; {total}" + " (earlier ones were not recorded)" * missing
+
+
 def _header(exp: Experiment, meta: dict[str, Any]) -> list[str]:
     seeds = exp.seeds
     packages = ", ".join(f"{k} {v}" for k, v in meta["versions"].items())
@@ -101,8 +111,8 @@ def _header(exp: Experiment, meta: dict[str, Any]) -> list[str]:
         f"epochs: {exp.epochs} of {exp.iterations_per_epoch} iterations x {exp.episodes} "
         f"episodes; evaluation: {exp.eval_episodes} episodes (sampled) + {exp.eval_episodes} "
         "(mean policy) after every epoch",
-        f"- wall time of this invocation: {meta['elapsed']:.1f} s; compute time (sum over "
-        f"jobs, all invocations): {meta['compute']:.1f} s",
+        f"- wall time: {_wall(meta['invocations'])}; compute time (sum over jobs, all "
+        f"invocations): {meta['compute']:.1f} s",
         f"- packages: {packages}; git commit: {meta['commit']}",
         "",
         "Ranked by the final return: the mean over seeds of the undiscounted `eval_return`",
@@ -171,7 +181,7 @@ def write_report(
     out: str,
     exp: Experiment,
     rows: Sequence[Row],
-    elapsed: float,
+    elapsed: float | tuple[list[float], bool],
     spec: ReportSpec | None = None,
     reference: Sequence[Row] | None = None,
     title: str | None = None,
@@ -184,7 +194,8 @@ def write_report(
         out: The leaderboard directory.
         exp: Its experiment.
         rows: Its result rows.
-        elapsed: Wall time of this invocation in seconds.
+        elapsed: Wall time of this invocation in seconds, or every recorded invocation's (this
+            one last) and whether earlier ones are missing (:func:`.store.record_invocation`).
         spec: The sections after the task tables (default: the claims on the plain labels).
         reference: The rows of another leaderboard directory (``--compare``), read where
             ``spec`` says: the thesis-table reading of the claims (tuned preset: the full
@@ -195,7 +206,7 @@ def write_report(
     tasks = list(dict.fromkeys(e.task for e in exp.entries))
     jobs = {(r.task, r.label, r.job_wall_time) for r in rows}
     meta = {
-        "elapsed": elapsed,
+        "invocations": ([elapsed], False) if isinstance(elapsed, (int, float)) else elapsed,
         "compute": sum(j[2] for j in jobs),
         "versions": versions(),
         "commit": git_commit(),

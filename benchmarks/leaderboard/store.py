@@ -3,8 +3,8 @@
 * ``results.jsonl``: append-only, one JSON row per (task, label, seed, epoch); each job's rows are
   written in one write, then flushed and fsynced. A torn last line (a kill during that write) is
   the only thing ever removed from it.
-* ``run.json``: the experiment (what determines the numbers) and the package versions; written
-  atomically.
+* ``run.json``: the experiment (what determines the numbers), the package versions and the wall
+  time of every invocation (``invocations``, seconds); written atomically.
 
 This module is the only one that reads or writes rows as JSON (:func:`row_json`,
 :func:`row_from_json`).
@@ -142,6 +142,22 @@ def _check_same(out: str, old: dict[str, Any], record: dict[str, Any]) -> None:
         print(f"warning: package versions differ from {os.path.join(out, RUN)}", file=sys.stderr)
 
 
+def record_invocation(out: str, wall_time: float) -> tuple[list[float], bool]:
+    """Appends this invocation's wall time to ``out/run.json``.
+
+    Returns:
+        Every recorded invocation's wall time (this one last), and whether invocations before
+        the record began are missing from it (a ``run.json`` written before it was kept).
+    """
+    path = os.path.join(out, RUN)
+    with open(path) as f:
+        doc = json.load(f)
+    missing = doc.get("earlier_invocations_unrecorded", "invocations" not in doc)
+    times = [*doc.get("invocations", []), round(wall_time, 3)]
+    write_json(path, {**doc, "invocations": times, "earlier_invocations_unrecorded": missing})
+    return times, missing
+
+
 def prepare_dir(out: str, experiment: Experiment, resume: bool) -> list[Row]:
     """Creates or reopens ``out``; returns the rows already there.
 
@@ -165,5 +181,5 @@ def prepare_dir(out: str, experiment: Experiment, resume: bool) -> list[Row]:
         return read_rows(results, repair=True)
     if os.path.exists(results) and os.path.getsize(results) > 0:
         raise ValueError(f"{out} holds {RESULTS} but no {RUN}; refusing to touch it")
-    write_json(run_path, record)
+    write_json(run_path, {**record, "invocations": [], "earlier_invocations_unrecorded": False})
     return []

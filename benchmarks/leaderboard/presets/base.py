@@ -19,6 +19,7 @@ from benchmarks.leaderboard.config import Config
 from benchmarks.leaderboard.model import Entry, Experiment, Row, check_budgets, task_id
 from benchmarks.leaderboard.readings import Reading
 from benchmarks.leaderboard.table import Table
+from ps_solvers.protocol import EPISODES_PER_ITERATION
 from ps_solvers.registry import SOLVERS
 
 
@@ -39,6 +40,8 @@ class Output:
     """Path relative to ``--out`` -> its text (a str) or a JSON document (anything else)."""
     table: Table | None = None
     """The hyperparameter table to write (None: unchanged)."""
+    note: str = ""
+    """A line to print (e.g. how to apply a choice written to ``--out``)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,9 +84,23 @@ class Preset(abc.ABC):
         """The report's sections (claims on plain labels by default)."""
         return ReportSpec()
 
-    def title(self) -> str:
-        """How the report names the preset."""
-        return f"preset `{self.name}`"
+    def title(self, cfg: Config) -> str:
+        """How the report names the run: the preset, or "custom, from preset ..." and how."""
+        changed = [
+            option
+            for option, on in (
+                ("--tasks", bool(cfg.tasks)),
+                ("--solvers", bool(cfg.solvers)),
+                ("--seeds", cfg.seeds is not None),
+                ("--epochs", cfg.epochs is not None),
+                ("--episodes", cfg.episodes != EPISODES_PER_ITERATION),
+                ("--eval-episodes", cfg.eval_episodes != EPISODES_PER_ITERATION),
+            )
+            if on
+        ]
+        if not changed:
+            return f"preset `{self.name}`"
+        return f"custom, from preset `{self.name}` ({', '.join(changed)})"
 
 
 def selection(cfg: Config) -> tuple[set[str], set[str]]:

@@ -2,12 +2,14 @@
 
 One stage over :data:`GRID` for every cell of REPS and PGPE whose source is not the thesis;
 afterwards each cell takes the grid value that :func:`.scoring.tuning_score` ranks best (ties to
-the smaller step, then the earlier value: :func:`.scoring.best`, the tuned preset's rule), and the
-table with the choice is written back.
+the smaller step, then the earlier value: :func:`.scoring.best`, the tuned preset's rule). The
+table with the choice goes to ``--out`` (:data:`CHOICE`); the table in use is not changed.
 """
 
 from __future__ import annotations
 
+import os
+import shlex
 from typing import Any
 
 import numpy as np
@@ -28,6 +30,8 @@ from benchmarks.leaderboard.scoring import TUNING_CRITERION, best, tuning_score
 from benchmarks.leaderboard.stats import final_stats
 from benchmarks.leaderboard.table import Table
 
+CHOICE = "hyperparameters.json"
+"""The file in ``--out`` with the table and the sweep's choice (the ``--config`` is not changed)."""
 GRID: dict[str, dict[str, tuple[Any, ...]]] = {
     "REPS": {"epsilon": (0.1, 0.5, 1.0, 2.0)},
     "PGPE": {"eta": (0.01, 0.1, 1.0)},
@@ -86,7 +90,7 @@ class Sweep(Preset):
     """``--sweep`` (a preset in all but name): the grids, then the choice written back."""
 
     name = "sweep"
-    summary = "sweep the table cells not from the thesis (REPS, PGPE), write the choice back"
+    summary = "sweep the table cells not from the thesis (REPS, PGPE); the choice goes to --out"
 
     def stages(self, cfg: Config) -> tuple[Stage, ...]:
         """One stage in ``--out``; afterwards the table with the choice."""
@@ -97,6 +101,10 @@ class Sweep(Preset):
             return experiment(self.name, ctx.cfg, entries, seeds, epochs, ctx.cfg.crn)
 
         def after(ctx: Context, rows: list[Row]) -> Output:
-            return Output(table=choice(ctx.table, plan(ctx), rows))
+            chosen = choice(ctx.table, plan(ctx), rows)
+            path = os.path.join(ctx.cfg.out, CHOICE)
+            note = f"wrote the table with the sweep's choice to {path}; to use it: "
+            note += f"cp {shlex.quote(path)} {shlex.quote(ctx.table.path)}"
+            return Output(files={CHOICE: chosen.doc}, note=note)
 
         return (Stage("final", "", plan, after),)

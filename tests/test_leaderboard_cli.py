@@ -1,0 +1,61 @@
+"""The leaderboard's command line as a user meets it: titles, wall times, presets, bad --out."""
+
+import json
+import os
+
+from benchmarks.leaderboard import store
+from benchmarks.leaderboard.cli import _Results, main
+from benchmarks.leaderboard.presets.registry import PRESETS
+
+TINY = ["--tasks", "LQR3", "--solvers", "DMD", "--seeds", "1", "--epochs", "1"]
+TINY += ["--episodes", "4", "--eval-episodes", "2", "--jobs", "1", "--quiet"]
+
+
+def test_a_rerun_keeps_each_invocations_wall_time_and_shows_the_total(tmp_path):
+    out = tmp_path / "run"
+    assert main(["--out", str(out), *TINY]) == 0
+    assert main(["--out", str(out), *TINY, "--resume"]) == 0
+    times = json.loads((out / store.RUN).read_text())["invocations"]
+    assert len(times) == 2 and all(t >= 0 for t in times)
+    header = (out / "leaderboard.md").read_text().splitlines()[3]
+    assert f"this invocation {times[1]:.1f} s" in header
+    assert f"the run's total {sum(times):.1f} s over 2 invocations" in header
+
+
+def test_a_customised_run_says_so_in_its_title(tmp_path):
+    out = tmp_path / "run"
+    assert main(["--out", str(out), *TINY]) == 0
+    title = (out / "leaderboard.md").read_text().splitlines()[0]
+    expected = "--tasks, --solvers, --seeds, --epochs, --episodes, --eval-episodes"
+    assert title == f"# Policy-search leaderboard: custom, from preset `quick` ({expected})"
+
+
+def test_an_unknown_preset_lists_every_preset_of_the_registry(tmp_path, capsys):
+    assert main(["--out", str(tmp_path / "x"), "--preset", "quik"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: unknown preset 'quik'; allowed: ")
+    assert all(repr(name) in err for name in PRESETS) and "'tuned'" in err and "'crn'" in err
+    assert not (tmp_path / "x").exists()
+
+
+def test_out_naming_a_file_is_exit_2_with_one_line(tmp_path, capsys):
+    path = tmp_path / "a-file"
+    path.write_text("mine")
+    for preset in ("quick", "tuned"):
+        assert main(["--out", str(path), "--preset", preset, *TINY]) == 2
+        err = capsys.readouterr().err
+        assert err == f"error: --out {path} is a file, not a directory; choose another --out\n"
+    assert path.read_text() == "mine"
+
+
+def test_a_stop_before_any_finished_run_does_not_claim_stored_rows(tmp_path):
+    from benchmarks.leaderboard.config import parse
+    from benchmarks.leaderboard.presets.registry import plan
+    from benchmarks.leaderboard.table import load_table
+
+    cfg = parse(["--out", str(tmp_path), *TINY])
+    exp = plan(cfg, load_table(cfg.config))
+    results = _Results(str(tmp_path), exp, [])
+    assert results.kept() == "no run had finished; nothing stored"
+    (tmp_path / store.RESULTS).write_text('{"a": 1}\n')
+    assert results.kept() == f"kept in {os.path.join(str(tmp_path), store.RESULTS)}"
