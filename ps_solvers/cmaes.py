@@ -26,19 +26,25 @@ Wrapper choices:
   ``ps-solve --seed``). Output is silenced (``verbose=-9``, no log files, no signals file)
   unless ``options`` say otherwise.
 * Evaluation samples (``sample``) are extra pycma asks that are never told; pycma's update only
-  uses the population it is told.
+  uses the population it is told. A state that has not been told yet samples the start
+  N(0, init_cov I) of every solver.
 
 Diagnostics (:mod:`ps_solvers.diagnostics`): pycma's search distribution is
 N(m, sigma^2 S C S), with S = diag of pycma's ``sigma_vec`` (1 unless options such as
 ``CMA_diagonal`` use it), taken in pycma's genotype space (the parameters themselves unless
 options such as ``scaling_of_variables`` are given); pycma has no weights to report (ess None).
 
-Not pure: pycma's strategy object is mutable, so ``CMAESState`` holds it and ``tell`` updates it
-in place (the returned state shares the object with the old one). Use each state once, in order.
+Frozen states over a mutable pycma object: a state's pycma object is never asked or told itself.
+``ask`` and ``sample`` work on a deep copy of it (``ask`` keeps its copy, by population, for the
+``tell`` of those samples), and ``tell`` updates a copy of the asked one, which becomes the new
+state's. So any state can be asked, sampled and told again, with the same results for the same
+Generator state; the numbers of an ask, tell, ask, tell... run are those of one pycma object
+(the copies are exact). The copies share the caller's Generator, not a copy of it.
 """
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -88,30 +94,61 @@ class CMAESParams:
 class _GeneratorRandn:
     """pycma ``randn`` option drawing from the Generator of the current ``ask``."""
 
-    def __init__(self) -> None:
-        self.rng: np.random.Generator | None = None
+    def __init__(self, rng: np.random.Generator | None = None) -> None:
+        self.rng = rng
 
     def __call__(self, *shape: int) -> np.ndarray:
         if self.rng is None:
             raise RuntimeError("pycma drew random numbers before the first ask")
         return self.rng.standard_normal(shape)
 
+    def __deepcopy__(self, memo: dict[int, Any]) -> _GeneratorRandn:
+        return _GeneratorRandn(self.rng)  # the Generator is the caller's: shared, not copied
 
-@dataclass
+
+@dataclass(frozen=True, eq=False)
+class _Pycma:
+    """One pycma object and the randn adapter that is its ``randn`` option."""
+
+    es: cma.CMAEvolutionStrategy
+    randn: _GeneratorRandn
+
+    def copy(self) -> _Pycma:
+        """An exact, independent copy (the adapter copied with the object that refers to it)."""
+        es, randn = copy.deepcopy((self.es, self.randn))
+        return _Pycma(es, randn)
+
+    def ask(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """Asks pycma for ``n`` samples drawn with ``rng`` (updates this object)."""
+        self.randn.rng = rng
+        return np.array(self.es.ask(n), dtype=np.float64)
+
+
+@dataclass(eq=False)
 class _Strategy:
-    """Mutable holder: the pycma object (created by the first ``ask``) and its randn adapter."""
+    """A state's pycma object, never asked or told itself, and the copies its asks used.
 
-    es: cma.CMAEvolutionStrategy | None = None
-    randn: _GeneratorRandn = field(default_factory=_GeneratorRandn)
+    Mutable only as a cache: ``pycma`` is set once, and ``asked`` only grows (one entry per ask).
+    """
+
+    pycma: _Pycma | None = None
+    """None until the first ask (which fixes the population size); set once."""
+    asked: dict[bytes, _Pycma] = field(default_factory=dict)
+    """The asked copy of each population that an ``ask`` returned, by its bytes (for ``tell``)."""
+
+    @property
+    def es(self) -> cma.CMAEvolutionStrategy | None:
+        """The state's pycma object (None before the first ask); read it, do not ask or tell it."""
+        return None if self.pycma is None else self.pycma.es
 
 
 @dataclass(frozen=True)
 class CMAESState:
-    """Search state of the CMA-ES wrapper (holds the mutable pycma object; see module doc).
+    """Search state of the CMA-ES wrapper (frozen; see the module doc for the pycma object).
 
     Attributes:
         dim: Dimension of the search space.
-        strategy: Holder of the pycma strategy (None until the first ``ask``).
+        strategy: The state's pycma object (None until the first ``ask``) and its asked copies.
         iteration: Number of completed updates.
         diagnostics: Search diagnostics of the last update (no weights: ess is None).
     """
@@ -127,12 +164,16 @@ class _PycmaSearch:
     """pycma's current search distribution: its mean and draws for evaluation (never told).
 
     Any ``n`` is allowed in :meth:`sample`; pycma's update does not depend on these extra asks
-    (a test checks that interleaving them leaves the run unchanged).
+    (each is made on a copy of the state's pycma object).
     """
 
-    dim: int
-    holder: _Strategy
+    state: CMAESState
     init_cov: float
+
+    @property
+    def dim(self) -> int:
+        """Dimension of the search space."""
+        return self.state.dim
 
     @property
     def mean(self) -> np.ndarray:
@@ -141,34 +182,34 @@ class _PycmaSearch:
         (Not ``es.mean``: once pycma's termination criteria such as ``tolfun`` fire, ``es.mean``
         no longer matches the distribution that ``ask`` samples from.)
         """
-        es = self.holder.es
+        es = self.state.strategy.es
         return np.zeros(self.dim) if es is None else np.array(es.result.xfavorite, np.float64)
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` draws with ``rng`` (of N(0, init_cov I) before the first ask)."""
-        holder = self.holder
-        if holder.es is None:
+        """``n`` draws with ``rng`` (of N(0, init_cov I) until the first tell)."""
+        pycma = self.state.strategy.pycma
+        if pycma is None or self.state.iteration == 0:
             return Gaussian.isotropic(self.dim, self.init_cov).sample(rng, n)
-        holder.randn.rng = rng
-        return np.array(holder.es.ask(n), dtype=np.float64)
+        return pycma.copy().ask(rng, n)
 
 
 def cmaes_search(state: CMAESState, params: CMAESParams) -> _PycmaSearch:
-    """The search distribution of pycma's state (N(0, init_cov I) before the first ask)."""
-    return _PycmaSearch(state.dim, state.strategy, params.init_cov)
+    """The search distribution of pycma's state (N(0, init_cov I) before the first tell)."""
+    return _PycmaSearch(state, params.init_cov)
 
 
-def _create(state: CMAESState, n: int, params: CMAESParams) -> cma.CMAEvolutionStrategy:
+def _create(dim: int, n: int, params: CMAESParams) -> _Pycma:
     """The pycma object for population size ``n`` (see the module docstring for the options).
 
     Raises:
         ValueError: If the options give pycma a population other than ``n``, or pycma could not
             evaluate an option string.
     """
+    randn = _GeneratorRandn()
     opts = {
         "popsize": n,
         "seed": np.nan,
-        "randn": state.strategy.randn,
+        "randn": randn,
         "verbose": -9,
         "verb_disp": 0,
         "verb_log": 0,
@@ -176,7 +217,7 @@ def _create(state: CMAESState, n: int, params: CMAESParams) -> cma.CMAEvolutionS
         **params.options,
     }
     sigma0 = float(np.sqrt(params.init_cov)) if params.sigma0 is None else params.sigma0
-    es = cma.CMAEvolutionStrategy(np.zeros(state.dim), sigma0, opts)
+    es = cma.CMAEvolutionStrategy(np.zeros(dim), sigma0, opts)
     if es.popsize != n:
         given = {k: v for k, v in params.options.items() if k.startswith("popsize")}
         raise ValueError(
@@ -187,7 +228,7 @@ def _create(state: CMAESState, n: int, params: CMAESParams) -> cma.CMAEvolutionS
     for name, value in params.options.items():
         if isinstance(value, str) and evaluated_by_pycma(name) and isinstance(es.opts[name], str):
             raise ValueError(f"CMA-ES option {name}={value!r}: pycma could not evaluate it")
-    return es
+    return _Pycma(es, randn)
 
 
 def cmaes_init(x0: Gaussian) -> CMAESState:
@@ -198,18 +239,21 @@ def cmaes_init(x0: Gaussian) -> CMAESState:
 def cmaes_ask(
     state: CMAESState, rng: np.random.Generator, n: int, params: CMAESParams
 ) -> np.ndarray:
-    """The population of ``n`` samples of pycma's ``ask``, drawn with ``rng``.
+    """The population of ``n`` samples of pycma's ``ask``, drawn with ``rng`` on a copy.
 
     Raises:
         ValueError: If ``n`` is not the population size fixed by the first ask.
     """
-    holder = state.strategy
-    holder.randn.rng = rng
-    if holder.es is None:
-        holder.es = _create(state, n, params)
-    elif n != holder.es.popsize:
-        raise ValueError(f"CMA-ES population size is {holder.es.popsize} (first ask), got {n}")
-    return np.array(holder.es.ask(n), dtype=np.float64)
+    strategy = state.strategy
+    pycma = strategy.pycma
+    if pycma is None:  # the initial state's pycma object, created once
+        pycma = strategy.pycma = _create(state.dim, n, params)
+    elif n != pycma.es.popsize:
+        raise ValueError(f"CMA-ES population size is {pycma.es.popsize} (first ask), got {n}")
+    asked = pycma.copy()
+    samples = asked.ask(rng, n)
+    strategy.asked[samples.tobytes()] = asked
+    return samples
 
 
 def pycma_gaussian(es: cma.CMAEvolutionStrategy) -> Gaussian:
@@ -223,14 +267,20 @@ def pycma_gaussian(es: cma.CMAEvolutionStrategy) -> Gaussian:
 def cmaes_update(
     state: CMAESState, samples: np.ndarray, returns: np.ndarray, params: CMAESParams
 ) -> CMAESState:
-    """Updates the pycma object in place with ``-returns`` and returns the next state."""
-    es = state.strategy.es
-    if es is None or len(samples) != es.popsize:
-        raise ValueError("CMA-ES tell needs the popsize samples of the preceding ask")
-    old = pycma_gaussian(es)
-    es.tell(list(samples), list(-returns))
-    diagnostics = step_diagnostics(pycma_gaussian(es), old)
-    return replace(state, iteration=state.iteration + 1, diagnostics=diagnostics)
+    """Tells a copy of the pycma object that asked ``samples`` ``-returns``: the next state's."""
+    asked = state.strategy.asked.get(samples.tobytes())
+    if asked is None:
+        raise ValueError("CMA-ES tell needs the samples of an ask on the same state, unchanged")
+    told = asked.copy()
+    old = pycma_gaussian(told.es)
+    told.es.tell(list(samples), list(-returns))
+    diagnostics = step_diagnostics(pycma_gaussian(told.es), old)
+    return replace(
+        state,
+        strategy=_Strategy(told),
+        iteration=state.iteration + 1,
+        diagnostics=diagnostics,
+    )
 
 
 class CMAES(AskTell[CMAESParams, CMAESState]):

@@ -99,7 +99,10 @@ def test_pgpe_kl_step_against_the_diagonal_closed_form():
 
 
 def _cmaes_steps(options, steps=4):
-    """CMA-ES on a shifted sphere: diagnostics, pycma's object, its (mean, sigma, C) before."""
+    """CMA-ES on a shifted sphere: diagnostics, pycma's object, its (mean, sigma, C) before.
+
+    Each state has its own pycma object: the last step's is the last-but-one state's.
+    """
     solver = make_solver("CMA-ES", options=options)
     state, rng = solver.init(3), np.random.default_rng(0)
     for _ in range(steps):
@@ -107,7 +110,7 @@ def _cmaes_steps(options, steps=4):
         es = state.strategy.es
         before = es.mean.copy(), es.sigma, np.copy(es.sm.covariance_matrix)
         state = solver.tell(state, x, -np.sum((x - 1.0) ** 2, axis=1))
-    return solver.diagnostics(state), es, before
+    return solver.diagnostics(state), state.strategy.es, before
 
 
 def test_cmaes_log_std_is_that_of_sigma2_c_and_kl_step_the_closed_form():
