@@ -35,11 +35,13 @@ N(m, sigma^2 S C S), with S = diag of pycma's ``sigma_vec`` (1 unless options su
 options such as ``scaling_of_variables`` are given); pycma has no weights to report (ess None).
 
 Frozen states over a mutable pycma object: a state's pycma object is never asked or told itself.
-``ask`` and ``sample`` work on a deep copy of it (``ask`` keeps its copy, by population, for the
-``tell`` of those samples), and ``tell`` updates a copy of the asked one, which becomes the new
-state's. So any state can be asked, sampled and told again, with the same results for the same
-Generator state; the numbers of an ask, tell, ask, tell... run are those of one pycma object
-(the copies are exact). The copies share the caller's Generator, not a copy of it.
+``ask`` and ``sample`` work on a deep copy of it; ``ask`` keeps its copy, by population, and the
+first ``tell`` of those samples updates it, as the new state's object. A second ``tell`` of them
+replays the ask on a fresh copy (with the Generator state that the ask started from). So any
+state can be asked, sampled and told again, with the same results for the same Generator state;
+the numbers of an ask, tell, ask, tell... run are those of one pycma object (copies are exact).
+The copies share the caller's Generator, not a copy of it. The cost is one copy per ask and per
+``sample``, about 1 ms for 27 parameters (docs/solvers.md).
 """
 
 from __future__ import annotations
@@ -125,16 +127,41 @@ class _Pycma:
 
 
 @dataclass(eq=False)
+class _Asked:
+    """What an ``ask`` leaves for the ``tell`` of its population."""
+
+    rng: np.random.Generator
+    """The Generator of the ask (pycma's ``tell`` may draw too)."""
+    rng_state: dict[str, Any]
+    """``rng.bit_generator.state`` before the ask, to replay it."""
+    pycma: _Pycma | None
+    """The asked copy, until the first ``tell`` updates it (None after)."""
+
+    def take(self, base: _Pycma, samples: np.ndarray) -> _Pycma:
+        """The asked copy; after the first call, a fresh copy of ``base`` asked again."""
+        pycma, self.pycma = self.pycma, None
+        if pycma is not None:
+            return pycma
+        rng = np.random.Generator(type(self.rng.bit_generator)())
+        rng.bit_generator.state = self.rng_state
+        pycma = base.copy()
+        if not np.array_equal(pycma.ask(rng, len(samples)), samples):
+            raise RuntimeError("CMA-ES: pycma's ask did not replay (a second tell of its samples)")
+        pycma.randn.rng = self.rng
+        return pycma
+
+
+@dataclass(eq=False)
 class _Strategy:
-    """A state's pycma object, never asked or told itself, and the copies its asks used.
+    """A state's pycma object, never asked or told itself, and what its asks left for tell.
 
     Mutable only as a cache: ``pycma`` is set once, and ``asked`` only grows (one entry per ask).
     """
 
     pycma: _Pycma | None = None
     """None until the first ask (which fixes the population size); set once."""
-    asked: dict[bytes, _Pycma] = field(default_factory=dict)
-    """The asked copy of each population that an ``ask`` returned, by its bytes (for ``tell``)."""
+    asked: dict[bytes, _Asked] = field(default_factory=dict)
+    """What each ``ask`` left, by the bytes of the population it returned (for ``tell``)."""
 
     @property
     def es(self) -> cma.CMAEvolutionStrategy | None:
@@ -250,9 +277,10 @@ def cmaes_ask(
         pycma = strategy.pycma = _create(state.dim, n, params)
     elif n != pycma.es.popsize:
         raise ValueError(f"CMA-ES population size is {pycma.es.popsize} (first ask), got {n}")
+    rng_state = rng.bit_generator.state
     asked = pycma.copy()
     samples = asked.ask(rng, n)
-    strategy.asked[samples.tobytes()] = asked
+    strategy.asked[samples.tobytes()] = _Asked(rng, rng_state, asked)
     return samples
 
 
@@ -267,11 +295,11 @@ def pycma_gaussian(es: cma.CMAEvolutionStrategy) -> Gaussian:
 def cmaes_update(
     state: CMAESState, samples: np.ndarray, returns: np.ndarray, params: CMAESParams
 ) -> CMAESState:
-    """Tells a copy of the pycma object that asked ``samples`` ``-returns``: the next state's."""
-    asked = state.strategy.asked.get(samples.tobytes())
-    if asked is None:
+    """Tells the pycma object that asked ``samples`` ``-returns``: the next state's object."""
+    asked, base = state.strategy.asked.get(samples.tobytes()), state.strategy.pycma
+    if asked is None or base is None:
         raise ValueError("CMA-ES tell needs the samples of an ask on the same state, unchanged")
-    told = asked.copy()
+    told = asked.take(base, samples)
     old = pycma_gaussian(told.es)
     told.es.tell(list(samples), list(-returns))
     diagnostics = step_diagnostics(pycma_gaussian(told.es), old)

@@ -32,10 +32,14 @@ def advanced(solver, steps, seed=0):
 def test_telling_a_state_twice_gives_equal_new_states():
     solver = make_solver("CMA-ES")
     state = advanced(solver, 3)
-    x = solver.ask(state, np.random.default_rng(1), N)
+    rng = np.random.default_rng(1)
+    x = solver.ask(state, rng, N)
     a = solver.tell(state, x, returns(x))
+    solver.ask(a, rng, N)  # the Generator of the ask moves on
     b = solver.tell(state, x, returns(x))  # pycma alone: "tell should only be called once"
-    assert a.iteration == b.iteration == 4
+    c = solver.tell(state, x, returns(x))
+    assert a.iteration == b.iteration == c.iteration == 4
+    np.testing.assert_array_equal(solver.mean(c), solver.mean(a))
     assert solver.diagnostics(a) == solver.diagnostics(b)
     np.testing.assert_array_equal(solver.mean(a), solver.mean(b))
     np.testing.assert_array_equal(
