@@ -47,6 +47,7 @@ The copies share the caller's Generator, not a copy of it. The cost is one copy 
 from __future__ import annotations
 
 import copy
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -132,7 +133,7 @@ class _Asked:
 
     rng: np.random.Generator
     """The Generator of the ask (pycma's ``tell`` may draw too)."""
-    rng_state: dict[str, Any]
+    rng_state: Mapping[str, Any]
     """``rng.bit_generator.state`` before the ask, to replay it."""
     pycma: _Pycma | None
     """The asked copy, until the first ``tell`` updates it (None after)."""
