@@ -14,21 +14,40 @@ Params docstrings (:func:`ps_solvers.registry.hyperparameter_docs`); ``--list`` 
 ``--out``'s missing parent folders are created before the run starts; the JSON is written to a
 temporary file in the same folder and renamed over ``--out``, so an interrupted write never
 leaves a truncated file.
+
+``--env-arg KEY=VALUE`` passes keyword arguments to the env (``optimize(..., env_kwargs=...)``),
+e.g. ``ps-solve ps_envs/LQR-v0 --env-arg dim=5 --solver REPS``; values are read as JSON or
+Python literals (``5``, ``0.5``, ``true``, ``[1, 2]``), other text stays a string.
+
+A diverged episode (a non-finite return) stops the run with an error (``--nonfinite error``, the
+default), or is scored as the batch's lowest finite return (``--nonfinite worst``, the
+leaderboard's mode). A run stopped by an error or Ctrl-C after its first epoch still writes
+``--out``: its finished epochs, the reason in ``stop`` (``"error: ..."``, ``"interrupted"``),
+``mean`` and ``optimal_return`` null. The JSON is :meth:`ps_solvers.runner.Result.to_dict` plus
+``env_kwargs`` and ``nonfinite``. Exit status: 0 done, 2 bad input or a failed run, 130 on Ctrl-C.
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
+import dataclasses
+import json
 import os
 import re
 import shutil
 import sys
 import textwrap
+import time
 from collections.abc import Sequence
+from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 import ps_envs
+from ps_solvers.base import Solver
+from ps_solvers.io import write_json_atomic
 from ps_solvers.protocol import EPISODES_PER_ITERATION, ITERATIONS_PER_EPOCH, default_discount
 from ps_solvers.registry import (
     SOLVERS,
@@ -37,7 +56,7 @@ from ps_solvers.registry import (
     make_solver,
     parse_assignments,
 )
-from ps_solvers.runner import EpochRecord, optimize
+from ps_solvers.runner import EpochRecord, Result, optimize
 
 __all__ = ["main"]
 
@@ -48,8 +67,12 @@ _HEADER = (
 )
 
 
+_NONFINITE = {"error": "raise", "worst": "worst"}
+"""``--nonfinite`` choices and the ``optimize(..., nonfinite=...)`` mode of each."""
+
+
 def _row(rec: EpochRecord) -> str:
-    gap = "" if rec.gap is None else f"{rec.gap:10.4f}"
+    gap = "" if rec.gap is None else f"{rec.gap:10.3g}"
     ess = "-" if rec.ess is None else f"{rec.ess:.1f}"
     log_std = "-" if rec.log_std is None else f"{rec.log_std:.3f}"
     kl_step = "-" if rec.kl_step is None else f"{rec.kl_step:.2e}"
@@ -110,7 +133,7 @@ def _task_list() -> str:
     rows = [f"{'ID':<26} {'horizon':>7} {'discount':>8}  summary"]
     for env_id in ids:
         info = ps_envs.TASKS.get(env_id)
-        summary = info.summary if info else "LQR of any size: gym.make(ID, dim=...)"
+        summary = info.summary if info else "LQR of any size: --env-arg dim=N"
         horizon = gym.registry[env_id].max_episode_steps
         rows.append(f"{env_id:<26} {horizon!s:>7} {default_discount(env_id)!s:>8}  {summary}")
     return "\n".join(rows)
@@ -157,7 +180,22 @@ def _parser() -> argparse.ArgumentParser:
         help="episodes per iteration, the population size of every solver (default: %(default)s)",
     )
     parser.add_argument(
-        "--seed", type=int, default=0, help="seed of the run (default: %(default)s)"
+        "--seed", type=int, default=0, help="seed of the run, >= 0 (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--env-arg",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a keyword argument of the env, e.g. dim=5 for ps_envs/LQR-v0 (repeatable; a JSON or "
+        "Python literal, other text a string)",
+    )
+    parser.add_argument(
+        "--nonfinite",
+        choices=list(_NONFINITE),
+        default="error",
+        help="a diverged episode (non-finite return) stops the run (error) or is scored as the "
+        "batch's lowest finite return (worst, the leaderboard's mode) (default: %(default)s)",
     )
     parser.add_argument(
         "--crn",
@@ -165,52 +203,171 @@ def _parser() -> argparse.ArgumentParser:
         help="train under common random numbers: each iteration's population shares one start "
         "state and noise (an extension; evaluations stay independent)",
     )
-    parser.add_argument("--out", help="write the Result as JSON here (missing folders are created)")
+    parser.add_argument(
+        "--out",
+        help="write the Result as JSON here (missing folders are created; a run that stops early "
+        "writes its finished epochs)",
+    )
     parser.add_argument("--progress", action="store_true", help="show a progress bar")
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``ps-solve``; returns the exit status (2 for bad input)."""
-    parser = _parser()
-    args = parser.parse_args(argv)
-    if args.list:
-        print(_task_list())
-        return 0
-    if args.env_id is None or args.solver is None:
-        parser.error("the following arguments are required: env_id, --solver (or use --list)")
+def _env_value(text: str) -> Any:
+    """A ``--env-arg`` value: JSON, a Python literal, a float (``inf``), else the text itself."""
+    for parse in (json.loads, ast.literal_eval, float):
+        try:
+            return parse(text.strip())
+        except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError):
+            continue
+    return text
+
+
+def _env_kwargs(items: Sequence[str]) -> dict[str, Any]:
+    """The ``--env-arg KEY=VALUE`` items as keyword arguments (raises ValueError on bad ones)."""
+    kwargs: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key.isidentifier():
+            raise ValueError(f"--env-arg expects KEY=VALUE with KEY a Python name, got {item!r}")
+        if key in kwargs:
+            raise ValueError(f"--env-arg {key} is given twice")
+        value = _env_value(text)
+        try:
+            json.dumps(value)  # recorded in the JSON
+        except (TypeError, ValueError):
+            raise ValueError(f"--env-arg {key}: {text!r} is not a JSON value") from None
+        kwargs[key] = value
+    return kwargs
+
+
+def _check_arguments(args: argparse.Namespace) -> dict[str, Any]:
+    """Raises ValueError for a bad ID, budget or seed; returns the env kwargs."""
+    if args.env_id not in gym.registry:
+        raise ValueError(
+            f"unknown env ID {args.env_id!r}; ps_envs IDs: "
+            f"{sorted(k for k in gym.registry if k.startswith('ps_envs/'))}"
+        )
+    if args.epochs < 1:
+        raise ValueError(f"--epochs must be >= 1, got {args.epochs}")
+    if args.episodes < 2:
+        raise ValueError(f"--episodes must be >= 2, got {args.episodes}")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be a non-negative integer, got {args.seed}")
+    return _env_kwargs(args.env_arg)
+
+
+def _document(args: argparse.Namespace, env_kwargs: dict[str, Any], result: Result) -> Any:
+    """The ``--out`` JSON: ``result.to_dict()`` with the env kwargs and the nonfinite mode."""
+    return {**result.to_dict(), "env_kwargs": env_kwargs, "nonfinite": args.nonfinite}
+
+
+def _partial(
+    args: argparse.Namespace,
+    env_kwargs: dict[str, Any],
+    solver: Solver,
+    history: Sequence[EpochRecord],
+    stop: str,
+    wall_time: float,
+) -> Any:
+    """The ``--out`` JSON of a run stopped early: its finished epochs (``mean`` null)."""
+    result = Result(
+        solver=solver.name,
+        env_id=args.env_id,
+        seed=args.seed,
+        hyperparameters=dataclasses.asdict(solver.params),
+        history=tuple(history),
+        mean=np.zeros(0),
+        episodes=history[-1].episodes,
+        wall_time=wall_time,
+        stop=stop,
+        optimal_return=None,
+        crn=args.crn,
+    )
+    return {**_document(args, env_kwargs, result), "mean": None}
+
+
+def _explain(error: Exception, args: argparse.Namespace) -> str:
+    """The message of a run's error; a diverged episode names ``--nonfinite``."""
+    if args.nonfinite == "error" and "non-finite returns" in str(error):
+        return (
+            f"the policy diverged ({error}); to go on, use --nonfinite worst (a diverged episode "
+            "scores the batch's lowest finite return)"
+        )
+    return str(error)
+
+
+def _run(args: argparse.Namespace, env_kwargs: dict[str, Any], solver: Solver) -> int:
+    """Runs ``optimize``, prints the table, writes ``--out`` (also when stopped early)."""
+    finished: list[EpochRecord] = []
+
+    def on_epoch(_: int, record: EpochRecord) -> None:
+        finished.append(record)
+        print(_row(record), flush=True)
+
+    def stopped(stop: str) -> str:
+        """Writes the finished epochs to ``--out``; says where (or '')."""
+        if not (args.out and finished):
+            return ""
+        wall = time.perf_counter() - start
+        write_json_atomic(args.out, _partial(args, env_kwargs, solver, finished, stop, wall))
+        return f"; wrote the {len(finished)} finished epochs to {args.out}"
+
+    print(_HEADER, flush=True)
+    start = time.perf_counter()
     try:
-        if args.env_id not in gym.registry:
-            raise ValueError(
-                f"unknown env ID {args.env_id!r}; ps_envs IDs: "
-                f"{sorted(k for k in gym.registry if k.startswith('ps_envs/'))}"
-            )
-        if args.epochs < 1:
-            raise ValueError(f"--epochs must be >= 1, got {args.epochs}")
-        if args.episodes < 2:
-            raise ValueError(f"--episodes must be >= 2, got {args.episodes}")
-        if args.out:
-            _prepare_out(args.out)
-        solver = make_solver(args.solver, **parse_assignments(args.solver, args.set))
-        print(_HEADER)
         result = optimize(
             solver,
             args.env_id,
             seed=args.seed,
             epochs=args.epochs,
             episodes=args.episodes,
+            env_kwargs=env_kwargs,
+            nonfinite=_NONFINITE[args.nonfinite],
             progress=args.progress,
-            callback=lambda _, r: print(_row(r)),
+            callback=on_epoch,
             crn=args.crn,
         )
-    except (ValueError, TypeError) as e:
-        print(f"ps-solve: error: {e}", file=sys.stderr)
+    except KeyboardInterrupt:
+        where = stopped("interrupted")
+        print(f"ps-solve: interrupted after {len(finished)} epochs{where}", file=sys.stderr)
+        return 130
+    except Exception as e:
+        message = _explain(e, args)
+        where = stopped(f"error: {message}")
+        if not isinstance(e, (ValueError, TypeError)):
+            raise  # a bug: its traceback (the finished epochs are written)
+        print(f"ps-solve: error: {message}{where}", file=sys.stderr)
         return 2
     print(f"stop: {result.stop}; {result.episodes} episodes in {result.wall_time:.1f} s")
     if args.out:
-        result.to_json(args.out)
+        write_json_atomic(args.out, _document(args, env_kwargs, result))
         print(f"wrote {args.out}")
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``ps-solve``; returns the exit status (2 for bad input, 130 on Ctrl-C)."""
+    try:
+        parser = _parser()
+        args = parser.parse_args(argv)
+        if args.list:
+            print(_task_list())
+            return 0
+        if args.env_id is None or args.solver is None:
+            parser.error("the following arguments are required: env_id, --solver (or use --list)")
+        try:
+            env_kwargs = _check_arguments(args)
+            if args.out:
+                _prepare_out(args.out)
+            solver = make_solver(args.solver, **parse_assignments(args.solver, args.set))
+        except (ValueError, TypeError) as e:
+            print(f"ps-solve: error: {e}", file=sys.stderr)
+            return 2
+        return _run(args, env_kwargs, solver)
+    except KeyboardInterrupt:
+        print("ps-solve: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
