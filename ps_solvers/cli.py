@@ -71,6 +71,12 @@ _NONFINITE = {"error": "raise", "worst": "worst"}
 """``--nonfinite`` choices and the ``optimize(..., nonfinite=...)`` mode of each."""
 
 
+_EXIT_STATUS = (
+    "exit status: 0 done; 2 bad input or a failed run; 130 interrupted (Ctrl-C). A run that\n"
+    "stops after its first epoch still writes its finished epochs to --out."
+)
+
+
 def _row(rec: EpochRecord) -> str:
     gap = "" if rec.gap is None else f"{rec.gap:10.3g}"
     ess = "-" if rec.ess is None else f"{rec.ess:.1f}"
@@ -149,7 +155,7 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ps-solve",
         description=_plain(__doc__.splitlines()[0]),
-        epilog=f"{_solvers_help(width)}\n\nexample:\n  {_example()}",
+        epilog=f"{_solvers_help(width)}\n\nexample:\n  {_example()}\n\n{_EXIT_STATUS}",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument(

@@ -146,21 +146,33 @@ def test_ctrl_c_before_the_first_epoch_writes_nothing(monkeypatch, tmp_path, cap
     assert not path.exists()
 
 
+_MAIN_WITH_SIGINT = (
+    "import signal, sys; from ps_solvers.cli import main; "
+    "signal.signal(signal.SIGINT, signal.default_int_handler); sys.exit(main(sys.argv[1:]))"
+)
+"""ps-solve's entry point with Python's own SIGINT handler: a shell without job control starts
+background jobs with SIGINT ignored, and Python keeps an ignored SIGINT ignored."""
+
+
 def test_sigint_in_a_real_process(tmp_path):
-    """SIGINT to ``python -m ps_solvers.cli`` after its first epoch: one line, 130, the JSON."""
+    """SIGINT to a ps-solve process after its first epoch: one line, 130, the JSON."""
     path = tmp_path / "r.json"
-    cmd = [sys.executable, "-m", "ps_solvers.cli", "ps_envs/LQR3-v0", "--solver", "DMD"]
-    with subprocess.Popen(
-        [*cmd, "--epochs", "10000", "--out", str(path)],
+    args = ["ps_envs/LQR3-v0", "--solver", "DMD", "--epochs", "2000", "--out", str(path)]
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _MAIN_WITH_SIGINT, *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-    ) as proc:
-        assert proc.stdout is not None and proc.stderr is not None
+    )
+    try:
+        assert proc.stdout is not None
         assert proc.stdout.readline().split()[0] == "epoch"  # the header
         assert proc.stdout.readline().split()[0] == "1"  # the first epoch is done
         os.kill(proc.pid, signal.SIGINT)
-        _, err = proc.communicate(timeout=120)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+        proc.wait()
     assert proc.returncode == 130
     assert err.startswith("ps-solve: interrupted after ") and len(err.splitlines()) == 1
     doc = _read(path)
