@@ -73,8 +73,15 @@ class Preset(abc.ABC):
     summary: str
     """One line for ``--help`` and for the list of presets."""
 
-    def check(self, cfg: Config) -> None:  # noqa: B027  (optional hook: refuses nothing)
-        """Raises ValueError for options this preset refuses (none by default)."""
+    refuses: tuple[tuple[str, str], ...] = ()
+    """(boolean option of :class:`.config.Config`, the error when it is set): what this preset
+    refuses."""
+
+    def check(self, cfg: Config) -> None:
+        """Raises ValueError for an option this preset refuses (:attr:`refuses`)."""
+        for option, error in self.refuses:
+            if getattr(cfg, option):
+                raise ValueError(error)
 
     @abc.abstractmethod
     def stages(self, cfg: Config) -> tuple[Stage, ...]:

@@ -75,10 +75,7 @@ class CRN(Preset):
     name = "crn"
     summary = "the tuned values under common random numbers"
 
-    def check(self, cfg: Config) -> None:
-        """Refuses ``--sweep``."""
-        if cfg.sweep:
-            raise ValueError("--sweep and --preset crn exclude each other")
+    refuses = (("sweep", "--sweep and --preset crn exclude each other"),)
 
     def stages(self, cfg: Config) -> tuple[Stage, ...]:
         """One stage in ``--out``."""

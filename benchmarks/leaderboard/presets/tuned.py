@@ -346,12 +346,10 @@ class Tuned(Preset):
     name = "tuned"
     summary = "tune every solver and reading on tuning seeds, then compare"
 
-    def check(self, cfg: Config) -> None:
-        """Refuses ``--crn`` and ``--sweep``."""
-        if cfg.crn:
-            raise ValueError("--crn and --preset tuned exclude each other (see --preset crn)")
-        if cfg.sweep:
-            raise ValueError("--sweep and --preset tuned exclude each other")
+    refuses = (
+        ("crn", "--crn and --preset tuned exclude each other (see --preset crn)"),
+        ("sweep", "--sweep and --preset tuned exclude each other"),
+    )
 
     def stages(self, cfg: Config) -> tuple[Stage, ...]:
         """``tune-1``, ``tune-2`` (writes tuning.json, tuning.md and the table), final."""
