@@ -18,8 +18,9 @@ An *entry* is (task, label): a solver with its hyperparameters; the label is the
 ablation overrides, e.g. ``ADMD-1[init_cov=0.5]``. A *run* is one seed of an entry: what
 ``--resume`` and the progress bar count. A *job* batches ``seeds_per_job`` seeds of one entry into
 one vector env (:func:`ps_solvers.runner.optimize_many`); the chunking is part of the
-configuration, so the numbers are the same with any ``--jobs``, on resume and on Dask. On a Dask
-cluster::
+configuration, so the numbers are the same with any ``--jobs``, on resume and on Dask workers
+of the same CPU type (numpy's SIMD kernels, e.g. its cosine, may round differently on another
+CPU). On a Dask cluster::
 
     dask scheduler                                        # prints tcp://HOST:8786
     OMP_NUM_THREADS=1 dask worker tcp://HOST:8786 --nworkers 8 --nthreads 1   # on each machine
