@@ -9,8 +9,7 @@ import pytest
 from rowkit import as_rows
 from scipy import stats as sps
 
-from benchmarks.leaderboard import readings, report_claims
-from benchmarks.leaderboard import report_crn as crn_report
+from benchmarks.leaderboard import readings, report_claims, report_crn
 from benchmarks.leaderboard.model import Entry, Experiment, Label
 from benchmarks.leaderboard.presets.registry import PRESETS
 from benchmarks.leaderboard.presets.standard import CRN_REPORT
@@ -196,7 +195,7 @@ def _crn_rows():
 
 def test_crn_effects_are_differences_of_means_with_welch_intervals():
     with_, without = _crn_rows()
-    found = crn_report.effects(with_, without)
+    found = report_crn.effects(with_, without)
     # REPS[full] has no +CRN run, PGPE+CRN no run without: left out
     assert [(e.task, str(e.label)) for e in found] == [(LQRS[0], "DMD[rank]"), (PF, "DMD[rank]")]
     lqr, pf = found
@@ -208,7 +207,7 @@ def test_crn_effects_are_differences_of_means_with_welch_intervals():
     g, glo, ghi = _welch(0.05 + 0.02 * NOISE12, 0.2 + 0.01 * NOISE)
     assert g == pytest.approx(-0.15) and lqr.gap_diff == pytest.approx((g, glo, ghi))
     assert glo < g < ghi < 0  # CRN lowered the gap significantly
-    text = "\n".join(crn_report.crn_section(with_, without, [PF, LQRS[0]]))
+    text = "\n".join(report_crn.crn_section(with_, without, [PF, LQRS[0]]))
     assert text.index(f"### {PF}") < text.index(f"### {LQRS[0]}")  # the task tables' order
     lqr_part = text.split(f"### {LQRS[0]}")[1]
     head = "| label | seeds | final gap without | with | with - without (95% Welch CI) |"
@@ -224,38 +223,38 @@ def test_crn_effects_are_differences_of_means_with_welch_intervals():
 
 def test_crn_section_marks_labels_identical_with_and_without():
     with_, without = _crn_rows()
-    assert not any(e.identical for e in crn_report.effects(with_, without))
+    assert not any(e.identical for e in report_crn.effects(with_, without))
     same = _rows({(PF, "CMA-ES"): NOISE - 7}, None)
     crn = [dataclasses.replace(r, label=Label.parse(f"{r.label}+CRN")) for r in same]
-    found = crn_report.effects(with_ + crn, without + same)
+    found = report_crn.effects(with_ + crn, without + same)
     assert [(str(e.label), e.identical) for e in found if e.task == PF] == [
         ("CMA-ES", True),
         ("DMD[rank]", False),
     ]
-    pf_part = "\n".join(crn_report.crn_section(with_ + crn, without + same, [PF, LQRS[0]]))
+    pf_part = "\n".join(report_crn.crn_section(with_ + crn, without + same, [PF, LQRS[0]]))
     pf_part = pf_part.split(f"### {PF}")[1].split("###")[0]
     assert "Identical with and without CRN, every seed's curve bit for bit: CMA-ES (" in pf_part
     # one epoch of one seed differs: no longer identical
     record = dataclasses.replace(crn[0].record, eval_return=crn[0].record.eval_return + 1e-12)
     crn[0] = dataclasses.replace(crn[0], record=record)
-    found = crn_report.effects(crn, same)
+    found = report_crn.effects(crn, same)
     assert [e.identical for e in found] == [False]
-    only = "\n".join(crn_report.crn_section(crn[1:] + crn[:1], same, [PF]))
+    only = "\n".join(report_crn.crn_section(crn[1:] + crn[:1], same, [PF]))
     assert "Identical" not in only
     same_crn = [
         dataclasses.replace(r, label=r.label.__class__.parse(f"{r.label}+CRN")) for r in same
     ]
-    assert "bit for bit: every label (" in "\n".join(crn_report.crn_section(same_crn, same, [PF]))
+    assert "bit for bit: every label (" in "\n".join(report_crn.crn_section(same_crn, same, [PF]))
 
 
 def test_crn_section_without_reference_or_matching_labels():
     with_, without = _crn_rows()
-    alone = crn_report.crn_section(with_, None, [PF])
+    alone = report_crn.crn_section(with_, None, [PF])
     assert (
-        alone[0] == crn_report.TITLE and "needs `--compare DIR` with the tuned preset's" in alone[2]
+        alone[0] == report_crn.TITLE and "needs `--compare DIR` with the tuned preset's" in alone[2]
     )
     unrelated = [r for r in without if str(r.label) == "REPS[full]"]
-    assert "No label `L+CRN`" in crn_report.crn_section(with_, unrelated, [PF])[2]
+    assert "No label `L+CRN`" in report_crn.crn_section(with_, unrelated, [PF])[2]
 
 
 def _experiment(preset, rows):
@@ -286,7 +285,7 @@ def test_reports_of_the_tuned_and_crn_presets(tmp_path):
             str(tmp_path / name), _experiment("crn", with_), with_, 1.0, CRN_REPORT, ref
         )
         text = Path(path).read_text()
-        assert text.index(crn_report.TITLE) < text.index("## Claims")
+        assert text.index(report_crn.TITLE) < text.index("## Claims")
         assert "| claim | tuned + CRN |" in text and "evaluated in its own reading" in text
         assert ("10 / 12" in text) == (ref is not None)
     assert "| PGPE+CRN |" in text  # the task table: hyperparameters of the entry's solver

@@ -1,4 +1,4 @@
-"""``--preset tuned`` (benchmarks/leaderboard/tune.py): scores, ties, ADMD's two grids, the tuned
+"""``--preset tuned`` (presets/tuned.py): scores, ties, ADMD's two grids, the tuned
 section of the table with its provenance, the final stage's values, resume, disjoint seeds."""
 
 import json
