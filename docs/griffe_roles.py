@@ -4,7 +4,9 @@ The library's docstrings name other objects with Sphinx roles (``:class:`Task```
 ``:func:`ps_envs.lqr_math.optimal_gain```), which Markdown would show as raw text. Each role
 becomes an optional mkdocs-autorefs cross-reference to the object it names, resolved from the
 docstring's own scope: a link where the site documents that object, plain code where it does not
-(a private helper, another library's object). Loaded by mkdocs.yml (mkdocstrings' ``extensions``).
+(a private helper, another library's object). A reST ``text::`` before an indented code block
+loses one colon (the block itself is already Markdown code). Loaded by mkdocs.yml
+(mkdocstrings' ``extensions``).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from typing import Any
 import griffe
 
 _ROLE = re.compile(r":(?:class|meth|func|attr|data|mod|obj|exc):`~?([^`<>]+)`")
+_LITERAL = re.compile(r"(\S)::$", re.MULTILINE)  # reST "text::" before an indented code block
 
 
 def _resolve(obj: griffe.Object, name: str) -> str | None:
@@ -38,7 +41,7 @@ def _link(obj: griffe.Object, match: re.Match[str]) -> str:
 
 
 class SphinxRoles(griffe.Extension):
-    """Rewrites ``:role:`name``` in every docstring of the loaded packages."""
+    """Rewrites ``:role:`name``` and ``text::`` in every docstring of the loaded packages."""
 
     def on_package(self, *, pkg: griffe.Module, **kwargs: Any) -> None:
         """Rewrite the docstrings of ``pkg`` and of everything in it."""
@@ -46,7 +49,8 @@ class SphinxRoles(griffe.Extension):
 
     def _rewrite(self, obj: griffe.Object) -> None:
         if obj.docstring is not None:
-            obj.docstring.value = _ROLE.sub(lambda m: _link(obj, m), obj.docstring.value)
+            text = _ROLE.sub(lambda m: _link(obj, m), obj.docstring.value)
+            obj.docstring.value = _LITERAL.sub(r"\1:", text)
         for member in obj.members.values():
             if not member.is_alias:
                 self._rewrite(member)
