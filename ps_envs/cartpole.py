@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import spaces
 
+from ps_envs.checks import check_number
 from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
 from ps_envs.integrators import DOP853, ExplicitRK, sin_cos
 
@@ -37,11 +39,9 @@ class CartPoleTask(Task):
     render_fps = 10
 
     def __init__(self, noise: float = 10.0, params: CartPoleParams = CartPoleParams()):
-        if isinstance(noise, bool) or not (
-            isinstance(noise, (int, float, np.floating, np.integer)) and 0 <= noise < np.inf
-        ):
-            raise ValueError(f"noise must be a finite number >= 0 (N), got {noise!r}")
-        self.noise = float(noise)
+        self.noise = check_number(
+            "noise", noise, "a finite number >= 0 (N)", lambda x: 0.0 <= x < math.inf
+        )
         self.params = p = params
         self.integrator = ExplicitRK(DOP853, p.dt, p.substeps)
         # omega_dot = (g s - a1 omega^2 s c - alpha c u) / (2l/3 - a1 c^2), a1 = alpha m l / 2;

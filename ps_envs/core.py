@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import abc
 import inspect
+import reprlib
 from typing import Any
 
 import gymnasium as gym
@@ -18,6 +19,8 @@ from gymnasium import spaces
 from gymnasium.envs.registration import load_env_creator
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
+
+from ps_envs.checks import check_int, shown
 
 __all__ = ["ControlEnv", "ControlVectorEnv", "Task", "draws_step_noise", "group_ids", "wrap_angle"]
 
@@ -124,22 +127,22 @@ class Task(abc.ABC):
         must be integers in range.
 
         Raises:
-            ValueError: wrong shape, non-numeric or non-finite values, or an invalid discrete
-                action.
+            ValueError: not numbers (the message gives the type), wrong shape, non-finite
+                values, or an invalid discrete action.
         """
         space = self.action_space
         lead = () if batch is None else (batch,)
-        a = np.asarray(action)
+        a = _as_array(action)
         if isinstance(space, spaces.Discrete):
+            if a is None or a.dtype.kind not in "iu":
+                raise ValueError(
+                    f"action must be an integer in {space.start}..{space.start + space.n - 1}"
+                    f"{'' if batch is None else ' per env'}, got {_what(action)}"
+                )
             if a.shape != lead:
                 raise ValueError(
                     f"action must have shape {lead} for {space} "
                     f"(one integer per env), got shape {a.shape}"
-                )
-            if a.dtype.kind not in "iu":
-                raise ValueError(
-                    f"action must be an integer in {space.start}..{space.start + space.n - 1}, "
-                    f"got dtype {a.dtype}{_show(a)}"
                 )
             bad = (a < space.start) | (a >= space.start + space.n)
             if np.any(bad):
@@ -149,11 +152,11 @@ class Task(abc.ABC):
                 )
             return a.astype(np.int64)
         assert isinstance(space, spaces.Box)
+        if a is None or a.dtype.kind not in "fiu":
+            raise ValueError(f"action must be a number or array of numbers, got {_what(action)}")
         shape = lead + space.shape
         if a.shape != shape:
             raise ValueError(f"action must have shape {shape}, got shape {a.shape}")
-        if a.dtype.kind not in "fiu":
-            raise ValueError(f"action must be real numbers, got dtype {a.dtype}")
         finite = np.isfinite(a)
         if not finite.all():
             rows = None if batch is None else ~finite.reshape(len(a), -1).all(axis=1)
@@ -178,7 +181,8 @@ class Task(abc.ABC):
             allowed = f"({d},)" if n == 1 else f"({d},) or ({n}, {d})"
             raise ValueError(f"options['state'] must have shape {allowed}, got {s.shape}")
         if not np.all(np.isfinite(s)):
-            raise ValueError(f"options['state'] must be finite, got {value!r}")
+            given = reprlib.repr(np.array(value, dtype=np.float64).tolist())
+            raise ValueError(f"options['state'] must be finite, got {given}")
         for i in self.angle_indices:
             s[:, i] = wrap_angle(s[:, i])
         return self.check_state(s)
@@ -188,10 +192,29 @@ class Task(abc.ABC):
         return state
 
 
+def _as_array(action: Any) -> np.ndarray | None:
+    """``np.asarray(action)``, or None for what is no array (ragged nested sequences)."""
+    try:
+        return np.asarray(action)
+    except (ValueError, TypeError):
+        return None
+
+
+def _what(action: Any) -> str:
+    """What was given as an action, for errors: its type and a short repr, or an array's dtype.
+
+    E.g. ``str 'a'``, ``NoneType None``, ``ndarray of dtype <U1, shape (1,)``.
+    """
+    if isinstance(action, np.ndarray):
+        return f"ndarray of dtype {action.dtype}, shape {action.shape}"
+    text = shown(action) if isinstance(action, np.generic) else reprlib.repr(action)
+    return f"{type(action).__name__} {text}"
+
+
 def _show(a: np.ndarray, bad: np.ndarray | None = None, limit: int = 5) -> str:
     """Short description of offending entries (sub-env indices for batches), for errors."""
     if a.ndim == 0 or bad is None:
-        return f" {a!r}" if a.size <= limit else f" (an array of shape {a.shape})"
+        return f" {a.tolist()!r}" if a.size <= limit else f" (an array of shape {a.shape})"
     idx = np.flatnonzero(bad)
     more = f", ... ({idx.size} in total)" if idx.size > limit else ""
     return f" at index {idx[:limit].tolist()}{more}: {a[idx[:limit]].tolist()}"
@@ -245,6 +268,12 @@ def _check_options(options: dict[str, Any] | None, allowed: tuple[str, ...]) -> 
 
 RENDER_SIZE = 500  # px, square frames
 
+_STEP_AFTER_TERMINATED = (  # Gymnasium's classic-control message (cartpole.py)
+    "You are calling 'step()' even though this environment has already returned terminated = "
+    "True. You should always call 'reset()' once you receive 'terminated = True' -- any further "
+    "steps are undefined behavior."
+)
+
 _TASK_ONLY = ("self", "params")  # task constructor arguments that the envs do not take
 
 
@@ -294,7 +323,8 @@ class ControlEnv(gym.Env):
         **task_kwargs: the task's arguments (the class docstring's Arguments table).
 
     Raises:
-        TypeError: an argument the task does not take.
+        TypeError: an argument the task does not take, or a task argument of the wrong type
+            (e.g. ``small="no"``; :mod:`ps_envs.checks`).
         ValueError: an invalid ``render_mode`` or task argument.
 
     Attributes:
@@ -325,6 +355,7 @@ class ControlEnv(gym.Env):
             )
         self.render_mode = render_mode
         self.state: np.ndarray | None = None
+        self._ended: str | None = None  # "terminated", then "warned" once stepped on; None: not
         self._window: Any = None
 
     def reset(
@@ -338,18 +369,29 @@ class ControlEnv(gym.Env):
         else:
             s = self.task.initial_state(self.np_random, 1)
         self.state = s[0]
+        self._ended = None
         self._applied(None)
         if self.render_mode == "human":
             self.render()
         return self.task.observe(s)[0], {}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Applies one action; see the task's docstring for the dynamics and reward."""
+        """Applies one action; see the task's docstring for the dynamics and reward.
+
+        Stepping on after ``terminated=True`` without a reset is undefined behaviour, as in
+        Gymnasium's classic-control envs: the dynamics go on, and the first such step of an
+        episode warns (``gymnasium.logger.warn``).
+        """
         if self.state is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         a = self.task.validate_action(action, None)
+        if self._ended == "terminated":
+            gym.logger.warn(_STEP_AFTER_TERMINATED)
+            self._ended = "warned"
         s, r, term = self.task.step(self.state[None, :], a[None], self.np_random)
         self.state = s[0]
+        if term[0] and self._ended is None:
+            self._ended = "terminated"
         self._applied(a)
         if self.render_mode == "human":
             self.render()
@@ -411,7 +453,8 @@ class ControlVectorEnv(VectorEnv):
         **task_kwargs: the task's arguments (the single env's Arguments table).
 
     Raises:
-        TypeError: an argument the task does not take.
+        TypeError: an argument the task does not take, or one of the wrong type (e.g. a float
+            ``num_envs``; :mod:`ps_envs.checks`).
         ValueError: an invalid env or task argument.
 
     Example:
@@ -442,14 +485,9 @@ class ControlVectorEnv(VectorEnv):
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         **task_kwargs: Any,
     ):
-        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
-        if max_episode_steps is not None and (
-            not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1
-        ):
-            raise ValueError(
-                f"max_episode_steps must be a positive integer or None, got {max_episode_steps!r}"
-            )
+        num_envs = check_int("num_envs", num_envs, 1)
+        if max_episode_steps is not None:
+            max_episode_steps = check_int("max_episode_steps", max_episode_steps, 1, or_none=True)
         try:
             mode = AutoresetMode(autoreset_mode)
         except ValueError:
@@ -460,7 +498,7 @@ class ControlVectorEnv(VectorEnv):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
         task = self.task = _make_task(type(self), task_kwargs)
-        self.num_envs = int(num_envs)
+        self.num_envs = num_envs
         self.max_episode_steps = max_episode_steps
         self.render_mode = render_mode
         self.autoreset_mode = mode

@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.integrate
 
+from ps_envs.checks import shown
+
 __all__ = ["DOP853", "ButcherTableau", "ExplicitRK", "sin_cos"]
 
 
@@ -81,9 +83,9 @@ class ExplicitRK:
 
     def __init__(self, tableau: ButcherTableau = DOP853, dt: float = 1.0, substeps: int = 1):
         if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be positive and finite, got {dt!r}")
+            raise ValueError(f"dt must be positive and finite, got {shown(dt)}")
         if not isinstance(substeps, (int, np.integer)) or substeps < 1:
-            raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
+            raise ValueError(f"substeps must be a positive integer, got {shown(substeps)}")
         self.tableau = tableau
         self.dt = float(dt)
         self.substeps = int(substeps)

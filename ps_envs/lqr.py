@@ -10,6 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ps_envs import LQR_DISCOUNT, LQR_HORIZON, lqr_math
+from ps_envs.checks import check_bool, check_int, check_number, shown
 from ps_envs.core import RENDER_SIZE, ControlEnv, ControlVectorEnv, Task
 
 
@@ -29,19 +30,17 @@ def default_system(dim: int, params: LQRParams = LQRParams()) -> lqr_math.LQRSys
     """The default system of dimension ``dim``: A = B = I, diagonal Q, R (see LQREnv).
 
     Raises:
-        ValueError: if ``dim`` is not a positive integer.
+        TypeError: if ``dim`` is not an integer.
+        ValueError: if ``dim`` is below 1.
     """
-    if not isinstance(dim, (int, np.integer)) or isinstance(dim, bool) or dim < 1:
-        raise ValueError(f"dim must be a positive integer, got {dim!r}")
+    dim = check_int("dim", dim, 1)
     q, r = np.full(dim, params.eps), np.full(dim, 1.0 - params.eps)
     q[0], r[0] = 1.0 - params.eps, params.eps
     return lqr_math.LQRSystem(np.eye(dim), np.eye(dim), np.diag(q), np.diag(r))
 
 
 def _positive(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not value > 0:
-        raise ValueError(f"{name} must be a positive number or inf, got {value!r}")
-    return float(value)
+    return check_number(name, value, "a positive number or inf", lambda x: x > 0)
 
 
 def _sum_rows(x: np.ndarray) -> np.ndarray:
@@ -101,8 +100,8 @@ class LQRTask(Task):
             raise ValueError(f"give all of A, B, Q, R or none of them; missing {missing}")
         if given:
             system = lqr_math.LQRSystem(A, B, Q, R)
-            if dim is not None and dim != system.state_dim:
-                raise ValueError(f"dim={dim!r} does not match A of shape {system.A.shape}")
+            if dim is not None and check_int("dim", dim, 1) != system.state_dim:
+                raise ValueError(f"dim={shown(dim)} does not match A of shape {system.A.shape}")
         else:
             system = default_system(params.default_dim if dim is None else dim, params)
         self.system = system
@@ -110,11 +109,13 @@ class LQRTask(Task):
         self.state_dim, self.action_dim = system.state_dim, system.action_dim
         self.max_pos = _positive("max_pos", max_pos)
         self.max_action = _positive("max_action", max_action)
-        self.episodic, self.random_init, self.params = bool(episodic), bool(random_init), params
+        self.episodic = check_bool("episodic", episodic)
+        self.random_init = check_bool("random_init", random_init)
+        self.params = params
         if self.random_init and self.max_pos < params.init_half_width:
             raise ValueError(
                 f"random_init draws x0 ~ U(-{params.init_half_width}, {params.init_half_width})^d, "
-                f"so max_pos must be >= {params.init_half_width}, got {max_pos!r}"
+                f"so max_pos must be >= {params.init_half_width}, got {shown(max_pos)}"
             )
         d = self.state_dim
         start = params.init_value if math.isinf(self.max_pos) else params.init_fraction * max_pos

@@ -24,6 +24,8 @@ from typing import cast
 import numpy as np
 import scipy.linalg
 
+from ps_envs.checks import shown
+
 __all__ = ["LQRSystem", "expected_return", "optimal_gain", "optimal_return", "riccati"]
 
 _LOG_MAX = math.log(np.finfo(np.float64).max)  # largest finite exponent of float64
@@ -34,7 +36,7 @@ def _matrix(name: str, value: object, shape: tuple[int, int]) -> np.ndarray:
     if m.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {m.shape}")
     if not np.all(np.isfinite(m)):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        raise ValueError(f"{name} must be finite, got {m.tolist()}")
     return m
 
 
@@ -112,7 +114,7 @@ def _check_system(system: LQRSystem) -> LQRSystem:
 
 def _check_gamma(gamma: float) -> float:
     if not (isinstance(gamma, (int, float, np.number)) and 0.0 < gamma <= 1.0):
-        raise ValueError(f"gamma (the discount) must be a number in (0, 1], got {gamma!r}")
+        raise ValueError(f"gamma (the discount) must be a number in (0, 1], got {shown(gamma)}")
     return float(gamma)
 
 
@@ -177,13 +179,18 @@ def _normalized(m: np.ndarray) -> tuple[np.ndarray, float]:
     return m / peak, math.log(peak)
 
 
+def _listed(value: object) -> str:
+    """An array-like for a message: nested Python lists (``[1.0, 2.0]``, not ``array(...)``)."""
+    return shown(value.tolist() if isinstance(value, np.ndarray) else value)
+
+
 def _start_moment(d: int, x0: object, Sigma0: object) -> np.ndarray:
     if (x0 is None) == (Sigma0 is None):
         raise ValueError("give exactly one of x0 (a fixed start state) or Sigma0 (= E[x0 x0'])")
     if x0 is not None:
         x = np.array(x0, dtype=np.float64)
         if x.shape != (d,) or not np.all(np.isfinite(x)):
-            raise ValueError(f"x0 must be a finite vector of shape ({d},), got {x0!r}")
+            raise ValueError(f"x0 must be a finite vector of shape ({d},), got {_listed(x0)}")
         return np.outer(x, x)
     return _symmetric("Sigma0", _matrix("Sigma0", Sigma0, (d, d)), positive=False)
 
@@ -232,7 +239,7 @@ def expected_return(
     K = _matrix("K", K, (m, d))
     gamma = _check_gamma(gamma)
     if not isinstance(horizon, (int, np.integer)) or isinstance(horizon, bool) or horizon < 1:
-        raise ValueError(f"horizon must be a positive integer, got {horizon!r}")
+        raise ValueError(f"horizon must be a positive integer, got {shown(horizon)}")
     S = _start_moment(d, x0, Sigma0)
     with np.errstate(all="ignore"):  # overflow is detected below, never warned about
         F = A - B @ K

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
+from ps_envs.checks import check_bool
 from ps_envs.core import ControlEnv, ControlVectorEnv, Task
 
 
@@ -30,7 +31,7 @@ class PendulumTask(Task):
     render_fps = 30
 
     def __init__(self, fixed_start: bool = False, params: PendulumParams = PendulumParams()):
-        self.fixed_start = bool(fixed_start)
+        self.fixed_start = check_bool("fixed_start", fixed_start)
         self.params = params
         high = np.array([1.0, 1.0, params.max_speed], dtype=np.float32)
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)

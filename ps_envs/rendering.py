@@ -14,6 +14,8 @@ from typing import Any
 import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
+from ps_envs.checks import shown
+
 __all__ = ["draw_cartpole", "draw_lqr", "draw_pendulum", "draw_segway", "draw_ship"]
 
 WHITE = (255, 255, 255)
@@ -77,7 +79,7 @@ class _Canvas:
     def __init__(self, size: int, center: tuple[float, float], half: float):
         pygame, gfxdraw = _pygame()
         if not isinstance(size, (int, np.integer)) or size < 1:
-            raise ValueError(f"size must be a positive integer (pixels), got {size!r}")
+            raise ValueError(f"size must be a positive integer (pixels), got {shown(size)}")
         self.pygame, self.gfx, self.size = pygame, gfxdraw, int(size)
         self.surf = pygame.Surface((self.size, self.size))
         self.surf.fill(WHITE)

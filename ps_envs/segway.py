@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
+from ps_envs.checks import check_bool
 from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
 from ps_envs.integrators import DOP853, ExplicitRK, sin_cos
 
@@ -35,9 +36,7 @@ class SegwayTask(Task):
     render_fps = 100
 
     def __init__(self, random_start: bool = False, params: SegwayParams = SegwayParams()):
-        if not isinstance(random_start, (bool, np.bool_)):
-            raise ValueError(f"random_start must be a bool, got {random_start!r}")
-        self.random_start = bool(random_start)
+        self.random_start = check_bool("random_start", random_start)
         self.params = p = params
         self.integrator = ExplicitRK(DOP853, p.dt, p.substeps)
         # With P = Mp r l (so h2 = P cos(alpha)), E = h2, A1 = P sin(alpha) omega_p^2 + u and

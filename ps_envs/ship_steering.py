@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
+from ps_envs.checks import check_bool, shown
 from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
 
 Point = tuple  # (x, y): floats or broadcastable arrays
@@ -85,6 +86,7 @@ class ShipSteeringTask(Task):
     render_fps = 30
 
     def __init__(self, small: bool = True, params: ShipSteeringParams | None = None):
+        small = check_bool("small", small)
         if params is None:
             params = ShipSteeringParams() if small else LARGE_FIELD
         self.params = params
@@ -183,8 +185,8 @@ class ShipSteeringTask(Task):
         if bad.any():
             row, col = np.argwhere(bad)[0]
             raise ValueError(
-                f"options['state'] component {_NAMES[col]} = {state[row, col]!r} is outside "
-                f"the allowed range [{self._low[col]!r}, {self._high[col]!r}]"
+                f"options['state'] component {_NAMES[col]} = {shown(state[row, col])} is outside "
+                f"the allowed range [{shown(self._low[col])}, {shown(self._high[col])}]"
             )
         return state
 

@@ -49,7 +49,7 @@ from ps_solvers.base import Algorithm, AskTell
 from ps_solvers.cmaes_options import check_options, evaluated_by_pycma
 from ps_solvers.diagnostics import Diagnostics, step_diagnostics
 from ps_solvers.distributions import Gaussian
-from ps_solvers.validation import require_positive, require_positive_fields
+from ps_solvers.validation import require_positive, require_positive_fields, shown
 
 _INIT_COV = 0.05
 
@@ -78,7 +78,7 @@ class CMAESParams:
             if self.init_cov not in (_INIT_COV, sigma0**2):
                 raise ValueError(
                     f"give sigma0 or init_cov, not both: sigma0={sigma0!r} means init_cov="
-                    f"{sigma0**2!r}, got init_cov={self.init_cov!r}"
+                    f"{sigma0**2!r}, got init_cov={shown(self.init_cov)}"
                 )
             object.__setattr__(self, "sigma0", sigma0)
             object.__setattr__(self, "init_cov", sigma0**2)
@@ -186,7 +186,7 @@ def _create(state: CMAESState, n: int, params: CMAESParams) -> cma.CMAEvolutionS
         )
     for name, value in params.options.items():
         if isinstance(value, str) and evaluated_by_pycma(name) and isinstance(es.opts[name], str):
-            raise ValueError(f"CMA-ES option {name}={value!r}: pycma could not evaluate it")
+            raise ValueError(f"CMA-ES option {name}={shown(value)}: pycma could not evaluate it")
     return es
 
 

@@ -32,7 +32,7 @@ import numpy as np
 from ps_solvers.base import Algorithm, AskTell
 from ps_solvers.diagnostics import Diagnostics, step_diagnostics
 from ps_solvers.distributions import Gaussian
-from ps_solvers.validation import require_positive_fields
+from ps_solvers.validation import require_positive_fields, shown
 
 
 @dataclass(frozen=True)
@@ -54,10 +54,12 @@ class PGPEParams:
     def __post_init__(self) -> None:
         require_positive_fields(self, "eta", "init_cov")
         if not isinstance(self.symmetric, (bool, np.bool_)):
-            raise ValueError(f"symmetric must be a bool, got {self.symmetric!r}")
+            raise ValueError(f"symmetric must be a bool, got {shown(self.symmetric)}")
         require_positive_fields(self, "min_sigma_ratio")
         if self.min_sigma_ratio >= 1:
-            raise ValueError(f"min_sigma_ratio must be in (0, 1), got {self.min_sigma_ratio!r}")
+            raise ValueError(
+                f"min_sigma_ratio must be in (0, 1), got {shown(self.min_sigma_ratio)}"
+            )
 
 
 @dataclass(frozen=True, eq=False)

@@ -32,6 +32,7 @@ from ps_solvers.protocol import (
     default_discount,
     default_policy,
 )
+from ps_solvers.validation import shown
 
 __all__ = ["EpochRecord", "Result", "optimize", "optimize_many"]
 
@@ -156,7 +157,7 @@ def optimize_many(
     """
     _check_arguments(epochs, iterations_per_epoch, episodes, eval_episodes, seeds, nonfinite)
     if not isinstance(crn, (bool, np.bool_)):
-        raise ValueError(f"crn must be True or False, got {crn!r}")
+        raise ValueError(f"crn must be True or False, got {shown(crn)}")
     start = time.perf_counter()
     with contextlib.ExitStack() as stack:  # the probe env, the batch envs and the bar
         task = _Task.make(env_id, dict(env_kwargs or {}), gamma, policy, stack)
@@ -209,7 +210,7 @@ def _check_arguments(
         ("eval_episodes", eval_episodes),
     ]:
         if not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+            raise ValueError(f"{name} must be a positive integer, got {shown(value)}")
     if len(seeds) == 0:
         raise ValueError("seeds must not be empty")
     if nonfinite not in ("raise", "worst"):

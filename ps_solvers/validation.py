@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ps_envs.checks import shown
+
 _MAX_LISTED = 10  # offending indices quoted in an error message
 
 
@@ -56,23 +58,23 @@ def check_told(samples: np.ndarray, returns: np.ndarray, dim: int) -> tuple[np.n
 def check_dim(dim: int) -> int:
     """Returns ``dim`` as an int, raising ``ValueError`` unless it is a positive integer."""
     if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)) or dim < 1:
-        raise ValueError(f"dim must be a positive integer, got {dim!r}")
+        raise ValueError(f"dim must be a positive integer, got {shown(dim)}")
     return int(dim)
 
 
 def check_n(n: int, minimum: int = 1) -> int:
     """Returns the sample count ``n`` as an int, raising ``ValueError`` if below ``minimum``."""
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < minimum:
-        raise ValueError(f"n must be an integer >= {minimum}, got {n!r}")
+        raise ValueError(f"n must be an integer >= {minimum}, got {shown(n)}")
     return int(n)
 
 
 def require_positive(name: str, value: float) -> None:
     """Raises ``ValueError`` unless hyperparameter ``name`` is a finite number > 0."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
-        raise ValueError(f"{name} must be a number > 0, got {value!r}")
+        raise ValueError(f"{name} must be a number > 0, got {shown(value)}")
     if not (np.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        raise ValueError(f"{name} must be a finite number > 0, got {shown(value)}")
 
 
 def require_positive_fields(params: object, *names: str) -> None:
@@ -84,7 +86,7 @@ def require_positive_fields(params: object, *names: str) -> None:
 def require_choice(name: str, value: object, allowed: tuple) -> None:
     """Raises ``ValueError`` unless hyperparameter ``name`` is one of ``allowed``."""
     if value not in allowed:
-        raise ValueError(f"{name} must be one of {allowed!r}, got {value!r}")
+        raise ValueError(f"{name} must be one of {allowed!r}, got {shown(value)}")
 
 
 def require_int(name: str, value: object, minimum: int, allow_none: bool = False) -> None:
@@ -93,4 +95,4 @@ def require_int(name: str, value: object, minimum: int, allow_none: bool = False
         return
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         extra = " or None" if allow_none else ""
-        raise ValueError(f"{name} must be an integer >= {minimum}{extra}, got {value!r}")
+        raise ValueError(f"{name} must be an integer >= {minimum}{extra}, got {shown(value)}")

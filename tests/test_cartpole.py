@@ -126,16 +126,26 @@ def test_noise_zero_draws_nothing_and_is_deterministic():
     for seed in (0, 1):
         env = gym.make(ID, noise=0.0)
         env.reset(seed=seed, options={"state": [0.05, 0.0]})
-        trajectories.append([env.step(t % 3)[0] for t in range(30)])
+        trajectories.append(_until_terminated(env, [t % 3 for t in range(30)]))
     assert np.array_equal(trajectories[0], trajectories[1])
+
+
+def _until_terminated(env, actions):
+    """The observations of the steps of ``actions``, up to the one that terminates."""
+    obs = []
+    for a in actions:
+        o, _, terminated, _, _ = env.step(a)
+        obs.append(o)
+        if terminated:
+            break
+    return np.array(obs)
 
 
 def test_same_seed_same_noisy_trajectory_and_other_seed_differs():
     def rollout(seed):
         env = gym.make(ID)
-        obs = [env.reset(seed=seed)[0]]
-        obs += [env.step(1)[0] for _ in range(20)]
-        return np.array(obs)
+        first = env.reset(seed=seed)[0]
+        return np.vstack([first, _until_terminated(env, [1] * 20)])
 
     assert np.array_equal(rollout(3), rollout(3))
     assert not np.array_equal(rollout(3), rollout(4))
@@ -203,9 +213,15 @@ def test_invalid_actions_raise(bad):
         env.step(bad)
 
 
-@pytest.mark.parametrize("bad", [-1.0, float("nan"), float("inf"), "10", True])
+@pytest.mark.parametrize("bad", [-1.0, float("nan"), float("inf")])
 def test_invalid_noise_raises(bad):
-    with pytest.raises(ValueError, match="noise"):
+    with pytest.raises(ValueError, match=r"noise must be a finite number >= 0 \(N\), got"):
+        CartPoleTask(noise=bad)
+
+
+@pytest.mark.parametrize(("bad", "given"), [("10", "str '10'"), (True, "bool True")])
+def test_noise_of_the_wrong_type_raises_type_error(bad, given):
+    with pytest.raises(TypeError, match=rf"noise must be a finite number >= 0 \(N\), got {given}"):
         CartPoleTask(noise=bad)
 
 

@@ -2,6 +2,8 @@
 
 import inspect
 import pickle
+import typing
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -95,7 +97,9 @@ def test_observations_are_float32_copies(env_id):
 def test_pickle_roundtrip(env_id):
     env = gym.make(env_id)
     env.reset(seed=7)
-    env.step(env.action_space.sample())
+    env.action_space.seed(7)
+    if env.step(env.action_space.sample())[2]:  # ended at once (the ship's corner start)
+        env.reset(seed=8)
     clone = pickle.loads(pickle.dumps(env))
     action = env.action_space.sample()
     a = env.step(action)
@@ -190,3 +194,149 @@ def test_env_classes_pass_task_arguments_to_the_task():
     assert vector(3, noise=2.5).task.noise == 2.5
     with pytest.raises(ValueError, match="noise must be a finite number >= 0"):
         vector(2, noise=-1.0)
+
+
+def _task_arguments_of_type(env_id, kind):
+    """The task arguments of ``env_id`` annotated ``kind`` (or ``kind | None``)."""
+    task_class = _classes(env_id)[0].task_class
+    hints = typing.get_type_hints(task_class.__init__)
+    return [name for name, tp in hints.items() if tp in (kind, kind | None) and name != "params"]
+
+
+# (a wrong value, the type name the message gives) per argument type
+_WRONG_TYPES = {
+    bool: [("no", "str"), (0, "int"), (1.0, "float"), (None, "NoneType")],
+    int: [(2.5, "float"), (True, "bool"), (np.float64(3.0), "float64"), ("3", "str")],
+    float: [("1", "str"), (True, "bool"), (np.bool_(True), "bool"), (1j, "complex")],
+}
+
+
+@pytest.mark.parametrize("kind", [bool, int, float])
+@pytest.mark.parametrize("env_id", IDS)
+def test_task_arguments_of_the_wrong_type_raise_type_error(env_id, kind):
+    """Every bool, int and float task argument refuses other types, naming argument and type."""
+    for cls in _classes(env_id):
+        for name in _task_arguments_of_type(env_id, kind):
+            for value, type_name in _WRONG_TYPES[kind]:
+                with pytest.raises(TypeError, match=rf"^{name} must be .*, got {type_name} "):
+                    cls(**{name: value})
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_numpy_bools_are_bool_task_arguments(env_id):
+    """``np.bool_(v)`` makes the env that ``v`` makes (same spaces, same seeded start)."""
+    for cls in _classes(env_id):
+        for name in _task_arguments_of_type(env_id, bool):
+            for value in (False, True):
+                a, b = cls(**{name: np.bool_(value)}), cls(**{name: value})
+                assert a.observation_space == b.observation_space
+                np.testing.assert_array_equal(a.reset(seed=0)[0], b.reset(seed=0)[0])
+
+
+def test_every_task_has_a_type_checked_argument():
+    """The type test above covers each task class (else it could pass vacuously)."""
+    covered = {
+        _classes(env_id)[0].task_class
+        for env_id in IDS
+        for kind in _WRONG_TYPES
+        if _task_arguments_of_type(env_id, kind)
+    }
+    assert covered == {_classes(env_id)[0].task_class for env_id in IDS}
+
+
+def test_ship_steering_refuses_a_string_for_small():
+    """A non-empty string is truthy: before the check, ``small="no"`` gave the small field."""
+    with pytest.raises(TypeError, match=r"small must be a bool \(True or False\), got str 'no'"):
+        gym.make("ps_envs/ShipSteering-v0", small="no")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"num_envs": True}, "num_envs must be a positive integer, got bool True"),
+        ({"num_envs": 2.0}, "num_envs must be a positive integer, got float 2.0"),
+        ({"max_episode_steps": 5.0}, "max_episode_steps must be a positive integer or None, got"),
+    ],
+)
+def test_vector_env_arguments_of_the_wrong_type_raise_type_error(kwargs, match):
+    vector = _classes("ps_envs/Pendulum-v0")[1]
+    with pytest.raises(TypeError, match=match):
+        vector(**kwargs)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize(("action", "shown"), [("a", "str 'a'"), (None, "NoneType None")])
+def test_non_numeric_actions_report_their_type(env_id, action, shown):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    if isinstance(env.action_space, gym.spaces.Discrete):
+        allowed = r"action must be an integer in 0\.\.2"
+    else:
+        allowed = "action must be a number or array of numbers"
+    with pytest.raises(ValueError, match=rf"^{allowed}, got {shown}$"):
+        env.step(action)
+
+
+def test_pendulum_action_errors_name_the_problem():
+    env = gym.make("ps_envs/Pendulum-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"got list \[\['a'\]\]$"):
+        env.step([["a"]])
+    with pytest.raises(ValueError, match=r"got ndarray of dtype bool, shape \(1,\)$"):
+        env.step(np.array([True]))
+    with pytest.raises(ValueError, match=r"action must have shape \(1,\), got shape \(\)$"):
+        env.step(0.5)  # a number, but the action is a 1-vector
+
+
+def test_discrete_action_errors_show_numpy_numbers_as_numbers():
+    env = gym.make("ps_envs/CartPole-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"^invalid discrete action 7: allowed are 0\.\.2$"):
+        env.step(np.int64(7))
+    with pytest.raises(ValueError, match=r"^action must be an integer in 0\.\.2, got float64 1\.0"):
+        env.step(np.float64(1.0))
+
+
+# (ID, kwargs, a start state and an action whose first step terminates)
+_TERMINATING = [
+    ("ps_envs/ShipSteering-v0", {}, [1.0, 1.0, -np.pi / 2, 0.0], [0.0]),  # leaves at y < 0
+    ("ps_envs/LQR-v0", {"dim": 1, "max_pos": 5.0, "episodic": True}, [4.0], [2.0]),  # x' = 6
+]
+_AFTER_END = "calling 'step\\(\\)' even though this environment has already returned terminated"
+
+
+def _terminate(env, state, action):
+    env.reset(options={"state": state})
+    assert env.step(np.asarray(action, dtype=env.action_space.dtype))[2]
+
+
+@pytest.mark.parametrize("wrapped", [True, False], ids=["make", "unwrapped"])
+@pytest.mark.parametrize(("env_id", "kwargs", "state", "action"), _TERMINATING)
+def test_stepping_after_termination_warns_once_per_episode(env_id, kwargs, state, action, wrapped):
+    """As Gymnasium's classic-control envs: one warning per episode, until the next reset."""
+    env = gym.make(env_id, **kwargs)
+    env = env if wrapped else env.unwrapped
+    a = np.asarray(action, dtype=env.action_space.dtype)
+    for _ in range(2):  # a second episode warns again
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # no warning on the terminating step itself
+            _terminate(env, state, action)
+        with pytest.warns(UserWarning, match=_AFTER_END) as record:
+            env.step(a)
+        assert len(record) == 1
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            env.step(a)  # once per episode
+
+
+def test_vector_env_does_not_warn_after_termination():
+    """Native vector envs autoreset (or freeze) finished sub-envs: stepping on is defined."""
+    env_id, kwargs, state, action = _TERMINATING[0]
+    for mode in ("NextStep", "SameStep", "Disabled"):
+        venv = gym.make_vec(env_id, num_envs=2, autoreset_mode=mode, **kwargs)
+        venv.reset(options={"state": state})
+        a = np.full((2, 1), action, dtype=np.float32)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            assert venv.step(a)[2].all()
+            venv.step(a)

@@ -437,7 +437,6 @@ def test_render_scales(kwargs, state_scale, action_scale):
     ("kwargs", "match"),
     [
         pytest.param({"dim": 0}, "dim must be a positive integer", id="dim-0"),
-        pytest.param({"dim": 2.5}, "dim must be a positive integer", id="dim-float"),
         pytest.param({"A": np.eye(2)}, "missing", id="only-A"),
         pytest.param(
             {"dim": 3, "A": np.eye(2), "B": np.eye(2), "Q": np.eye(2), "R": np.eye(2)},
@@ -475,6 +474,34 @@ def test_render_scales(kwargs, state_scale, action_scale):
 def test_env_validation_errors(kwargs, match):
     with pytest.raises(ValueError, match=match):
         gym.make("ps_envs/LQR-v0", **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        pytest.param({"dim": 2.5}, "dim must be a positive integer, got float 2.5", id="dim-float"),
+        pytest.param({"dim": True}, "dim must be a positive integer, got bool True", id="dim-bool"),
+        pytest.param(
+            {"dim": 2.0, "A": np.eye(2), "B": np.eye(2), "Q": np.eye(2), "R": np.eye(2)},
+            "dim must be a positive integer, got float 2.0",
+            id="dim-float-with-matrices",
+        ),
+        pytest.param({"max_pos": "5"}, "max_pos must be a positive number or inf, got str '5'"),
+        pytest.param({"max_action": None}, "max_action must be a positive number or inf, got "),
+        pytest.param({"episodic": 1}, "episodic must be a bool"),
+        pytest.param({"random_init": "yes"}, "random_init must be a bool"),
+    ],
+)
+def test_env_argument_type_errors(kwargs, match):
+    with pytest.raises(TypeError, match=match):
+        gym.make("ps_envs/LQR-v0", **kwargs)
+
+
+def test_range_errors_show_numpy_numbers_as_numbers():
+    with pytest.raises(ValueError, match=r"max_pos must be a positive number or inf, got -1\.0$"):
+        LQRTask(max_pos=np.float64(-1.0))
+    with pytest.raises(ValueError, match=r"dim must be a positive integer, got 0$"):
+        LQRTask(dim=np.int64(0))
 
 
 @pytest.mark.parametrize(

@@ -145,7 +145,7 @@ def test_start_states():
 
 @pytest.mark.parametrize("bad", [1, "yes", None])
 def test_invalid_random_start_raises(bad):
-    with pytest.raises(ValueError, match="random_start"):
+    with pytest.raises(TypeError, match="random_start must be a bool"):
         SegwayTask(random_start=bad)
 
 
