@@ -209,6 +209,7 @@ class _LQROptimality:
     discount: float = LQR_DISCOUNT
     """Discount of the optimality methods (the benchmark's 0.9)."""
     horizon: int
+    """Default horizon of the optimality methods (see each env class)."""
 
     @property
     def system(self) -> lqr_math.LQRSystem:
@@ -257,6 +258,60 @@ class _LQROptimality:
         """:meth:`expected_return` of :meth:`optimal_gain` (the reference J*)."""
         return self.expected_return(self.optimal_gain(discount), horizon, discount)
 
+    def acting_bound(self, K: np.ndarray, horizon: int | None = None) -> str | None:
+        """Why the episodes of ``u = -K x`` may differ from :meth:`expected_return`, or None.
+
+        A sentence naming the first bound that acts on an episode from some start the env draws
+        within the horizon: ``max_action`` clipping an action, or ``max_pos`` clipping a state
+        whose cost counts (or ending the episodic task). None: no bound acts (decided on the
+        exact trajectories, :func:`lqr_math.peak_magnitudes`, up to round-off), so
+        :meth:`expected_return` is the episodes' exact expected return.
+        """
+        t = self.task
+        if math.isinf(t.max_action) and math.isinf(t.max_pos):
+            return None
+        h = self.horizon if horizon is None else horizon
+        start = {"half_width": t.params.init_half_width} if t.random_init else {"x0": t.x0}
+        u_peak, x_peak = lqr_math.peak_magnitudes(K, t.system, h, **start)
+        # Step k's action is u_peak[k], its next state x_peak[k + 1]; a clipped last state
+        # changes no reward, but the episodic task's termination there does (the penalty).
+        u_out = np.flatnonzero(u_peak > t.max_action)
+        x_out = np.flatnonzero(x_peak[1 : h + 1 if t.episodic else h] > t.max_pos)
+        if len(u_out) and (not len(x_out) or u_out[0] <= x_out[0]):
+            k = int(u_out[0])
+            return (
+                f"max_action={shown(t.max_action)} clips the actions of u = -K x "
+                f"(|u| reaches {u_peak[k]:.4g} at step {k})"
+            )
+        if len(x_out):
+            k = int(x_out[0])
+            rule = "ends the episodes" if t.episodic else "clips the states"
+            return (
+                f"max_pos={shown(t.max_pos)} {rule} of u = -K x "
+                f"(|x| reaches {x_peak[k + 1]:.4g} after step {k})"
+            )
+        return None
+
+    def unknown_optimum(
+        self, horizon: int | None = None, discount: float | None = None
+    ) -> str | None:
+        """Why :meth:`optimal_return` may not be this env's optimum, or None when it is J*.
+
+        J* is the optimum of the unbounded LQR. Clipped actions only restrict the policies, so
+        it stays this env's optimum while ``max_action`` does not act on :meth:`optimal_gain`;
+        a finite ``max_pos`` changes the dynamics (clipping or termination), whose optimum is
+        not known.
+        """
+        t = self.task
+        if not math.isinf(t.max_pos):
+            rule = "termination" if t.episodic else "state clipping"
+            return (
+                f"the {rule} at max_pos={shown(t.max_pos)} changes the dynamics: J* is the "
+                "optimum of the unbounded LQR only"
+            )
+        why = self.acting_bound(self.optimal_gain(discount), horizon)
+        return None if why is None else f"for the optimal gain, {why}"
+
     def _discount(self, discount: float | None) -> float:
         return self.discount if discount is None else discount
 
@@ -298,9 +353,12 @@ class LQREnv(_LQROptimality, ControlEnv):
 
     ## Episode End
     Termination: only when ``episodic`` and a state component leaves ``+-max_pos`` (the
-    non-episodic task clips the state to ``+-max_pos`` instead). Truncation: after 50 steps
-    (the registry's time limit; the optimality methods use :attr:`horizon`, default 50 — set
-    ``env.unwrapped.horizon`` if you change ``max_episode_steps``).
+    non-episodic task clips the state to ``+-max_pos`` instead). Truncation: after 50 steps,
+    the registry's time limit. The optimality methods use :attr:`horizon`: the vector env's is
+    its ``max_episode_steps``; the single env's is 50 whatever its time limit, which
+    Gymnasium's ``TimeLimit`` wrapper applies out of the env's sight: for
+    ``gym.make(id, max_episode_steps=n)`` pass ``horizon=env.spec.max_episode_steps`` (or set
+    ``env.unwrapped.horizon``). ``ps_solvers.optimize`` uses its episodes' horizon.
 
     ## Arguments
     | Argument | Default | Meaning |
@@ -313,9 +371,10 @@ class LQREnv(_LQROptimality, ControlEnv):
     | ``episodic`` | False | terminate instead of clipping at ``max_pos`` |
     | ``random_init`` | False | x0 ~ U(-3, 3)^d instead of the fixed start |
 
-    The exact optimum holds only where no bound acts. Stable-Baselines3 needs a finite
-    ``max_action``; 10 never acts on the optimal controller of the default systems
-    (docs/envs.md, LQR optimality).
+    The exact returns hold only where no bound acts: :meth:`acting_bound` tells whether one
+    acts on the episodes of a gain, :meth:`unknown_optimum` whether J* is this env's optimum.
+    Stable-Baselines3 needs a finite ``max_action``; 10 never acts on the optimal controller of
+    the default systems (docs/envs.md, LQR optimality).
 
     ## Rendering
     There is no physical picture: the frame shows one bar per state component (upper half)
@@ -343,7 +402,10 @@ class LQREnv(_LQROptimality, ControlEnv):
     task: LQRTask
     task_class = LQRTask
     horizon: int = LQR_HORIZON
-    """Horizon of the optimality methods (the registered max_episode_steps)."""
+    """Horizon of the optimality methods: 50, the registered ``max_episode_steps``. Not the
+    episodes' length: the single env never truncates, and the ``TimeLimit`` wrapper of
+    ``gym.make(id, max_episode_steps=n)`` (``env.spec.max_episode_steps``) is invisible to it;
+    for another limit pass ``horizon=n`` to the methods or set this attribute."""
     last_action: np.ndarray | None = None
     """The action of the last step as applied (clipped), for rendering; None after a reset
     and when ``render_mode`` is None."""
@@ -389,5 +451,8 @@ class LQRVectorEnv(_LQROptimality, ControlVectorEnv):
 
     @property
     def horizon(self) -> int:  # type: ignore[override]  # read-only here: max_episode_steps
-        """``max_episode_steps``, or 50 when the env does not truncate."""
+        """Horizon of the optimality methods: ``max_episode_steps``, the episodes' length.
+
+        50 for an env without a time limit (whose episodes never end unless ``episodic``).
+        """
         return LQR_HORIZON if self.max_episode_steps is None else self.max_episode_steps

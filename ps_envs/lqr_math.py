@@ -26,7 +26,14 @@ import scipy.linalg
 
 from ps_envs.checks import shown
 
-__all__ = ["LQRSystem", "expected_return", "optimal_gain", "optimal_return", "riccati"]
+__all__ = [
+    "LQRSystem",
+    "expected_return",
+    "optimal_gain",
+    "optimal_return",
+    "peak_magnitudes",
+    "riccati",
+]
 
 _LOG_MAX = math.log(np.finfo(np.float64).max)  # largest finite exponent of float64
 
@@ -238,8 +245,7 @@ def expected_return(
     d, m = B.shape
     K = _matrix("K", K, (m, d))
     gamma = _check_gamma(gamma)
-    if not isinstance(horizon, (int, np.integer)) or isinstance(horizon, bool) or horizon < 1:
-        raise ValueError(f"horizon must be a positive integer, got {shown(horizon)}")
+    _check_horizon(horizon)
     S = _start_moment(d, x0, Sigma0)
     with np.errstate(all="ignore"):  # overflow is detected below, never warned about
         F = A - B @ K
@@ -311,3 +317,65 @@ def optimal_return(
     """
     K = optimal_gain(system, gamma)
     return expected_return(K, system, gamma, horizon, x0=x0, Sigma0=Sigma0)
+
+
+def _check_horizon(horizon: object) -> None:
+    if not isinstance(horizon, (int, np.integer)) or isinstance(horizon, bool) or horizon < 1:
+        raise ValueError(f"horizon must be a positive integer, got {shown(horizon)}")
+
+
+def peak_magnitudes(
+    K: np.ndarray,
+    system: LQRSystem,
+    horizon: int,
+    x0: np.ndarray | None = None,
+    half_width: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The largest action and state components of ``u = -K x`` at each step, over all starts.
+
+    Along ``x_{t+1} = (A - BK) x_t`` from a fixed ``x0`` or from every ``x0`` in the box
+    ``[-w, w]^d`` (``half_width`` w; over a box the largest ``|c'x0|`` is ``w ||c||_1``, at a
+    vertex). The env's bounds act on an episode exactly where these reach them: ``max_action``
+    on ``u_peak``, ``max_pos`` on ``x_peak[1:]`` (up to round-off).
+
+    Args:
+        K: ``(m, d)`` gain of the policy ``u = -K x``.
+        system: the :class:`LQRSystem`.
+        horizon: number of steps, a positive integer.
+        x0: fixed start state ``(d,)``; give this or ``half_width``.
+        half_width: w > 0 of a start distribution supported on ``[-w, w]^d``.
+
+    Returns:
+        ``(u_peak, x_peak)``: ``u_peak[t] = max |(K x_t)_i|`` for ``t < horizon`` and
+        ``x_peak[t] = max |(x_t)_i|`` for ``t <= horizon``, the maxima over ``i`` and the starts;
+        inf where they overflow.
+
+    Raises:
+        TypeError: ``system`` is not an :class:`LQRSystem`.
+        ValueError: invalid gain shape, horizon or start.
+    """
+    system = _check_system(system)
+    d, m = system.B.shape
+    K = _matrix("K", K, (m, d))
+    _check_horizon(horizon)
+    if (x0 is None) == (half_width is None):
+        raise ValueError("give exactly one of x0 (a fixed start state) or half_width (a box)")
+    if x0 is not None:
+        _start_moment(d, x0, None)  # validates x0
+        X = np.array(x0, dtype=np.float64).reshape(d, 1)  # the state itself
+        w = 1.0
+    else:
+        assert half_width is not None
+        w = float(half_width)
+        if not (math.isfinite(w) and w > 0):
+            raise ValueError(f"half_width must be a finite number > 0, got {shown(half_width)}")
+        X = np.eye(d)  # x_t = X x0: the rows' 1-norms bound |x_t| over the box
+    F = system.A - system.B @ K
+    u_peak, x_peak = np.empty(int(horizon)), np.empty(int(horizon) + 1)
+    with np.errstate(all="ignore"):  # unstable gains overflow: inf (nan from inf - inf)
+        for t in range(int(horizon) + 1):
+            x_peak[t] = w * np.abs(X).sum(axis=1).max()
+            if t < horizon:
+                u_peak[t] = w * np.abs(K @ X).sum(axis=1).max()
+                X = F @ X
+    return np.nan_to_num(u_peak, nan=np.inf), np.nan_to_num(x_peak, nan=np.inf)

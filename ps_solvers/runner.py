@@ -56,10 +56,13 @@ class EpochRecord:
     mean_discounted: float
     """Mean discounted return of the mean policy."""
     expected_return: float | None
-    """Exact expected discounted return of the mean policy, if the task has an exact optimum
-    (:attr:`ps_envs.TaskInfo.exact_optimum`) and the policy is linear in the state; else None."""
+    """Exact expected discounted return of the mean policy over the episodes' horizon and with
+    the run's discount, if the task has an exact optimum (:attr:`ps_envs.TaskInfo.exact_optimum`),
+    the policy is linear in the state and no bound of the env (``max_action``, ``max_pos``) acts
+    on its episodes; else None (:attr:`Result.gap_note` says why)."""
     gap: float | None
-    """Optimality gap ``(J* - J) / |J*|`` of the mean policy (None where ``expected_return`` is)."""
+    """Optimality gap ``(J* - J) / |J*|`` of the mean policy (None where ``expected_return`` or
+    :attr:`Result.optimal_return` is)."""
     wall_time: float
     """Seconds since the start of the run."""
     diagnostics: Diagnostics
@@ -92,9 +95,13 @@ class Result:
     stop: str
     """Why the run ended: ``"epochs"`` (budget used) or ``"target"`` (target return reached)."""
     optimal_return: float | None
-    """Exact optimal expected discounted return J* (None where the records' ``gap`` is)."""
+    """Exact optimal expected discounted return J* over the episodes' horizon, with the run's
+    discount (None where no record can have a ``gap``; :attr:`gap_note` says why)."""
     crn: bool = False
     """Whether the training batches shared their randomness (``optimize(..., crn=True)``)."""
+    gap_note: str | None = None
+    """Why records have no ``gap`` (and which), e.g. ``"no gap: the task has no exact optimum"``
+    or a bound of the env that acts on the mean policy's episodes; None: every record has one."""
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-serializable dict of the fields (history entries: :meth:`EpochRecord.to_dict`)."""
@@ -162,6 +169,7 @@ def optimize_many(
     with contextlib.ExitStack() as stack:  # the probe env, the batch envs and the bar
         task = _Task.make(env_id, dict(env_kwargs or {}), gamma, policy, stack)
         envs = _BatchEnvs.make(task, len(seeds), episodes, eval_episodes, stack)
+        exact = _Exact.make(task, envs.train)
         desc = f"{solver.name} on {env_id}"
         bar = stack.enter_context(tqdm(total=epochs, desc=desc, unit="epoch", disable=not progress))
         runs = _Runs.start(solver, seeds, task.policy.n_params, episodes)
@@ -173,12 +181,12 @@ def optimize_many(
             for i in list(runs.running):
                 state = runs.states[i]
                 ev = [e[i] for e in evals]
-                record = _record(solver, state, task, epoch, used, train[i], ev, start)
-                runs.add(i, record, target, callback)
+                record, why = _record(solver, state, task, exact, epoch, used, train[i], ev, start)
+                runs.add(i, record, why, target, callback)
             bar.update(1)
             if not runs.running:
                 break
-    return _results(solver, task, seeds, runs, time.perf_counter() - start, bool(crn))
+    return _results(solver, task, exact, seeds, runs, time.perf_counter() - start, bool(crn))
 
 
 def optimize(solver: Solver, env_id: str, *, seed: int = 0, **kwargs: Any) -> Result:
@@ -227,17 +235,6 @@ def _one_mean_episode(env_id: str, env_kwargs: dict[str, Any]) -> bool:
     return info is not None and info.deterministic and not env_kwargs
 
 
-def _exact_env(env_id: str, env: gym.Env, policy: Any) -> Any:
-    """``env.unwrapped`` if it gives the exact expected return of ``policy``, else None.
-
-    That needs a task with an exact optimum and a linear state-feedback policy, whose gain is
-    what the env's ``expected_return`` takes.
-    """
-    info = ps_envs.task_info(env_id)
-    exact = info is not None and info.exact_optimum
-    return env.unwrapped if exact and isinstance(policy.features, IdentityFeatures) else None
-
-
 @dataclass(frozen=True)
 class _Task:
     """What the epochs need to know about the task."""
@@ -246,10 +243,6 @@ class _Task:
     env_kwargs: dict[str, Any]
     policy: Any
     gamma: float
-    lqr: Any
-    """The unwrapped env if it gives the policy's exact expected return (:func:`_exact_env`)."""
-    j_star: float | None
-    """The exact optimal expected discounted return J* (None where ``lqr`` is)."""
     one_mean_episode: bool
     """One mean-policy episode per seed instead of ``eval_episodes`` (:func:`_one_mean_episode`)."""
 
@@ -262,19 +255,70 @@ class _Task:
         policy: Any,
         stack: contextlib.ExitStack,
     ) -> _Task:
-        """Reads the policy spaces and the LQR reference from a probe env closed by ``stack``."""
+        """Reads the policy spaces from a probe env closed by ``stack``."""
         probe = stack.enter_context(contextlib.closing(gym.make(env_id, **env_kwargs)))
         policy = default_policy(env_id, probe) if policy is None else policy
-        lqr = _exact_env(env_id, probe, policy)
         return cls(
             env_id=env_id,
             env_kwargs=env_kwargs,
             policy=policy,
             gamma=default_discount(env_id) if gamma is None else float(gamma),
-            lqr=lqr,
-            j_star=None if lqr is None else float(lqr.optimal_return()),
             one_mean_episode=_one_mean_episode(env_id, env_kwargs),
         )
+
+
+@dataclass(frozen=True)
+class _Exact:
+    """The exact reference of a batch's mean policies: the LQR of its episodes, or why none.
+
+    The LQR is the batch env's own (its system, start distribution and bounds), with the
+    episodes' horizon (the batch env's ``max_episode_steps``) and the run's discount.
+    """
+
+    lqr: Any
+    """The batch env's unwrapped LQR env (None: no exact returns, see ``why``)."""
+    horizon: int | None
+    """The episodes' time limit (None where ``lqr`` is)."""
+    gamma: float
+    j_star: float | None
+    """J* (None: see ``why``)."""
+    why: str | None
+    """Why there is no J* (None: there is)."""
+
+    @classmethod
+    def make(cls, task: _Task, venv: gym.vector.VectorEnv) -> _Exact:
+        """The reference for the episodes of ``venv`` (a batch env of ``task``)."""
+        info = ps_envs.task_info(task.env_id)
+        lqr: Any = venv.unwrapped  # an LQR env where the task has an exact optimum
+        horizon = getattr(lqr, "max_episode_steps", None)
+        if info is None or not info.exact_optimum:
+            why = "the task has no exact optimum"
+        elif not isinstance(task.policy.features, IdentityFeatures):
+            why = "the policy is not linear in the state"  # expected_return takes a gain
+        elif horizon is None:
+            why = "the episodes have no time limit (max_episode_steps=None)"
+        elif not 0.0 < task.gamma <= 1.0:
+            why = f"the exact returns need a discount in (0, 1], got {shown(task.gamma)}"
+        else:
+            unknown = lqr.unknown_optimum(horizon, task.gamma)
+            if unknown is not None:
+                return cls(lqr, horizon, task.gamma, None, f"J* is unknown: {unknown}")
+            j_star = float(lqr.optimal_return(horizon, task.gamma))
+            return cls(lqr, horizon, task.gamma, j_star, None)
+        return cls(None, None, task.gamma, None, why)
+
+    def of(self, gain: np.ndarray | None) -> tuple[float | None, float | None, str | None]:
+        """``(expected_return, gap, why)`` of the mean policy ``u = -gain x`` (None: none)."""
+        if self.lqr is None:
+            return None, None, self.why
+        bound = self.lqr.acting_bound(gain, self.horizon)
+        if bound is not None:
+            why = f"the mean policy's return is not exact: {bound}"
+            return None, None, why if self.why is None else f"{why}; {self.why}"
+        expected = float(self.lqr.expected_return(gain, self.horizon, self.gamma))
+        if self.j_star is None:
+            return expected, None, self.why
+        return expected, (self.j_star - expected) / abs(self.j_star), None
 
 
 @dataclass(frozen=True)
@@ -320,6 +364,8 @@ class _Runs:
     last: list[np.ndarray]
     """Each run's last asked samples (a stopped run keeps filling its batch slots with them)."""
     histories: list[list[EpochRecord]]
+    no_gap: list[dict[int, str]]
+    """Per run, why its records of some epochs have no gap: epoch -> reason."""
     stops: list[str]
     running: list[int]
     """Indices of the runs that have not reached ``target``."""
@@ -334,6 +380,7 @@ class _Runs:
             states=[solver.init(dim) for _ in seeds],
             last=[np.zeros((episodes, dim)) for _ in seeds],
             histories=[[] for _ in seeds],
+            no_gap=[{} for _ in seeds],
             stops=["epochs"] * n,
             running=list(range(n)),
         )
@@ -365,11 +412,17 @@ class _Runs:
         self,
         i: int,
         record: EpochRecord,
+        no_gap: str | None,
         target: float | None,
         callback: Callable[[int, EpochRecord], None] | None,
     ) -> None:
-        """Appends run ``i``'s epoch record; stops the run if it reached ``target``."""
+        """Appends run ``i``'s epoch record and why it has no gap (if so); checks ``target``.
+
+        A run whose ``eval_return`` reaches ``target`` stops.
+        """
         self.histories[i].append(record)
+        if no_gap is not None:
+            self.no_gap[i][record.epoch] = no_gap
         if callback is not None:
             callback(i, record)
         if target is not None and record.eval_return >= target:
@@ -437,19 +490,20 @@ def _record(
     solver: Solver,
     state: Any,
     task: _Task,
+    exact: _Exact,
     epoch: int,
     episodes: int,
     train: np.ndarray,
     evals: list[np.ndarray],
     start: float,
-) -> EpochRecord:
-    """One run's record of an epoch from its returns, its state and the task's exact optimum."""
+) -> tuple[EpochRecord, str | None]:
+    """One run's record of an epoch, and why it has no gap (None: it has one).
+
+    From the run's returns, its solver state and the exact reference.
+    """
     mean = solver.mean(state)
-    expected = gap = None
-    if task.lqr is not None and task.j_star is not None:
-        gain = -task.policy.weights(mean[None])[0]  # u = W x = -K x
-        expected = float(task.lqr.expected_return(gain))
-        gap = (task.j_star - expected) / abs(task.j_star)
+    gain = None if exact.lqr is None else -task.policy.weights(mean[None])[0]  # u = W x = -K x
+    expected, gap, why = exact.of(gain)
     eval_return, eval_discounted, mean_return, mean_discounted = (float(np.mean(x)) for x in evals)
     return EpochRecord(
         epoch=epoch,
@@ -463,11 +517,17 @@ def _record(
         gap=gap,
         wall_time=time.perf_counter() - start,
         diagnostics=solver.diagnostics(state),
-    )
+    ), why
 
 
 def _results(
-    solver: Solver, task: _Task, seeds: Sequence[int], runs: _Runs, wall: float, crn: bool
+    solver: Solver,
+    task: _Task,
+    exact: _Exact,
+    seeds: Sequence[int],
+    runs: _Runs,
+    wall: float,
+    crn: bool,
 ) -> list[Result]:
     """One :class:`Result` per run."""
     hyper = asdict(solver.params)
@@ -482,10 +542,36 @@ def _results(
             episodes=history[-1].episodes,
             wall_time=wall,
             stop=stop,
-            optimal_return=task.j_star,
+            optimal_return=exact.j_star,
             crn=crn,
+            gap_note=_gap_note(no_gap, len(history)),
         )
-        for seed, state, history, stop in zip(
-            seeds, runs.states, runs.histories, runs.stops, strict=True
+        for seed, state, history, stop, no_gap in zip(
+            seeds, runs.states, runs.histories, runs.stops, runs.no_gap, strict=True
         )
     ]
+
+
+def _gap_note(no_gap: dict[int, str], n_epochs: int) -> str | None:
+    """:attr:`Result.gap_note` from the reasons of the epochs without a gap (None: there are none).
+
+    ``"no gap: <reason>"`` when every epoch has the same reason, else the epochs without a gap
+    (``1-3, 7``) and the reason of the first of them.
+    """
+    if not no_gap:
+        return None
+    epochs = sorted(no_gap)
+    first = no_gap[epochs[0]]
+    if len(epochs) == n_epochs and len(set(no_gap.values())) == 1:
+        return f"no gap: {first}"
+    return f"no gap in epochs {_ranges(epochs)} (epoch {epochs[0]}: {first})"
+
+
+def _ranges(numbers: list[int]) -> str:
+    """Sorted distinct integers as ranges: ``[1, 2, 3, 7]`` -> ``"1-3, 7"``."""
+    parts, lo = [], numbers[0]
+    for prev, nxt in zip(numbers, [*numbers[1:], None], strict=True):
+        if nxt != prev + 1:
+            parts.append(str(lo) if lo == prev else f"{lo}-{prev}")
+            lo = nxt if nxt is not None else lo
+    return ", ".join(parts)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from functools import partial
 
 import control
@@ -538,3 +539,116 @@ def test_env_system_is_the_tasks_lqr_system():
     assert isinstance(env.system, LQRSystem) and env.system is env.task.system
     assert env.A is env.system.A and env.R is env.system.R
     np.testing.assert_array_equal(env.system.Q, default_system(2).Q)
+
+
+# ------------------------------------------------------------------ bounds and exactness
+def _rollout_return(env, K):
+    """The discounted return of ``u = -K x`` on the float64 state, one episode of ``env``."""
+    env.reset(seed=0)
+    total, t, done = 0.0, 0, False
+    while not done:
+        _, r, term, trunc, _ = env.step(-K @ env.unwrapped.state)
+        total, t, done = total + GAMMA**t * r, t + 1, term or trunc
+    return total
+
+
+def test_peak_magnitudes_by_hand():
+    """A = B = I, so x_1 = (I - K) x0; over the box [-3, 3]^3 the peak is 3 times a row's 1-norm."""
+    K = np.array([[0.5, 0.5, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]])
+    system = default_system(3)
+    u, x = lqr_math.peak_magnitudes(K, system, 2, half_width=3.0)
+    assert (u[0], x[0], x[1]) == (3.0, 3.0, 3.0)  # rows (0.5, 0.5, 0) and (0.5, -0.5, 0)
+    u, x = lqr_math.peak_magnitudes(K, system, 2, x0=np.array([1.0, 2.0, 3.0]))
+    assert (u[0], x[1]) == (1.5, 1.5)  # K x0 = (1.5, 1, 1.5), x_1 = (-0.5, 1, 1.5)
+    with pytest.raises(ValueError, match="give exactly one of x0"):
+        lqr_math.peak_magnitudes(K, system, 2)
+
+
+def test_peak_magnitudes_over_a_box_are_those_of_its_vertices():
+    """The maximum of |linear function| over a box is at a vertex: enumerate the 8 vertices."""
+    rng = np.random.default_rng(SEED)
+    system, K = random_system(rng, 3, 2), rng.normal(size=(2, 3))
+    u, x = lqr_math.peak_magnitudes(K, system, 6, half_width=2.0)
+    states = 2.0 * np.array(np.meshgrid(*[[-1.0, 1.0]] * 3)).reshape(3, -1)  # vertex columns
+    F = system.A - system.B @ K
+    for t in range(7):
+        assert x[t] == pytest.approx(np.abs(states).max(), rel=1e-12)
+        if t < 6:
+            assert u[t] == pytest.approx(np.abs(K @ states).max(), rel=1e-12)
+        states = F @ states
+
+
+def test_peak_magnitudes_of_an_overflowing_gain_are_inf():
+    u, x = lqr_math.peak_magnitudes(-1e200 * np.eye(2), default_system(2), 5, half_width=3.0)
+    assert u[-1] == x[-1] == np.inf
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "gain", "acting"),
+    [
+        pytest.param({"max_action": 10.0}, "optimal", None, id="max_action-never-acts"),
+        pytest.param(
+            {"max_action": 5.0},
+            "optimal",
+            r"max_action=5\.0 clips the actions .* at step 0\)",
+            id="max_action-acts",
+        ),
+        pytest.param({"max_pos": 12.0}, 0.0, None, id="max_pos-never-acts"),  # x0 = 10.8
+        pytest.param(  # x_t = 10.8 * 1.05^t: 11.34, 11.91, 12.5 after step 2
+            {"max_pos": 12.0},
+            -0.05,
+            r"max_pos=12\.0 clips the states .* after step 2\)",
+            id="max_pos-clips",
+        ),
+        pytest.param(
+            {"max_pos": 12.0, "episodic": True},
+            -0.05,
+            r"max_pos=12\.0 ends the episodes",
+            id="max_pos-terminates",
+        ),
+    ],
+)
+def test_acting_bound_decides_whether_the_exact_return_is_the_episodes(kwargs, gain, acting):
+    """Fixed start: one rollout is the return; it equals expected_return iff no bound acts."""
+    env = gym.make("ps_envs/LQR-v0", dim=2, **kwargs)
+    lqr = env.unwrapped
+    K = lqr.optimal_gain() if gain == "optimal" else gain * np.eye(2)
+    why = lqr.acting_bound(K)
+    exact, rollout = lqr.expected_return(K), _rollout_return(env, K)
+    if acting is None:
+        assert why is None
+        assert rollout == pytest.approx(exact, rel=1e-12)
+    else:
+        assert re.search(acting, why), why
+        assert abs(rollout - exact) > 1e-6 * abs(exact)
+
+
+def test_acting_bound_over_the_random_start_box():
+    """LQR3-v0 starts in [-3, 3]^3: u = -0.5 x has |u| <= 1.5, reached at the box's corners."""
+    K = 0.5 * np.eye(3)
+    assert gym.make("ps_envs/LQR3-v0", max_action=1.5).unwrapped.acting_bound(K) is None
+    why = gym.make("ps_envs/LQR3-v0", max_action=1.4).unwrapped.acting_bound(K)
+    assert why == "max_action=1.4 clips the actions of u = -K x (|u| reaches 1.5 at step 0)"
+
+
+def test_unknown_optimum():
+    """J* is the env's optimum unless max_action acts on K* or max_pos is finite."""
+    assert gym.make("ps_envs/LQR-v0", max_action=10.0).unwrapped.unknown_optimum() is None
+    clipped = gym.make("ps_envs/LQR-v0", max_action=5.0).unwrapped.unknown_optimum()
+    assert clipped.startswith("for the optimal gain, max_action=5.0 clips the actions")
+    bounded = gym.make("ps_envs/LQR-v0", max_pos=100.0).unwrapped.unknown_optimum()
+    assert bounded.startswith("the state clipping at max_pos=100.0 changes the dynamics")
+
+
+def test_single_env_horizon_is_not_its_time_limit():
+    """gym.make's TimeLimit is out of the env's sight: its horizon stays 50 (documented);
+    ``horizon=env.spec.max_episode_steps`` gives the vector env's numbers for that limit."""
+    env = gym.make("ps_envs/LQR3-v0", max_episode_steps=20)
+    vector = gym.make_vec("ps_envs/LQR3-v0", num_envs=1, max_episode_steps=20)
+    assert env.spec.max_episode_steps == vector.unwrapped.horizon == 20
+    assert env.unwrapped.horizon == 50
+    assert env.unwrapped.optimal_return(horizon=env.spec.max_episode_steps) == (
+        vector.unwrapped.optimal_return()
+    )
+    ref = lqr_math.optimal_return(default_system(3), GAMMA, 20, Sigma0=3 * np.eye(3))
+    assert vector.unwrapped.optimal_return() == ref

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 import ps_envs
+from ps_envs import lqr_math
+from ps_envs.lqr import default_system
 from ps_solvers import (
     SOLVERS,
     Diagnostics,
@@ -237,6 +239,7 @@ def test_gap_exactly_where_the_task_has_an_exact_optimum(env_id):
     exact = info is not None and info.exact_optimum
     assert (r.optimal_return is not None) == (r.history[0].gap is not None) == exact
     assert exact == (env_id == "ps_envs/LQR-v0")
+    assert r.gap_note == (None if exact else "no gap: the task has no exact optimum")
 
 
 def test_diverged_episodes_end_with_minus_inf():
@@ -354,3 +357,90 @@ def test_envs_and_bar_are_closed_when_a_run_fails(monkeypatch):
     # probe, train, evaluation, one mean-policy episode per run (Segway is deterministic), bar
     assert len(opened) == 5
     assert sorted(map(id, closed)) == sorted(map(id, opened))
+
+
+def _one_epoch(env_id="ps_envs/LQR3-v0", **kwargs):
+    return optimize(make_solver("DMD"), env_id, epochs=1, episodes=4, eval_episodes=2, **kwargs)
+
+
+def _mean_gain(result):
+    return -default_policy(result.env_id).weights(result.mean[None])[0]  # u = W x = -K x
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "horizon", "gamma"),
+    [
+        pytest.param({"env_kwargs": {"max_episode_steps": 5}}, 5, 0.9, id="max_episode_steps"),
+        pytest.param({"gamma": 0.5}, 50, 0.5, id="gamma"),
+    ],
+)
+def test_exact_returns_use_the_episodes_horizon_and_the_runs_discount(kwargs, horizon, gamma):
+    """J* and the mean policy's exact return are those of the problem run, not the defaults."""
+    r = _one_epoch(**kwargs)
+    system, start = default_system(3), {"Sigma0": 3 * np.eye(3)}  # LQR3-v0: U(-3, 3)^3
+    assert r.optimal_return == lqr_math.optimal_return(system, gamma, horizon, **start)
+    expected = lqr_math.expected_return(_mean_gain(r), system, gamma, horizon, **start)
+    assert r.history[-1].expected_return == expected
+    assert r.history[-1].gap == (r.optimal_return - expected) / abs(r.optimal_return)
+    assert r.gap_note is None
+
+
+def test_no_gap_where_max_action_clips_the_optimal_gain():
+    """LQR-v0 starts at x0 = 10 ones: u_0 = -K* x0 exceeds 5, so J* is not the env's optimum."""
+    r = _one_epoch("ps_envs/LQR-v0", env_kwargs={"max_action": 5.0})
+    assert r.optimal_return is None and r.history[-1].gap is None
+    u0 = np.abs(gym.make("ps_envs/LQR-v0").unwrapped.optimal_gain() @ np.full(3, 10.0)).max()
+    assert u0 > 5.0
+    assert r.gap_note.endswith(
+        "; J* is unknown: for the optimal gain, max_action=5.0 clips the actions of u = -K x "
+        f"(|u| reaches {u0:.4g} at step 0)"
+    )
+
+
+def test_no_gap_note_gives_both_reasons_where_both_apply():
+    """max_action = 0.001 clips the mean policy and K* alike: the note names both."""
+    r = _one_epoch("ps_envs/LQR3-v0", env_kwargs={"max_action": 1e-3})
+    rec = r.history[-1]
+    assert rec.expected_return is None and rec.gap is None and r.optimal_return is None
+    mean_policy, j_star = r.gap_note.split("; ")
+    assert mean_policy.startswith(
+        "no gap: the mean policy's return is not exact: max_action=0.001 clips the actions"
+    )
+    assert j_star.startswith("J* is unknown: for the optimal gain, max_action=0.001 clips")
+
+
+def test_gaps_stay_where_max_action_never_acts():
+    """max_action = 1000 acts neither on K* nor on the mean policy (its check says so)."""
+    r = _one_epoch(env_kwargs={"max_action": 1000.0})
+    lqr = gym.make("ps_envs/LQR3-v0", max_action=1000.0).unwrapped
+    assert lqr.acting_bound(_mean_gain(r)) is None
+    assert r.optimal_return == _one_epoch().optimal_return
+    expected = lqr.expected_return(_mean_gain(r))
+    assert r.history[-1].gap == (r.optimal_return - expected) / abs(r.optimal_return)
+    assert r.gap_note is None
+
+
+def test_a_mean_policy_that_reaches_max_action_has_no_gap():
+    """After one DMD epoch the mean gain is unstable: from a corner of [-3, 3]^3 its action
+    passes 10 within 50 steps, so max_action = 10 (SB3's bound) clips it."""
+    r = _one_epoch(env_kwargs={"max_action": 10.0})
+    why = gym.make("ps_envs/LQR3-v0", max_action=10.0).unwrapped.acting_bound(_mean_gain(r))
+    assert why is not None and r.history[-1].gap is None
+    assert r.optimal_return == _one_epoch().optimal_return  # K*: |u| <= 2.7 from |x0| <= 3
+    assert r.gap_note == f"no gap: the mean policy's return is not exact: {why}"
+
+
+def test_no_gap_for_a_policy_that_is_not_linear_in_the_state():
+    policy = LinearPolicy(FourierFeatures((-3.0,) * 3, (3.0,) * 3, 1), 3)
+    r = _one_epoch(policy=policy)
+    assert r.optimal_return is None and r.history[-1].gap is None
+    assert r.gap_note == "no gap: the policy is not linear in the state"
+
+
+def test_gap_note_lists_the_epochs_without_a_gap():
+    assert runner._gap_note({}, 3) is None
+    assert runner._gap_note({1: "a", 2: "a"}, 2) == "no gap: a"
+    assert runner._gap_note({1: "a", 2: "b", 3: "a", 7: "c"}, 9) == (
+        "no gap in epochs 1-3, 7 (epoch 1: a)"
+    )
+    assert runner._gap_note({4: "a"}, 5) == "no gap in epochs 4 (epoch 4: a)"

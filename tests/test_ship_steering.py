@@ -223,3 +223,10 @@ def test_heading_controller_reaches_the_gate():
             break
     assert (reward, term, trunc) == (0.0, True, False)
     assert t < 100  # about 155 m at 1.8 m per step
+
+
+def test_state_errors_show_numbers_as_numbers():
+    env = gym.make("ps_envs/ShipSteering-v0")
+    match = r"component x = -1\.0 is outside the allowed range \[0\.0, 150\.0\]$"
+    with pytest.raises(ValueError, match=match):
+        env.reset(options={"state": [-1.0, 0.0, 0.0, 0.0]})

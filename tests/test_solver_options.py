@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.special import ndtri
 
-from ps_solvers import registry
+from ps_solvers import make_solver, registry
 from ps_solvers.distributions import FLOOR_ABS, FLOOR_REL, Gaussian, GaussianMixture, weighted_fit
 from ps_solvers.weights import normalized_weights, rank_scores, scores, standardized_scores
 
@@ -157,3 +157,8 @@ def test_options_are_registry_hyperparameters():
     for name in ("PGPE", "CMA-ES"):
         with pytest.raises(TypeError, match="covariance"):
             registry.make_solver(name, covariance="diagonal")
+
+
+def test_hyperparameter_errors_show_numpy_numbers_as_numbers():
+    with pytest.raises(ValueError, match=r"^epsilon must be a finite number > 0, got -1\.0$"):
+        make_solver("REPS", epsilon=np.float64(-1.0))
