@@ -118,7 +118,9 @@ class LQRTask(Task):
                 f"so max_pos must be >= {params.init_half_width}, got {shown(max_pos)}"
             )
         d = self.state_dim
-        start = params.init_value if math.isinf(self.max_pos) else params.init_fraction * max_pos
+        start = (
+            params.init_value if math.isinf(self.max_pos) else params.init_fraction * self.max_pos
+        )
         self.x0 = np.full(d, start)  # the fixed start state (used unless random_init)
         self.x0.flags.writeable = False
         # Rendering: bars against the bounds; unbounded, against the start's extent.
