@@ -24,7 +24,16 @@ from typing import cast
 import numpy as np
 import scipy.linalg
 
-__all__ = ["LQRSystem", "expected_return", "optimal_gain", "optimal_return", "riccati"]
+from ps_envs.checks import shown
+
+__all__ = [
+    "LQRSystem",
+    "expected_return",
+    "optimal_gain",
+    "optimal_return",
+    "peak_magnitudes",
+    "riccati",
+]
 
 _LOG_MAX = math.log(np.finfo(np.float64).max)  # largest finite exponent of float64
 
@@ -34,7 +43,7 @@ def _matrix(name: str, value: object, shape: tuple[int, int]) -> np.ndarray:
     if m.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {m.shape}")
     if not np.all(np.isfinite(m)):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        raise ValueError(f"{name} must be finite, got {m.tolist()}")
     return m
 
 
@@ -112,7 +121,7 @@ def _check_system(system: LQRSystem) -> LQRSystem:
 
 def _check_gamma(gamma: float) -> float:
     if not (isinstance(gamma, (int, float, np.number)) and 0.0 < gamma <= 1.0):
-        raise ValueError(f"gamma (the discount) must be a number in (0, 1], got {gamma!r}")
+        raise ValueError(f"gamma (the discount) must be a number in (0, 1], got {shown(gamma)}")
     return float(gamma)
 
 
@@ -177,13 +186,18 @@ def _normalized(m: np.ndarray) -> tuple[np.ndarray, float]:
     return m / peak, math.log(peak)
 
 
+def _listed(value: object) -> str:
+    """An array-like for a message: nested Python lists (``[1.0, 2.0]``, not ``array(...)``)."""
+    return shown(value.tolist() if isinstance(value, np.ndarray) else value)
+
+
 def _start_moment(d: int, x0: object, Sigma0: object) -> np.ndarray:
     if (x0 is None) == (Sigma0 is None):
         raise ValueError("give exactly one of x0 (a fixed start state) or Sigma0 (= E[x0 x0'])")
     if x0 is not None:
         x = np.array(x0, dtype=np.float64)
         if x.shape != (d,) or not np.all(np.isfinite(x)):
-            raise ValueError(f"x0 must be a finite vector of shape ({d},), got {x0!r}")
+            raise ValueError(f"x0 must be a finite vector of shape ({d},), got {_listed(x0)}")
         return np.outer(x, x)
     return _symmetric("Sigma0", _matrix("Sigma0", Sigma0, (d, d)), positive=False)
 
@@ -231,8 +245,7 @@ def expected_return(
     d, m = B.shape
     K = _matrix("K", K, (m, d))
     gamma = _check_gamma(gamma)
-    if not isinstance(horizon, (int, np.integer)) or isinstance(horizon, bool) or horizon < 1:
-        raise ValueError(f"horizon must be a positive integer, got {horizon!r}")
+    _check_horizon(horizon)
     S = _start_moment(d, x0, Sigma0)
     with np.errstate(all="ignore"):  # overflow is detected below, never warned about
         F = A - B @ K
@@ -304,3 +317,65 @@ def optimal_return(
     """
     K = optimal_gain(system, gamma)
     return expected_return(K, system, gamma, horizon, x0=x0, Sigma0=Sigma0)
+
+
+def _check_horizon(horizon: object) -> None:
+    if not isinstance(horizon, (int, np.integer)) or isinstance(horizon, bool) or horizon < 1:
+        raise ValueError(f"horizon must be a positive integer, got {shown(horizon)}")
+
+
+def peak_magnitudes(
+    K: np.ndarray,
+    system: LQRSystem,
+    horizon: int,
+    x0: np.ndarray | None = None,
+    half_width: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The largest action and state components of ``u = -K x`` at each step, over all starts.
+
+    Along ``x_{t+1} = (A - BK) x_t`` from a fixed ``x0`` or from every ``x0`` in the box
+    ``[-w, w]^d`` (``half_width`` w; over a box the largest ``|c'x0|`` is ``w ||c||_1``, at a
+    vertex). The env's bounds act on an episode exactly where these reach them: ``max_action``
+    on ``u_peak``, ``max_pos`` on ``x_peak[1:]`` (up to round-off).
+
+    Args:
+        K: ``(m, d)`` gain of the policy ``u = -K x``.
+        system: the :class:`LQRSystem`.
+        horizon: number of steps, a positive integer.
+        x0: fixed start state ``(d,)``; give this or ``half_width``.
+        half_width: w > 0 of a start distribution supported on ``[-w, w]^d``.
+
+    Returns:
+        ``(u_peak, x_peak)``: ``u_peak[t] = max |(K x_t)_i|`` for ``t < horizon`` and
+        ``x_peak[t] = max |(x_t)_i|`` for ``t <= horizon``, the maxima over ``i`` and the starts;
+        inf where they overflow.
+
+    Raises:
+        TypeError: ``system`` is not an :class:`LQRSystem`.
+        ValueError: invalid gain shape, horizon or start.
+    """
+    system = _check_system(system)
+    d, m = system.B.shape
+    K = _matrix("K", K, (m, d))
+    _check_horizon(horizon)
+    if (x0 is None) == (half_width is None):
+        raise ValueError("give exactly one of x0 (a fixed start state) or half_width (a box)")
+    if x0 is not None:
+        _start_moment(d, x0, None)  # validates x0
+        X = np.array(x0, dtype=np.float64).reshape(d, 1)  # the state itself
+        w = 1.0
+    else:
+        assert half_width is not None
+        w = float(half_width)
+        if not (math.isfinite(w) and w > 0):
+            raise ValueError(f"half_width must be a finite number > 0, got {shown(half_width)}")
+        X = np.eye(d)  # x_t = X x0: the rows' 1-norms bound |x_t| over the box
+    F = system.A - system.B @ K
+    u_peak, x_peak = np.empty(int(horizon)), np.empty(int(horizon) + 1)
+    with np.errstate(all="ignore"):  # unstable gains overflow: inf (nan from inf - inf)
+        for t in range(int(horizon) + 1):
+            x_peak[t] = w * np.abs(X).sum(axis=1).max()
+            if t < horizon:
+                u_peak[t] = w * np.abs(K @ X).sum(axis=1).max()
+                X = F @ X
+    return np.nan_to_num(u_peak, nan=np.inf), np.nan_to_num(x_peak, nan=np.inf)
