@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
-from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
+from ps_envs.core import ControlEnv, ControlVectorEnv, Task, uniform, wrap_angle
 from ps_envs.integrators import DOP853, ExplicitRK, sin_cos
 
 
@@ -54,10 +54,12 @@ class CartPoleTask(Task):
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = spaces.Discrete(3)
 
-    def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
+    start_draws = 1
+
+    def start_state(self, u: np.ndarray) -> np.ndarray:
         """``theta ~ U(-pi/8, pi/8)``, ``omega = 0``."""
-        s = np.zeros((n, 2))
-        s[:, 0] = rng.uniform(-np.pi / 8, np.pi / 8, size=n)
+        s = np.zeros((len(u), 2))
+        s[:, 0] = uniform(u[:, 0], -np.pi / 8, np.pi / 8)
         return s
 
     def rhs(self, z: np.ndarray, out: np.ndarray, ub: np.ndarray) -> None:
@@ -85,13 +87,13 @@ class CartPoleTask(Task):
         return self.integrator(self.rhs, state, ub)
 
     @property
-    def noisy(self) -> bool:
-        """True unless ``noise == 0``."""
-        return self.noise > 0
+    def noise_draws(self) -> int:
+        """1 (the force noise), or 0 if ``noise == 0``."""
+        return 1 if self.noise > 0 else 0
 
-    def draw_noise(self, rng: np.random.Generator, n: int) -> np.ndarray | None:
-        """The force noise ``U(-noise, noise)`` N, one draw per env (None if ``noise == 0``)."""
-        return rng.uniform(-self.noise, self.noise, size=n) if self.noise > 0 else None
+    def step_noise(self, u: np.ndarray) -> np.ndarray:
+        """The force noise ``U(-noise, noise)`` N, one per env, shape ``(n,)``."""
+        return uniform(u[:, 0], -self.noise, self.noise)
 
     def transition(self, state, action, noise):
         """Force ``(a - 1) 50 N`` plus the drawn noise (if any), then the ODE."""

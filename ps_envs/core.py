@@ -10,16 +10,35 @@ from __future__ import annotations
 
 import abc
 import inspect
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from gymnasium.envs.registration import load_env_creator
+from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-__all__ = ["ControlEnv", "ControlVectorEnv", "Task", "draws_step_noise", "group_ids", "wrap_angle"]
+__all__ = [
+    "NOISE_BLOCK",
+    "ControlEnv",
+    "ControlVectorEnv",
+    "Task",
+    "draws_step_noise",
+    "uniform",
+    "wrap_angle",
+]
+
+NOISE_BLOCK = 32
+"""Steps of noise an env's generator draws at a time: with the start state at each reset, and
+again when they are used up (the same in single and vector envs, whatever the batch size)."""
+
+
+def uniform(u: np.ndarray, low: Any, high: Any) -> np.ndarray:
+    """Maps U[0, 1) numbers ``u`` to U[low, high) as ``np.random.Generator.uniform`` does."""
+    return low + (high - low) * u
 
 
 def wrap_angle(x: np.ndarray) -> np.ndarray:
@@ -64,9 +83,25 @@ class Task(abc.ABC):
     action_space: spaces.Space
     render_fps: int = 30
 
+    @property
+    def start_draws(self) -> int:
+        """U[0, 1) numbers one start state takes (0: a fixed start)."""
+        return 0
+
+    @property
+    def noise_draws(self) -> int:
+        """U[0, 1) numbers one step's noise of one env takes (0: noise-free steps)."""
+        return 0
+
     @abc.abstractmethod
+    def start_state(self, u: np.ndarray) -> np.ndarray:
+        """Start states from U[0, 1) numbers ``u``, shape ``(n, start_draws)``: ``(n, state_dim)``."""
+
     def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """Draws ``n`` start states, shape ``(n, state_dim)``, float64."""
+        """Draws ``n`` start states, shape ``(n, state_dim)``, float64 (``n * start_draws``
+        numbers of ``rng.random``).
+        """
+        return self.start_state(rng.random((n, self.start_draws)))
 
     @abc.abstractmethod
     def transition(
@@ -85,18 +120,20 @@ class Task(abc.ABC):
             ``(next_state (n, state_dim) float64, reward (n,) float64, terminated (n,) bool)``.
         """
 
-    def draw_noise(self, rng: np.random.Generator, n: int) -> np.ndarray | None:
-        """The random inputs of one step of ``n`` envs, one row per env (None: no noise).
-
-        Drawn for the whole batch before the dynamics, so a vector env that skips the dynamics
-        of some sub-envs consumes exactly the same random numbers as one that steps them all.
+    def step_noise(self, u: np.ndarray) -> np.ndarray | None:
+        """One step's random inputs of ``n`` envs from U[0, 1) numbers ``u``, shape
+        ``(n, noise_draws)``; row ``i`` for env ``i`` (None for noise-free tasks).
         """
         return None
 
+    def draw_noise(self, rng: np.random.Generator, n: int) -> np.ndarray | None:
+        """The random inputs of one step of ``n`` envs, one row per env (None: no noise)."""
+        return self.step_noise(rng.random((n, self.noise_draws))) if self.noisy else None
+
     @property
     def noisy(self) -> bool:
-        """Whether :meth:`draw_noise` draws random numbers (the steps are stochastic)."""
-        return False
+        """Whether the steps draw random numbers (``noise_draws > 0``)."""
+        return self.noise_draws > 0
 
     def step(
         self, state: np.ndarray, action: np.ndarray, rng: np.random.Generator | None
@@ -197,38 +234,6 @@ def _show(a: np.ndarray, bad: np.ndarray | None = None, limit: int = 5) -> str:
     return f" at index {idx[:limit].tolist()}{more}: {a[idx[:limit]].tolist()}"
 
 
-def group_ids(groups: Any, n: int, name: str, per: str) -> np.ndarray:
-    """``groups`` as an integer array of shape ``(n,)``: group ids of common random numbers.
-
-    Args:
-        groups: the ids (any integers), e.g. ``options["shared_randomness"]``.
-        n: the number of ids expected.
-        name: what the error calls ``groups``.
-        per: what each id belongs to, for the error (e.g. ``"sub-env"``).
-
-    Raises:
-        ValueError: if ``groups`` is not an integer array of shape ``(n,)``.
-    """
-    try:
-        g = np.asarray(groups)
-    except (ValueError, TypeError):  # ragged nested sequences
-        g = np.asarray(groups, dtype=object)
-    if g.shape != (n,) or g.dtype.kind not in "iu":
-        raise ValueError(
-            f"{name} must be an integer array of shape ({n},) (one group id per {per}), "
-            f"got dtype {g.dtype} and shape {g.shape}"
-        )
-    return g
-
-
-def _number_by_first(labels: np.ndarray) -> tuple[np.ndarray, int]:
-    """Renumbers labels ``0..k-1`` in order of their first occurrence; returns them and ``k``."""
-    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
-    rank = np.empty(len(first), dtype=np.int64)
-    rank[np.argsort(first)] = np.arange(len(first))
-    return rank[inverse.reshape(-1)], len(first)
-
-
 _ALLOWED_OPTIONS = ("state",)
 
 
@@ -241,6 +246,97 @@ def _check_options(options: dict[str, Any] | None, allowed: tuple[str, ...]) -> 
     if unknown:
         raise ValueError(f"unknown reset option(s) {unknown}; allowed: {list(allowed)}")
     return options
+
+
+class _Streams:
+    """The random draws of ``n`` envs, each from its own generator, in one ``(n, width)`` array.
+
+    A reset of env ``i`` fills row ``i`` by one ``rng.random`` call: ``start_draws`` numbers for
+    the start state, then :data:`NOISE_BLOCK` steps of ``noise_draws`` numbers each; when a
+    block is used up the next step refills the noise part by one more call. Single envs
+    (``n = 1``) and vector envs draw the same way, so they consume a generator identically.
+    """
+
+    def __init__(self, task: Task, n: int):
+        self.task = task
+        self.k, self.m = task.start_draws, task.noise_draws
+        self.u = np.zeros((n, self.k + NOISE_BLOCK * self.m))
+        self._rows = list(self.u)  # row views: each generator writes its row in place
+        self._noise_rows = [row[self.k :] for row in self._rows]
+        self._env = np.arange(n)[:, None]
+        self._cols = self.k + np.arange(self.m)
+        self.cursor = np.zeros(n, dtype=np.int64)  # each env's next step in its noise block
+
+    def start(self, rngs: Sequence[np.random.Generator], envs: np.ndarray) -> np.ndarray:
+        """Draws the start-state numbers and the first noise block of ``envs`` (indices).
+
+        Returns:
+            Their start-state numbers, shape ``(len(envs), start_draws)``.
+        """
+        if self.u.shape[1]:
+            rows = self._rows
+            for i in envs.tolist():
+                rngs[i].random(out=rows[i])
+        self.cursor[envs] = 0
+        return self.u[envs, : self.k]
+
+    def noise(
+        self, rngs: Sequence[np.random.Generator], running: np.ndarray | None
+    ) -> np.ndarray | None:
+        """One step's noise of every env; only the ``running`` ones (None: all) use theirs up.
+
+        The other rows get numbers that their envs do not use (they are reset or frozen).
+        """
+        if not self.m:
+            return None
+        c = self.cursor
+        full = c >= NOISE_BLOCK
+        if running is not None:
+            full &= running
+        if full.any():
+            for i in np.flatnonzero(full).tolist():
+                rngs[i].random(out=self._noise_rows[i])
+            c[full] = 0
+        at = np.minimum(c, NOISE_BLOCK - 1)[:, None] * self.m + self._cols
+        u = self.u[self._env, at]
+        c += 1 if running is None else running
+        return self.task.step_noise(u)
+
+
+_ONE = np.zeros(1, dtype=np.int64)  # the env index of a single env
+
+
+def _check_seed(seed: Any, where: str) -> int:
+    """A seed as a Python int, refused as ``gymnasium.utils.seeding.np_random`` refuses it."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"Seed must be a python integer, actual type: {type(seed)}{where}")
+    if seed < 0:
+        raise ValueError(f"Seed must be greater or equal to zero, actual value: {seed}{where}")
+    return int(seed)
+
+
+def _seed_list(seed: Any, n: int) -> list[int | None]:
+    """The seeds of ``n`` sub-envs by ``SyncVectorEnv.reset``'s rule: ``s + i``, or a list.
+
+    Raises:
+        ValueError: a list of the wrong length, or a negative or non-integer seed.
+    """
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        first = _check_seed(seed, "")
+        return [first + i for i in range(n)]
+    if not isinstance(seed, (list, tuple, np.ndarray)):
+        raise ValueError(
+            f"seed must be None, an integer or a list of num_envs={n} integers or None, "
+            f"got {type(seed)}"
+        )
+    if len(seed) != n:
+        raise ValueError(
+            "If seeds are passed as a list the length must match "
+            f"num_envs={n} but got length={len(seed)}."
+        )
+    return [None if s is None else _check_seed(s, f" (seed[{i}])") for i, s in enumerate(seed)]
 
 
 RENDER_SIZE = 500  # px, square frames
@@ -326,17 +422,21 @@ class ControlEnv(gym.Env):
         self.render_mode = render_mode
         self.state: np.ndarray | None = None
         self._window: Any = None
+        self._streams = _Streams(self.task, 1)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Starts an episode; ``options={"state": s}`` sets the exact start state."""
+        """Starts an episode; ``options={"state": s}`` sets the exact start state.
+
+        Each reset draws from ``self.np_random`` the start state, then :data:`NOISE_BLOCK` steps
+        of noise (refilled when used up), also when ``options["state"]`` is given.
+        """
         super().reset(seed=seed)
         options = _check_options(options, _ALLOWED_OPTIONS)
-        if "state" in options:
-            s = self.task.parse_state(options["state"], 1)
-        else:
-            s = self.task.initial_state(self.np_random, 1)
+        given = self.task.parse_state(options["state"], 1) if "state" in options else None
+        u = self._streams.start((self.np_random,), _ONE)
+        s = self.task.start_state(u) if given is None else given
         self.state = s[0]
         self._applied(None)
         if self.render_mode == "human":
@@ -348,7 +448,8 @@ class ControlEnv(gym.Env):
         if self.state is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         a = self.task.validate_action(action, None)
-        s, r, term = self.task.step(self.state[None, :], a[None], self.np_random)
+        noise = self._streams.noise((self.np_random,), None)
+        s, r, term = self.task.transition(self.state[None, :], a[None], noise)
         self.state = s[0]
         self._applied(a)
         if self.render_mode == "human":
@@ -398,10 +499,12 @@ class ControlVectorEnv(VectorEnv):
     ``DISABLED`` (reset finished sub-envs with ``reset(options={"reset_mask": mask})``). In
     ``DISABLED`` mode a finished sub-env that is not reset is frozen: its dynamics are not
     computed, and each step returns its last observation, reward 0 and the flags its episode
-    ended with; its step counter stops, and its step noise is still drawn.
+    ended with; its step counter and its noise stream stop.
 
-    ``reset(options={"shared_randomness": groups})`` gives the sub-envs with equal group ids one
-    start state and, until their next reset, the same step noise (common random numbers).
+    Seeding follows ``gymnasium.vector.SyncVectorEnv``: sub-env ``i`` owns a generator and
+    behaves exactly like the single env reset with its own seed (``reset(seed=s)`` seeds it
+    with ``s + i``, a list gives each sub-env its entry, None keeps its stream). Sub-envs given
+    equal seeds share their start states and noise (common random numbers).
 
     Args:
         num_envs: number of sub-envs, a positive integer.
@@ -473,56 +576,77 @@ class ControlVectorEnv(VectorEnv):
         self.steps = np.zeros(self.num_envs, dtype=np.int64)
         self.prev_done = np.zeros(self.num_envs, dtype=bool)
         self._terminated = np.zeros(self.num_envs, dtype=bool)  # last step's flags
-        self._slot: np.ndarray | None = None  # sub-env -> noise slot; None: sub-env i is slot i
-        self._n_slots = self.num_envs
+        self._rngs: list[np.random.Generator] = []  # sub-env i's generator (from the 1st reset)
+        self._seeds: list[int] = []
+        self._streams = _Streams(task, self.num_envs)
+
+    @property  # type: ignore[override]
+    def np_random(self) -> tuple[np.random.Generator, ...]:
+        """The sub-envs' generators, as ``SyncVectorEnv.np_random`` (empty before a reset)."""
+        return tuple(self._rngs)
+
+    @property  # type: ignore[override]
+    def np_random_seed(self) -> tuple[int, ...]:
+        """The seeds of the sub-envs' generators (fresh entropy for those seeded by None)."""
+        return tuple(self._seeds)
 
     def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Resets all sub-envs, or those in ``options["reset_mask"]``.
 
         Args:
-            seed: seeds ``self.np_random`` (None: keep the generator).
+            seed: ``s``: sub-env ``i`` is seeded with ``s + i``; a list of ``num_envs`` seeds
+                (int or None) seeds sub-env ``i`` with entry ``i``; None (or a None entry)
+                keeps the sub-env's generator (fresh entropy the first time). Sub-envs that are
+                not reset ignore their seeds. A reset sub-env draws from its generator as
+                :meth:`ControlEnv.reset` does.
             options: a dict with any of
 
                 * ``"state"``: ``(state_dim,)`` or ``(num_envs, state_dim)`` exact start states
                   (only the reset rows are used).
                 * ``"reset_mask"``: ``(num_envs,)`` bool array, the sub-envs to reset (the first
                   reset resets all).
-                * ``"shared_randomness"``: ``(num_envs,)`` integer group ids of the reset
-                  sub-envs: equal ids share one start state (unless ``"state"`` is given) and
-                  the step noise until their next reset. The ``k`` groups, ordered by their
-                  lowest sub-env index, get ``task.initial_state(np_random, k)`` in that order.
-                  Without this option every reset sub-env draws its own noise.
 
         Returns:
             ``(observations, {})``: the ``(num_envs, obs_dim)`` observations of all sub-envs.
 
         Raises:
-            ValueError: unknown options, or an option of the wrong shape or dtype.
+            ValueError: a seed list of the wrong length, a negative or non-integer seed,
+                unknown options, or an option of the wrong shape or dtype.
         """
-        super().reset(seed=seed)
-        options = _check_options(options, ("state", "reset_mask", "shared_randomness"))
+        seeds = _seed_list(seed, self.num_envs)
+        options = _check_options(options, ("state", "reset_mask"))
         mask = options.get("reset_mask")
         if mask is None or self.state is None:
             mask = np.ones(self.num_envs, dtype=bool)
         else:
             mask = np.asarray(mask)
-            if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
+            if mask.shape != (self.num_envs,):
                 raise ValueError(
-                    f"options['reset_mask'] must be a bool array of shape ({self.num_envs},), "
-                    f"got dtype {mask.dtype} and shape {mask.shape}"
+                    f"`options['reset_mask']` must have shape `({self.num_envs},)`, "
+                    f"got {mask.shape}"
                 )
-        groups = options.get("shared_randomness")
-        inverse = None if groups is None else self._group_index(groups, mask)
-        n = int(mask.sum())
+            if mask.dtype != np.bool_:
+                raise ValueError(
+                    f"`options['reset_mask']` must have `dtype=np.bool_`, got {mask.dtype}"
+                )
+        given = None
         if "state" in options:
-            new = self.task.parse_state(options["state"], self.num_envs)[mask]
-        elif inverse is None:
-            new = self.task.initial_state(self.np_random, n)
+            given = self.task.parse_state(options["state"], self.num_envs)[mask]
+        if not self._rngs:
+            drawn = [seeding.np_random(s) for s in seeds]
+            self._rngs, self._seeds = [r for r, _ in drawn], [e for _, e in drawn]
         else:
-            k = int(inverse.max()) + 1 if n else 0
-            new = self.task.initial_state(self.np_random, k)[inverse]
+            for i, s in enumerate(seeds):
+                if s is not None and mask[i]:
+                    self._rngs[i], self._seeds[i] = seeding.np_random(s)
+        new = self._start(mask)
+        if given is not None:
+            new = given
         if self.state is None:
             self.state = new
         else:
@@ -530,40 +654,12 @@ class ControlVectorEnv(VectorEnv):
         self.steps[mask] = 0
         self.prev_done[mask] = False
         self._terminated[mask] = False
-        self._regroup(mask, inverse)
         self._applied(None, None, mask)
         return self.task.observe(self.state), {}
 
-    def _group_index(self, groups: Any, mask: np.ndarray) -> np.ndarray:
-        """Validates ``options["shared_randomness"]``; the masked entries' group numbers 0..k-1.
-
-        Raises:
-            ValueError: if ``groups`` is not an integer array of shape ``(num_envs,)``.
-        """
-        g = group_ids(groups, self.num_envs, "options['shared_randomness']", "sub-env")
-        return _number_by_first(g[mask])[0]
-
-    def _regroup(self, mask: np.ndarray, inverse: np.ndarray | None) -> None:
-        """New noise slots for the ``mask`` sub-envs: one per group ``inverse``, or one each.
-
-        The slots are then numbered by their lowest sub-env index; when every sub-env is a slot
-        of its own (slot ``i`` is sub-env ``i``) that is stored as None, without the indexing.
-        """
-        if inverse is None and self._slot is None:
-            return  # every sub-env is a slot of its own already
-        slot = np.arange(self.num_envs) if self._slot is None else self._slot.copy()
-        slot[mask] = self._n_slots + (np.arange(int(mask.sum())) if inverse is None else inverse)
-        slot, self._n_slots = _number_by_first(slot)
-        self._slot = None if self._n_slots == self.num_envs else slot
-
-    def _draw_noise(self) -> np.ndarray | None:
-        """One step's noise for every sub-env: a row per noise slot, given to its sub-envs."""
-        if not self.task.noisy:
-            return None
-        if self._slot is None:
-            return self.task.draw_noise(self.np_random, self.num_envs)
-        noise = self.task.draw_noise(self.np_random, self._n_slots)
-        return None if noise is None else noise[self._slot]
+    def _start(self, mask: np.ndarray) -> np.ndarray:
+        """Draws the start states (and first noise blocks) of the ``mask`` sub-envs."""
+        return self.task.start_state(self._streams.start(self._rngs, np.flatnonzero(mask)))
 
     def step(
         self, actions: Any
@@ -586,7 +682,9 @@ class ControlVectorEnv(VectorEnv):
         a = self.task.validate_action(actions, self.num_envs)
         mode = self.autoreset_mode
         idle = self.prev_done if mode is AutoresetMode.DISABLED else None
-        state, reward, terminated = self._transition(a, idle)
+        resting = mode is not AutoresetMode.SAME_STEP and self.prev_done.any()
+        noise = self._streams.noise(self._rngs, ~self.prev_done if resting else None)
+        state, reward, terminated = self._transition(a, idle, noise)
         self.steps += 1
         if idle is not None and idle.any():  # frozen: last state and flags, reward 0, no step
             self.steps -= idle
@@ -598,8 +696,7 @@ class ControlVectorEnv(VectorEnv):
         info: dict[str, Any] = {}
         if mode is AutoresetMode.NEXT_STEP and self.prev_done.any():
             d = self.prev_done
-            state[d] = self.task.initial_state(self.np_random, int(d.sum()))
-            self._regroup(d, None)  # they leave their sharing groups
+            state[d] = self._start(d)
             self.steps[d] = 0
             reward[d] = 0.0
             terminated[d] = False
@@ -614,8 +711,7 @@ class ControlVectorEnv(VectorEnv):
             for i in np.flatnonzero(done):
                 final[i] = obs[i].copy()
             info = {"final_obs": final, "_final_obs": done.copy()}
-            state[done] = self.task.initial_state(self.np_random, int(done.sum()))
-            self._regroup(done, None)  # they leave their sharing groups
+            state[done] = self._start(done)
             self.steps[done] = 0
             obs[done] = self.task.observe(state[done])
         skipped = None if mode is AutoresetMode.SAME_STEP else self.prev_done
@@ -638,17 +734,16 @@ class ControlVectorEnv(VectorEnv):
         """
 
     def _transition(
-        self, action: np.ndarray, idle: np.ndarray | None
+        self, action: np.ndarray, idle: np.ndarray | None, noise: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The task's transition of the batch; ``idle`` rows keep their state.
+        """The task's transition of the batch with ``noise``; ``idle`` rows keep their state.
 
         Idle rows get reward 0 and ``terminated=False`` (the caller sets what they return).
-        Every row's noise is drawn first. The transition is elementwise, so the running rows get
-        the same bits whether the idle rows are computed and discarded (while fewer than an
-        eighth of the batch is idle) or skipped.
+        The transition is elementwise, so the running rows get the same bits whether the idle
+        rows are computed and discarded (while fewer than an eighth of the batch is idle) or
+        skipped.
         """
         assert self.state is not None
-        noise = self._draw_noise()
         n_idle = 0 if idle is None else int(np.count_nonzero(idle))
         with np.errstate(over="ignore", invalid="ignore"):
             if n_idle == 0:

@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ps_envs import LQR_DISCOUNT, LQR_HORIZON, lqr_math
-from ps_envs.core import RENDER_SIZE, ControlEnv, ControlVectorEnv, Task
+from ps_envs.core import RENDER_SIZE, ControlEnv, ControlVectorEnv, Task, uniform
 
 
 @dataclass(frozen=True)
@@ -148,12 +148,17 @@ class LQRTask(Task):
             return self.params.init_half_width**2 / 3.0 * np.eye(self.state_dim)
         return np.outer(self.x0, self.x0)
 
-    def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
+    @property
+    def start_draws(self) -> int:
+        """``d`` with ``random_init``, else 0."""
+        return self.state_dim if self.random_init else 0
+
+    def start_state(self, u: np.ndarray) -> np.ndarray:
         """``U(-3, 3)^d`` draws (``random_init``) or copies of the fixed start :attr:`x0`."""
         if self.random_init:
             w = self.params.init_half_width
-            return rng.uniform(-w, w, size=(n, self.state_dim))
-        return np.tile(self.x0, (n, 1))
+            return uniform(u, -w, w)
+        return np.tile(self.x0, (len(u), 1))
 
     def check_state(self, state: np.ndarray) -> np.ndarray:
         """Rejects start states outside ``+-max_pos``."""

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
-from ps_envs.core import ControlEnv, ControlVectorEnv, Task
+from ps_envs.core import ControlEnv, ControlVectorEnv, Task, uniform
 
 
 @dataclass(frozen=True)
@@ -20,6 +20,9 @@ class PendulumParams:
     dt: float = 0.05  # s
     max_torque: float = 2.0  # N m
     max_speed: float = 8.0  # rad/s
+
+
+_START_HIGH = np.array([np.pi, 1.0])  # rad, rad/s: half-widths of the random start
 
 
 class PendulumTask(Task):
@@ -38,12 +41,16 @@ class PendulumTask(Task):
             -params.max_torque, params.max_torque, shape=(1,), dtype=np.float32
         )
 
-    def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
+    @property
+    def start_draws(self) -> int:
+        """2 (theta, theta_dot), or 0 with ``fixed_start``."""
+        return 0 if self.fixed_start else 2
+
+    def start_state(self, u: np.ndarray) -> np.ndarray:
         """Hanging start ``[pi, 0]``, or ``uniform([-pi, -1], [pi, 1])`` as Gymnasium draws it."""
         if self.fixed_start:
-            return np.tile([np.pi, 0.0], (n, 1))
-        high = np.array([np.pi, 1.0])
-        return rng.uniform(low=-high, high=high, size=(n, 2))
+            return np.tile([np.pi, 0.0], (len(u), 1))
+        return uniform(u, -_START_HIGH, _START_HIGH)
 
     def transition(self, state, action, noise):
         """Gymnasium's ``Pendulum-v1`` step, batched (torque terms in the action's float32)."""

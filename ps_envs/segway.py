@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
-from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
+from ps_envs.core import ControlEnv, ControlVectorEnv, Task, uniform, wrap_angle
 from ps_envs.integrators import DOP853, ExplicitRK, sin_cos
 
 
@@ -54,11 +54,16 @@ class SegwayTask(Task):
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = spaces.Box(-p.max_torque, p.max_torque, shape=(1,), dtype=np.float32)
 
-    def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
+    @property
+    def start_draws(self) -> int:
+        """1 (alpha) with ``random_start``, else 0."""
+        return 1 if self.random_start else 0
+
+    def start_state(self, u: np.ndarray) -> np.ndarray:
         """``[-pi/8, 0, 0]``, or with ``random_start`` ``alpha ~ U(-pi/2, pi/2)``, rates 0."""
-        s = np.zeros((n, 3))
+        s = np.zeros((len(u), 3))
         if self.random_start:
-            s[:, 0] = rng.uniform(-np.pi / 2, np.pi / 2, size=n)
+            s[:, 0] = uniform(u[:, 0], -np.pi / 2, np.pi / 2)
         else:
             s[:, 0] = -np.pi / 8
         return s

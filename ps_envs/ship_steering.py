@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
-from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
+from ps_envs.core import ControlEnv, ControlVectorEnv, Task, uniform, wrap_angle
 
 Point = tuple  # (x, y): floats or broadcastable arrays
 
@@ -103,13 +103,18 @@ class ShipSteeringTask(Task):
             self._low.astype(np.float32), self._high.astype(np.float32), dtype=np.float32
         )
 
-    def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
+    @property
+    def start_draws(self) -> int:
+        """3 (x, y, theta) with ``random_start``, else 0."""
+        return 3 if self.params.random_start else 0
+
+    def start_state(self, u: np.ndarray) -> np.ndarray:
         """``[0, 0, pi/2, 0]``; random start: x, y ~ U(0, F), theta ~ U(-pi, pi), theta_dot 0."""
         p = self.params
         if not p.random_start:
-            return np.tile([0.0, 0.0, np.pi / 2, 0.0], (n, 1))
-        s = np.zeros((n, 4))
-        s[:, :3] = rng.uniform([0.0, 0.0, -np.pi], [p.field, p.field, np.pi], size=(n, 3))
+            return np.tile([0.0, 0.0, np.pi / 2, 0.0], (len(u), 1))
+        s = np.zeros((len(u), 4))
+        s[:, :3] = uniform(u, np.array([0.0, 0.0, -np.pi]), np.array([p.field, p.field, np.pi]))
         s[:, 2] = wrap_angle(s[:, 2])
         return s
 
