@@ -27,6 +27,7 @@ __all__ = [
     "ControlVectorEnv",
     "Task",
     "draws_step_noise",
+    "group_ids",
     "uniform",
     "wrap_angle",
 ]
@@ -95,12 +96,10 @@ class Task(abc.ABC):
 
     @abc.abstractmethod
     def start_state(self, u: np.ndarray) -> np.ndarray:
-        """Start states from U[0, 1) numbers ``u``, shape ``(n, start_draws)``: ``(n, state_dim)``."""
+        """Start states ``(n, state_dim)`` from U[0, 1) numbers ``u``, ``(n, start_draws)``."""
 
     def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """Draws ``n`` start states, shape ``(n, state_dim)``, float64 (``n * start_draws``
-        numbers of ``rng.random``).
-        """
+        """Draws ``n`` start states, ``(n, state_dim)`` float64, from ``rng.random``."""
         return self.start_state(rng.random((n, self.start_draws)))
 
     @abc.abstractmethod
@@ -121,8 +120,10 @@ class Task(abc.ABC):
         """
 
     def step_noise(self, u: np.ndarray) -> np.ndarray | None:
-        """One step's random inputs of ``n`` envs from U[0, 1) numbers ``u``, shape
-        ``(n, noise_draws)``; row ``i`` for env ``i`` (None for noise-free tasks).
+        """One step's random inputs of ``n`` envs (row ``i`` for env ``i``; None: noise-free).
+
+        Args:
+            u: U[0, 1) numbers, shape ``(n, noise_draws)``.
         """
         return None
 
@@ -232,6 +233,32 @@ def _show(a: np.ndarray, bad: np.ndarray | None = None, limit: int = 5) -> str:
     idx = np.flatnonzero(bad)
     more = f", ... ({idx.size} in total)" if idx.size > limit else ""
     return f" at index {idx[:limit].tolist()}{more}: {a[idx[:limit]].tolist()}"
+
+
+def group_ids(groups: Any, n: int, name: str, per: str) -> np.ndarray:
+    """``groups`` as an integer array of shape ``(n,)`` (group ids, e.g. of common random numbers).
+
+    Not used by ``ps_envs`` any more (``ps_solvers.evaluation`` imports it).
+
+    Args:
+        groups: the ids (any integers).
+        n: the number of ids expected.
+        name: what the error calls ``groups``.
+        per: what each id belongs to, for the error (e.g. ``"parameter vector"``).
+
+    Raises:
+        ValueError: if ``groups`` is not an integer array of shape ``(n,)``.
+    """
+    try:
+        g = np.asarray(groups)
+    except (ValueError, TypeError):  # ragged nested sequences
+        g = np.asarray(groups, dtype=object)
+    if g.shape != (n,) or g.dtype.kind not in "iu":
+        raise ValueError(
+            f"{name} must be an integer array of shape ({n},) (one group id per {per}), "
+            f"got dtype {g.dtype} and shape {g.shape}"
+        )
+    return g
 
 
 _ALLOWED_OPTIONS = ("state",)

@@ -167,7 +167,8 @@ def test_a_full_turn_in_one_step_terminates():
 def test_start_distribution():
     envs = gym.make_vec(ID, num_envs=2000)
     obs, _ = envs.reset(seed=7)
-    expected = seeding.np_random(7)[0].uniform(-np.pi / 8, np.pi / 8, size=2000)
+    # sub-env i is seeded with 7 + i; its start angle is its generator's first uniform draw
+    expected = [seeding.np_random(7 + i)[0].uniform(-np.pi / 8, np.pi / 8) for i in range(2000)]
     assert np.array_equal(envs.unwrapped.state[:, 0], expected)
     assert np.all(envs.unwrapped.state[:, 1] == 0.0)
     assert np.abs(obs[:, 0]).max() < np.pi / 8

@@ -137,7 +137,7 @@ def test_start_states():
     assert np.array_equal(env.unwrapped.state, [-np.pi / 8, 0.0, 0.0])
     envs = gym.make_vec(ID, num_envs=1000, random_start=True)
     obs, _ = envs.reset(seed=5)
-    expected = seeding.np_random(5)[0].uniform(-np.pi / 2, np.pi / 2, size=1000)
+    expected = [seeding.np_random(5 + i)[0].uniform(-np.pi / 2, np.pi / 2) for i in range(1000)]
     assert np.array_equal(envs.unwrapped.state[:, 0], expected)
     assert np.all(envs.unwrapped.state[:, 1:] == 0.0)
     assert np.abs(obs[:, 0]).max() > 0.99 * np.pi / 2

@@ -1,7 +1,5 @@
 """Every speed-up of the env side gives exactly the numbers of the path without it."""
 
-import copy
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -24,38 +22,44 @@ def _actions(env, rng):
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_frozen_subenvs_do_not_change_the_running_ones(env_id):
-    """DISABLED mode: each step's running sub-envs get the bits of stepping the whole batch.
+    """DISABLED mode: each running sub-env gets the bits of its own single env, stepped alone.
 
-    The reference is the task's transition of every sub-env from the env's state before the
-    step, with the noise drawn from a copy of the env's generator. Finished sub-envs freeze;
-    half of them are reset now and then, so steps see few and many frozen sub-envs.
+    The references are single envs reset with the sub-envs' seeds (5 + i); only the running ones
+    step, and a frozen sub-env's generator stays where its single env's is. Finished sub-envs
+    freeze; half of them are reset now and then, so steps see few and many frozen sub-envs.
     """
     n, steps = 40, 2 * ps_envs.TASKS[env_id].horizon
     env = gym.make_vec(
         env_id, num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode="Disabled"
     )
-    task, rng = env.unwrapped.task, np.random.default_rng(0)
+    rng = np.random.default_rng(0)
     env.reset(seed=5)
+    singles = [gym.make(env_id).unwrapped for _ in range(n)]
+    for i, single in enumerate(singles):
+        single.reset(seed=5 + i)
     frozen_counts = set()
     for t in range(steps):
-        before, noise_rng = env.unwrapped.state.copy(), copy.deepcopy(env.unwrapped.np_random)
+        before = env.unwrapped.state.copy()
         frozen = env.unwrapped.prev_done.copy()
         actions = _actions(env, rng)
         obs, reward, term, trunc, _ = env.step(actions)
-        with np.errstate(over="ignore", invalid="ignore"):
-            ref_state, ref_reward, ref_term = task.transition(
-                before, task.validate_action(actions, n), task.draw_noise(noise_rng, n)
-            )
-        run = ~frozen
-        np.testing.assert_array_equal(env.unwrapped.state[run], ref_state[run])
-        np.testing.assert_array_equal(reward[run], ref_reward[run])
-        np.testing.assert_array_equal(term[run], ref_term[run])
+        for i in np.flatnonzero(~frozen):
+            _, r, _, _, _ = singles[i].step(actions[i])
+            np.testing.assert_array_equal(env.unwrapped.state[i], singles[i].state)
+            assert reward[i] == r
         np.testing.assert_array_equal(env.unwrapped.state[frozen], before[frozen])
         assert np.all(reward[frozen] == 0.0)
-        assert env.unwrapped.np_random.random() == noise_rng.random()  # same draws consumed
+        for i, single in enumerate(singles):  # the same draws consumed, frozen or not
+            assert (
+                env.unwrapped.np_random[i].bit_generator.state
+                == single.np_random.bit_generator.state
+            )
         frozen_counts.add(int(frozen.sum()))
         if t % 7 == 6:
-            env.reset(options={"reset_mask": (term | trunc) & (rng.random(n) < 0.5)})
+            mask = (term | trunc) & (rng.random(n) < 0.5)
+            env.reset(options={"reset_mask": mask})
+            for i in np.flatnonzero(mask):
+                singles[i].reset()
     assert any(n / 8 <= k < n for k in frozen_counts)  # the steps that skip frozen dynamics
 
 
@@ -132,29 +136,6 @@ def test_nondeterministic_tasks_differ_between_seeds(env_id):
     theta = np.random.default_rng(2).normal(0.0, 0.3, (1, policy.n_params))
     r = evaluate(make_batch_env(env_id, 20), policy, np.repeat(theta, 20, 0), seed=0)
     assert len(np.unique(r.lengths)) > 1 or len(np.unique(r.discounted)) > 1
-
-
-def test_frozen_cartpole_subenvs_still_draw_their_noise():
-    """Running sub-envs see the noise of an independent full-batch reference (task.step)."""
-    import copy
-
-    env = gym.make_vec(
-        "ps_envs/CartPole-v0", num_envs=30, vectorization_mode="vector_entry_point",
-        autoreset_mode="Disabled",
-    )  # fmt: skip
-    env.reset(seed=4)
-    task, rng = env.unwrapped.task, copy.deepcopy(env.unwrapped.np_random)
-    ref = env.unwrapped.state.copy()
-    running, mixed = np.ones(30, dtype=bool), 0
-    actions = np.random.default_rng(1).integers(0, 3, (60, 30))
-    for a in actions:
-        obs, _, term, trunc, _ = env.step(a)
-        ref, _, ref_term = task.step(ref, a, rng)  # every row, never frozen
-        np.testing.assert_array_equal(obs[running], ref[running].astype(np.float32))
-        np.testing.assert_array_equal(term[running], ref_term[running])
-        running &= ~(term | trunc)
-        mixed += 0 < running.sum() < 30
-    assert mixed >= 2  # steps with frozen and running sub-envs side by side
 
 
 def test_wrap_angle_fast_path_equals_the_formula_on_every_entry():

@@ -1,0 +1,186 @@
+"""Native vector envs seed and draw like ``gymnasium.vector.SyncVectorEnv`` over single envs.
+
+The reference is ``gym.make_vec(id, n, vectorization_mode="sync")``: the single envs (in
+Gymnasium's TimeLimit, OrderEnforcing and env-checker wrappers) seeded ``s + i``, stepped one by
+one. The native env must return the same bits.
+"""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode
+
+import ps_envs  # noqa: F401  (registers the IDs)
+from ps_envs.core import NOISE_BLOCK
+
+IDS = sorted(k for k in gym.registry if k.startswith("ps_envs/"))
+MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED]
+
+
+def _pair(env_id, n, mode):
+    native = gym.make_vec(env_id, n, autoreset_mode=mode)
+    sync = gym.make_vec(
+        env_id, n, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode}
+    )
+    return native, sync
+
+
+def _random_actions(env, rng):
+    space = env.single_action_space
+    if isinstance(space, gym.spaces.Discrete):
+        return rng.integers(space.start, space.start + space.n, env.num_envs)
+    low, high = np.maximum(space.low, -2.0), np.minimum(space.high, 2.0)  # LQR: unbounded
+    return rng.uniform(low, high, (env.num_envs, *space.shape)).astype(space.dtype)
+
+
+def _assert_same(a, b):
+    for x, y in zip(a[:-1], b[:-1], strict=True):
+        assert x.dtype == y.dtype
+        np.testing.assert_array_equal(x, y)
+    info_a, info_b = a[-1], b[-1]
+    assert ("_final_obs" in info_a) == ("_final_obs" in info_b)
+    if "_final_obs" in info_a:
+        np.testing.assert_array_equal(info_a["_final_obs"], info_b["_final_obs"])
+        for i in np.flatnonzero(info_a["_final_obs"]):
+            np.testing.assert_array_equal(info_a["final_obs"][i], info_b["final_obs"][i])
+
+
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
+@pytest.mark.parametrize("env_id", IDS)
+def test_native_equals_sync_bit_for_bit(env_id, mode):
+    """Random actions over several episodes, with partial resets (reset_mask) along the way.
+
+    In DISABLED mode the finished sub-envs are reset by mask (as SyncVectorEnv requires); in the
+    other modes a random mask resets some sub-envs now and then, with and without seeds.
+    """
+    n = 5
+    native, sync = _pair(env_id, n, mode)
+    rng = np.random.default_rng(0)
+    _assert_same(native.reset(seed=3), sync.reset(seed=3))
+    horizon = native.unwrapped.max_episode_steps
+    episodes_done = 0
+    for t in range(2 * horizon + 20):
+        actions = _random_actions(native, rng)
+        out = native.step(actions)
+        _assert_same(out, sync.step(actions))
+        done = out[2] | out[3]
+        episodes_done += int(done.sum())
+        if mode is AutoresetMode.DISABLED and done.any():
+            _assert_same(
+                native.reset(options={"reset_mask": done}),
+                sync.reset(options={"reset_mask": done.copy()}),
+            )
+        elif mode is not AutoresetMode.DISABLED and t % (horizon + 13) == horizon // 2:
+            mask = rng.random(n) < 0.5
+            mask[0] = True
+            seed = [int(s) for s in rng.integers(0, 100, n)] if t % 2 else None
+            _assert_same(
+                native.reset(seed=seed, options={"reset_mask": mask}),
+                sync.reset(seed=seed, options={"reset_mask": mask.copy()}),
+            )
+    assert episodes_done >= n
+
+
+def test_seed_rules_are_those_of_sync_vector_env():
+    """``s`` seeds sub-env i with s + i, a list entry by entry, None keeps the streams."""
+    env_id = "ps_envs/CartPole-v0"
+    native, sync = _pair(env_id, 4, AutoresetMode.NEXT_STEP)
+    assert [r.bit_generator.state for r in native.unwrapped.np_random] == []
+    for seed in (11, [4, 4, None, 9], None, [None] * 4):
+        np.testing.assert_array_equal(native.reset(seed=seed)[0], sync.reset(seed=seed)[0])
+        for mine, theirs in zip(native.unwrapped.np_random, sync.np_random, strict=True):
+            assert mine.bit_generator.state == theirs.bit_generator.state
+    native.reset(seed=20)
+    assert native.unwrapped.np_random_seed == (20, 21, 22, 23)
+
+
+def test_a_sub_env_draws_its_start_state_then_noise_blocks_from_its_generator():
+    """Hand reference for cart-pole: sub-env i's generator (seed 7 + i) gives one number for the
+    start angle, U(-pi/8, pi/8), then NOISE_BLOCK numbers of force noise U(-10, 10) N; the next
+    block is drawn when those are used up (the same numbers as one call of 1 + 2 NOISE_BLOCK)."""
+    env = gym.make_vec("ps_envs/CartPole-v0", 3, autoreset_mode="Disabled")
+    env.reset(seed=7, options={"state": [0.0, 0.0]})  # start numbers drawn, not used
+    task = env.unwrapped.task
+    u = np.array([seeding.np_random(7 + i)[0].random(1 + 2 * NOISE_BLOCK) for i in range(3)])
+    env.reset(seed=7)
+    np.testing.assert_array_equal(env.unwrapped.state[:, 0], -np.pi / 8 + np.pi / 4 * u[:, 0])
+    env.reset(seed=7, options={"state": [0.0, 0.0]})
+    ref, running = env.unwrapped.state.copy(), np.ones(3, dtype=bool)
+    for t in range(NOISE_BLOCK + 5):  # into the second block
+        actions = np.where(ref[:, 0] + 0.3 * ref[:, 1] > 0, 2, 0)  # keeps the pole up
+        _, _, term, _, _ = env.step(actions)
+        ref, _, _ = task.transition(ref, actions, -10.0 + 20.0 * u[:, 1 + t])
+        np.testing.assert_array_equal(env.unwrapped.state[running], ref[running])
+        running &= ~term
+    assert running.all()  # every step compared
+
+
+def test_equal_seeds_share_start_states_and_noise():
+    env = gym.make_vec("ps_envs/CartPole-v0", 5, autoreset_mode="Disabled")
+    obs, _ = env.reset(seed=[1, 1, 1, 2, 2])
+    for _ in range(10):
+        obs, *_ = env.step(np.array([0, 0, 0, 2, 2]))
+        assert np.array_equal(obs[0], obs[1]) and np.array_equal(obs[1], obs[2])
+        assert np.array_equal(obs[3], obs[4]) and not np.array_equal(obs[0], obs[3])
+
+
+def test_returned_arrays_belong_to_the_caller():
+    """Every array a rollout with partial resets returned equals its copy taken at the time."""
+    env = gym.make_vec("ps_envs/Segway-v0", 3, autoreset_mode="Disabled")
+    rng = np.random.default_rng(1)
+    kept, copies = [], []
+
+    def keep(out):
+        obs_or_tuple = out if isinstance(out, tuple) else (out,)
+        arrays = [x for x in obs_or_tuple if isinstance(x, np.ndarray)]
+        for x in obs_or_tuple:
+            if isinstance(x, dict):
+                arrays += [v for v in x.values() if isinstance(v, np.ndarray)]
+        kept.extend(arrays)
+        copies.extend(a.copy() for a in arrays)
+
+    keep(env.reset(seed=5))
+    for t in range(40):
+        out = env.step(rng.uniform(-1, 1, (3, 1)).astype(np.float32))
+        keep(out)
+        if t == 19 or (t > 19 and (out[2] | out[3]).any()):
+            mask = (out[2] | out[3]) if t > 19 else np.array([True, False, True])
+            keep(env.reset(options={"reset_mask": mask}))
+    for a, b in zip(kept, copies, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize(
+    ("seed", "message"),
+    [
+        ([1, 2], r"length must match num_envs=3 but got length=2\."),
+        ([1, 2, 3, 4], r"length must match num_envs=3 but got length=4\."),
+        (-1, r"Seed must be greater or equal to zero, actual value: -1"),
+        ([0, -2, 1], r"greater or equal to zero, actual value: -2 \(seed\[1\]\)"),
+        (1.5, r"seed must be None, an integer or a list"),
+        ([0, 1.0, 2], r"Seed must be a python integer, actual type: <class 'float'> \(seed\[1\]\)"),
+        ("7", r"seed must be None, an integer or a list"),
+    ],
+)
+def test_bad_seeds_are_refused_before_anything_changes(seed, message):
+    env = gym.make_vec("ps_envs/Pendulum-v0", 3)
+    env.reset(seed=0)
+    state, streams = env.unwrapped.state.copy(), [r.bit_generator.state for r in env.np_random]
+    with pytest.raises(ValueError, match=message):
+        env.reset(seed=seed)
+    np.testing.assert_array_equal(env.unwrapped.state, state)
+    assert [r.bit_generator.state for r in env.np_random] == streams
+
+
+def test_numpy_integer_seeds_are_accepted():
+    a, b = gym.make_vec("ps_envs/Pendulum-v0", 2), gym.make_vec("ps_envs/Pendulum-v0", 2)
+    np.testing.assert_array_equal(a.reset(seed=np.int64(3))[0], b.reset(seed=[3, 4])[0])
+
+
+@pytest.mark.parametrize("mask", [np.array([True, False]), np.ones((3, 1), dtype=bool)])
+def test_reset_mask_of_the_wrong_shape(mask):
+    env = gym.make_vec("ps_envs/Pendulum-v0", 3)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"`options\['reset_mask'\]` must have shape `\(3,\)`"):
+        env.reset(options={"reset_mask": mask})
