@@ -135,10 +135,9 @@ class CartPoleEnv(ControlEnv):
     | 2   | push right | +50 + noise |
 
     The noise is U(-noise, noise) N (default noise = 10), one draw per env and step from the
-    env's generator (``self.np_random``); with ``noise=0`` nothing is drawn. In the vector env,
-    ``reset(options={"shared_randomness": groups})`` (an integer group id per sub-env) gives the
-    sub-envs of one group the same start state and the same noise draws until their next reset
-    (common random numbers; see :class:`ps_envs.core.ControlVectorEnv`).
+    env's generator (``self.np_random``), drawn ``ps_envs.core.NOISE_BLOCK`` steps at a time
+    (at reset and when used up); with ``noise=0`` nothing is drawn. Sub-envs of a vector env
+    reset with equal seeds share their start state and noise (common random numbers).
 
     ## Observation Space
     | Num | Observation | Min | Max | Unit |
@@ -158,8 +157,7 @@ class CartPoleEnv(ControlEnv):
 
     ## Starting State
     theta ~ U(-pi/8, pi/8), omega = 0. ``reset(options={"state": [theta, omega]})`` sets an
-    exact state (theta wrapped). The vector env's ``"shared_randomness"`` option draws one start
-    state per group (see the Action Space section).
+    exact state (theta wrapped).
 
     ## Episode End
     * Termination: |theta| > pi/2 after the step (the pole is below horizontal). The test uses
@@ -194,10 +192,6 @@ class CartPoleEnv(ControlEnv):
 
 
 class CartPoleVectorEnv(ControlVectorEnv):
-    """Native batched :class:`CartPoleEnv` (one noise draw per sub-env and step).
-
-    With ``reset(options={"shared_randomness": groups})`` the draws are one per group of sub-envs
-    sharing their randomness instead (see :class:`ps_envs.core.ControlVectorEnv`).
-    """
+    """Native batched :class:`CartPoleEnv` (each sub-env's noise from its own generator)."""
 
     task_class = CartPoleTask

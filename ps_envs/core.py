@@ -607,13 +607,13 @@ class ControlVectorEnv(VectorEnv):
         self._seeds: list[int] = []
         self._streams = _Streams(task, self.num_envs)
 
-    @property  # type: ignore[override]
-    def np_random(self) -> tuple[np.random.Generator, ...]:
+    @property  # type: ignore[misc]  # as SyncVectorEnv: a tuple, read-only
+    def np_random(self) -> tuple[np.random.Generator, ...]:  # type: ignore[override]
         """The sub-envs' generators, as ``SyncVectorEnv.np_random`` (empty before a reset)."""
         return tuple(self._rngs)
 
-    @property  # type: ignore[override]
-    def np_random_seed(self) -> tuple[int, ...]:
+    @property
+    def np_random_seed(self) -> tuple[int, ...]:  # type: ignore[override]
         """The seeds of the sub-envs' generators (fresh entropy for those seeded by None)."""
         return tuple(self._seeds)
 

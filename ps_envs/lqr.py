@@ -297,8 +297,7 @@ class LQREnv(_LQROptimality, ControlEnv):
     ``random_init=True`` (``LQR3/5/7-v0``): x0 ~ U(-3, 3)^d (needs max_pos >= 3); else
     x0 = 10 ones(d), or 0.9 max_pos ones(d) when max_pos is finite.
     ``reset(options={"state": x})`` sets an exact state (within ``+-max_pos``).
-    The vector env's ``reset(options={"shared_randomness": groups})`` gives the sub-envs of one
-    group one start state (common random numbers, :class:`ps_envs.core.ControlVectorEnv`).
+    Sub-envs of a vector env reset with equal seeds share their start state.
 
     ## Episode End
     Termination: only when ``episodic`` and a state component leaves ``+-max_pos`` (the

@@ -113,8 +113,7 @@ class PendulumEnv(ControlEnv):
     Random start (default): theta ~ U(-pi, pi), theta_dot ~ U(-1, 1), drawn as Gymnasium does
     (one ``uniform([-pi, -1], [pi, 1])`` call). ``fixed_start=True``: theta = pi, theta_dot = 0.
     ``reset(options={"state": [theta, theta_dot]})`` sets an exact state (theta wrapped).
-    The vector env's ``reset(options={"shared_randomness": groups})`` gives the sub-envs of one
-    group one start state (common random numbers, :class:`ps_envs.core.ControlVectorEnv`).
+    Sub-envs of a vector env reset with equal seeds share their start state.
 
     ## Episode End
     Never terminates; truncated after 200 steps by the registry's time limit.
