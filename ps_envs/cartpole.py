@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ps_envs.checks import check_number
-from ps_envs.core import ControlEnv, ControlVectorEnv, Task, wrap_angle
+from ps_envs.core import ControlEnv, ControlVectorEnv, Task, uniform, wrap_angle
 from ps_envs.integrators import DOP853, ExplicitRK, sin_cos
 
 
@@ -54,10 +54,12 @@ class CartPoleTask(Task):
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = spaces.Discrete(3)
 
-    def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
+    start_draws = 1
+
+    def start_state(self, u: np.ndarray) -> np.ndarray:
         """``theta ~ U(-pi/8, pi/8)``, ``omega = 0``."""
-        s = np.zeros((n, 2))
-        s[:, 0] = rng.uniform(-np.pi / 8, np.pi / 8, size=n)
+        s = np.zeros((len(u), 2))
+        s[:, 0] = uniform(u[:, 0], -np.pi / 8, np.pi / 8)
         return s
 
     def rhs(self, z: np.ndarray, out: np.ndarray, ub: np.ndarray) -> None:
@@ -85,13 +87,13 @@ class CartPoleTask(Task):
         return self.integrator(self.rhs, state, ub)
 
     @property
-    def noisy(self) -> bool:
-        """True unless ``noise == 0``."""
-        return self.noise > 0
+    def noise_draws(self) -> int:
+        """1 (the force noise), or 0 if ``noise == 0``."""
+        return 1 if self.noise > 0 else 0
 
-    def draw_noise(self, rng: np.random.Generator, n: int) -> np.ndarray | None:
-        """The force noise ``U(-noise, noise)`` N, one draw per env (None if ``noise == 0``)."""
-        return rng.uniform(-self.noise, self.noise, size=n) if self.noise > 0 else None
+    def step_noise(self, u: np.ndarray) -> np.ndarray:
+        """The force noise ``U(-noise, noise)`` N, one per env, shape ``(n,)``."""
+        return uniform(u[:, 0], -self.noise, self.noise)
 
     def transition(self, state, action, noise):
         """Force ``(a - 1) 50 N`` plus the drawn noise (if any), then the ODE."""
@@ -133,10 +135,9 @@ class CartPoleEnv(ControlEnv):
     | 2   | push right | +50 + noise |
 
     The noise is U(-noise, noise) N (default noise = 10), one draw per env and step from the
-    env's generator (``self.np_random``); with ``noise=0`` nothing is drawn. In the vector env,
-    ``reset(options={"shared_randomness": groups})`` (an integer group id per sub-env) gives the
-    sub-envs of one group the same start state and the same noise draws until their next reset
-    (common random numbers; see :class:`ps_envs.core.ControlVectorEnv`).
+    env's generator (``self.np_random``), drawn ``ps_envs.core.NOISE_BLOCK`` steps at a time
+    (at reset and when used up); with ``noise=0`` nothing is drawn. Sub-envs of a vector env
+    reset with equal seeds share their start state and noise (common random numbers).
 
     ## Observation Space
     | Num | Observation | Min | Max | Unit |
@@ -156,8 +157,7 @@ class CartPoleEnv(ControlEnv):
 
     ## Starting State
     theta ~ U(-pi/8, pi/8), omega = 0. ``reset(options={"state": [theta, omega]})`` sets an
-    exact state (theta wrapped). The vector env's ``"shared_randomness"`` option draws one start
-    state per group (see the Action Space section).
+    exact state (theta wrapped).
 
     ## Episode End
     * Termination: |theta| > pi/2 after the step (the pole is below horizontal). The test uses
@@ -192,10 +192,6 @@ class CartPoleEnv(ControlEnv):
 
 
 class CartPoleVectorEnv(ControlVectorEnv):
-    """Native batched :class:`CartPoleEnv` (one noise draw per sub-env and step).
-
-    With ``reset(options={"shared_randomness": groups})`` the draws are one per group of sub-envs
-    sharing their randomness instead (see :class:`ps_envs.core.ControlVectorEnv`).
-    """
+    """Native batched :class:`CartPoleEnv` (each sub-env's noise from its own generator)."""
 
     task_class = CartPoleTask

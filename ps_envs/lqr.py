@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from ps_envs import LQR_DISCOUNT, LQR_HORIZON, lqr_math
 from ps_envs.checks import check_bool, check_int, check_number, shown
-from ps_envs.core import RENDER_SIZE, ControlEnv, ControlVectorEnv, Task
+from ps_envs.core import RENDER_SIZE, ControlEnv, ControlVectorEnv, Task, uniform
 
 
 @dataclass(frozen=True)
@@ -151,12 +151,17 @@ class LQRTask(Task):
             return self.params.init_half_width**2 / 3.0 * np.eye(self.state_dim)
         return np.outer(self.x0, self.x0)
 
-    def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
+    @property
+    def start_draws(self) -> int:
+        """``d`` with ``random_init``, else 0."""
+        return self.state_dim if self.random_init else 0
+
+    def start_state(self, u: np.ndarray) -> np.ndarray:
         """``U(-3, 3)^d`` draws (``random_init``) or copies of the fixed start :attr:`x0`."""
         if self.random_init:
             w = self.params.init_half_width
-            return rng.uniform(-w, w, size=(n, self.state_dim))
-        return np.tile(self.x0, (n, 1))
+            return uniform(u, -w, w)
+        return np.tile(self.x0, (len(u), 1))
 
     def check_state(self, state: np.ndarray) -> np.ndarray:
         """Rejects start states outside ``+-max_pos``."""
@@ -350,8 +355,7 @@ class LQREnv(_LQROptimality, ControlEnv):
     ``random_init=True`` (``LQR3/5/7-v0``): x0 ~ U(-3, 3)^d (needs max_pos >= 3); else
     x0 = 10 ones(d), or 0.9 max_pos ones(d) when max_pos is finite.
     ``reset(options={"state": x})`` sets an exact state (within ``+-max_pos``).
-    The vector env's ``reset(options={"shared_randomness": groups})`` gives the sub-envs of one
-    group one start state (common random numbers, :class:`ps_envs.core.ControlVectorEnv`).
+    Sub-envs of a vector env reset with equal seeds share their start state.
 
     ## Episode End
     Termination: only when ``episodic`` and a state component leaves ``+-max_pos`` (the

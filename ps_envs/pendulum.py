@@ -8,7 +8,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ps_envs.checks import check_bool
-from ps_envs.core import ControlEnv, ControlVectorEnv, Task
+from ps_envs.core import ControlEnv, ControlVectorEnv, Task, uniform
 
 
 @dataclass(frozen=True)
@@ -21,6 +21,9 @@ class PendulumParams:
     dt: float = 0.05  # s
     max_torque: float = 2.0  # N m
     max_speed: float = 8.0  # rad/s
+
+
+_START_HIGH = np.array([np.pi, 1.0])  # rad, rad/s: half-widths of the random start
 
 
 class PendulumTask(Task):
@@ -39,12 +42,16 @@ class PendulumTask(Task):
             -params.max_torque, params.max_torque, shape=(1,), dtype=np.float32
         )
 
-    def initial_state(self, rng: np.random.Generator, n: int) -> np.ndarray:
+    @property
+    def start_draws(self) -> int:
+        """2 (theta, theta_dot), or 0 with ``fixed_start``."""
+        return 0 if self.fixed_start else 2
+
+    def start_state(self, u: np.ndarray) -> np.ndarray:
         """Hanging start ``[pi, 0]``, or ``uniform([-pi, -1], [pi, 1])`` as Gymnasium draws it."""
         if self.fixed_start:
-            return np.tile([np.pi, 0.0], (n, 1))
-        high = np.array([np.pi, 1.0])
-        return rng.uniform(low=-high, high=high, size=(n, 2))
+            return np.tile([np.pi, 0.0], (len(u), 1))
+        return uniform(u, -_START_HIGH, _START_HIGH)
 
     def transition(self, state, action, noise):
         """Gymnasium's ``Pendulum-v1`` step, batched (torque terms in the action's float32)."""
@@ -107,8 +114,7 @@ class PendulumEnv(ControlEnv):
     Random start (default): theta ~ U(-pi, pi), theta_dot ~ U(-1, 1), drawn as Gymnasium does
     (one ``uniform([-pi, -1], [pi, 1])`` call). ``fixed_start=True``: theta = pi, theta_dot = 0.
     ``reset(options={"state": [theta, theta_dot]})`` sets an exact state (theta wrapped).
-    The vector env's ``reset(options={"shared_randomness": groups})`` gives the sub-envs of one
-    group one start state (common random numbers, :class:`ps_envs.core.ControlVectorEnv`).
+    Sub-envs of a vector env reset with equal seeds share their start state.
 
     ## Episode End
     Never terminates; truncated after 200 steps by the registry's time limit.
