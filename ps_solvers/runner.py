@@ -283,9 +283,8 @@ class _BatchEnvs:
     train: gym.vector.VectorEnv
     """``n_runs * episodes`` sub-envs."""
     evaluation: gym.vector.VectorEnv
-    """``n_runs * eval_episodes`` sub-envs (``train`` itself when the sizes agree)."""
-    mean: gym.vector.VectorEnv | None
-    """``n_runs`` sub-envs for one mean-policy episode per run, if ``task.one_mean_episode``."""
+    """``n_runs * eval_episodes`` sub-envs, plus ``n_runs`` for one mean-policy episode per run
+    if ``task.one_mean_episode`` (``train`` itself when the sizes agree)."""
 
     @classmethod
     def make(
@@ -303,8 +302,8 @@ class _BatchEnvs:
             return stack.enter_context(contextlib.closing(env))
 
         train = make(n_runs * episodes)
-        evaluation = train if eval_episodes == episodes else make(n_runs * eval_episodes)
-        return cls(train, evaluation, make(n_runs) if task.one_mean_episode else None)
+        n_eval = n_runs * eval_episodes + (n_runs if task.one_mean_episode else 0)
+        return cls(train, train if n_eval == train.num_envs else make(n_eval))
 
 
 @dataclass
@@ -349,7 +348,7 @@ class _Runs:
         With ``shared``, the rows of each element of ``thetas`` (one run's population) form one
         group of ``shared_randomness``. The seed drawn is the same either way.
         """
-        seed = int(self.env_rng.integers(2**31 - 1))
+        seed = self.next_seed()
         groups = np.repeat(np.arange(len(thetas)), [len(t) for t in thetas]) if shared else None
         return evaluate(
             venv,
@@ -359,6 +358,10 @@ class _Runs:
             seed=seed,
             shared_randomness=groups,
         )
+
+    def next_seed(self) -> int:
+        """The seed of the next batch reset (one draw of ``env_rng`` per rollout)."""
+        return int(self.env_rng.integers(2**31 - 1))
 
     def add(
         self,
@@ -422,14 +425,18 @@ def _evaluate(
     states, rngs = runs.states, runs.rngs
     sampled = [solver.sample(states[i], rngs[i], eval_episodes) for i in range(n_runs)]
     means = [solver.mean(states[i])[None] for i in range(n_runs)]
-    ev_s = runs.rollout(task, envs.evaluation, sampled)
-    if envs.mean is not None:  # every mean-policy episode is the same: run one, copy it
-        one = runs.rollout(task, envs.mean, means)
-        ev_m = [np.repeat(x, eval_episodes) for x in (one.undiscounted, one.discounted)]
+    if task.one_mean_episode:  # every mean-policy episode is the same: one per run, copied
+        both = runs.rollout(task, envs.evaluation, [*sampled, *means])
+        runs.next_seed()  # the seed a rollout of its own would take: later seeds stay the same
+        n = n_runs * eval_episodes
+        ev_s = [both.undiscounted[:n], both.discounted[:n]]
+        ev_m = [np.repeat(x[n:], eval_episodes) for x in (both.undiscounted, both.discounted)]
     else:
+        ev = runs.rollout(task, envs.evaluation, sampled)
         full = runs.rollout(task, envs.evaluation, [np.repeat(m, eval_episodes, 0) for m in means])
+        ev_s = [ev.undiscounted, ev.discounted]
         ev_m = [full.undiscounted, full.discounted]
-    return [np.split(x, n_runs) for x in (ev_s.undiscounted, ev_s.discounted, *ev_m)]
+    return [np.split(x, n_runs) for x in (*ev_s, *ev_m)]
 
 
 def _record(

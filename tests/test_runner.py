@@ -350,7 +350,8 @@ def test_envs_and_bar_are_closed_when_a_run_fails(monkeypatch):
     monkeypatch.setattr(runner, "make_batch_env", tracked(runner.make_batch_env))
     monkeypatch.setattr(runner, "tqdm", tracked(runner.tqdm))
     with pytest.raises(RuntimeError, match="solver failed"):
-        optimize_many(Failing(), "ps_envs/Segway-v0", [0, 1], epochs=1, episodes=4, eval_episodes=3)
-    # probe, train, evaluation, one mean-policy episode per run (Segway is deterministic), bar
-    assert len(opened) == 5
+        optimize_many(Failing(), "ps_envs/Segway-v0", [0, 1], epochs=1, episodes=4, eval_episodes=2)
+    # probe, train, evaluation (2 * 2 sampled + one mean-policy episode per run: Segway is
+    # deterministic), bar
+    assert len(opened) == 4
     assert sorted(map(id, closed)) == sorted(map(id, opened))
