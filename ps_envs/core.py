@@ -155,7 +155,7 @@ class Task(abc.ABC):
         if a.dtype.kind not in "fiu":
             raise ValueError(f"action must be real numbers, got dtype {a.dtype}")
         finite = np.isfinite(a)
-        if not finite.all():
+        if np.count_nonzero(finite) < finite.size:  # cheaper than finite.all() per step
             rows = None if batch is None else ~finite.reshape(len(a), -1).all(axis=1)
             raise ValueError(f"action must be finite, got{_show(a, rows)}")
         # clip first, then cast: no overflow for huge values, same result as cast-then-clip
@@ -586,9 +586,11 @@ class ControlVectorEnv(VectorEnv):
         a = self.task.validate_action(actions, self.num_envs)
         mode = self.autoreset_mode
         idle = self.prev_done if mode is AutoresetMode.DISABLED else None
-        state, reward, terminated = self._transition(a, idle)
+        n_idle = 0 if idle is None else int(np.count_nonzero(idle))  # cheaper than idle.any()
+        state, reward, terminated = self._transition(a, idle if n_idle else None)
         self.steps += 1
-        if idle is not None and idle.any():  # frozen: last state and flags, reward 0, no step
+        if n_idle:  # frozen: last state and flags, reward 0, no step
+            assert idle is not None
             self.steps -= idle
             terminated |= idle & self._terminated
         if self.max_episode_steps is None:

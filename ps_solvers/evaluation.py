@@ -62,8 +62,8 @@ class _Actor:
         self.sub_weights: np.ndarray | None = None
         self.actions: np.ndarray | None = None
 
-    def __call__(self, obs: np.ndarray, active: np.ndarray) -> np.ndarray:
-        n_active = int(np.count_nonzero(active))
+    def __call__(self, obs: np.ndarray, active: np.ndarray, n_active: int) -> np.ndarray:
+        """Actions for ``obs``; ``n_active`` is the number of True entries of ``active``."""
         if self.actions is None or 2 * n_active >= len(active):
             self.actions = self.policy.act(self.weights, obs)
             return self.actions
@@ -165,11 +165,12 @@ def _episodes(
     lengths = np.zeros(m, dtype=np.int64)
     active = np.ones(m, dtype=bool)
     diverged = np.zeros(m, dtype=bool)
-    scale, t = 1.0, 0
+    n_active, scale, t = m, 1.0, 0  # counts: count_nonzero is cheaper than .any() and .all()
     with np.errstate(over="ignore", invalid="ignore"):
-        while active.any() and (max_steps is None or t < max_steps):
-            actions = actor(obs, active)
-            if not np.isfinite(actions).all():  # a diverged policy: its episode ends here
+        while n_active and (max_steps is None or t < max_steps):
+            actions = actor(obs, active, n_active)
+            if np.count_nonzero(np.isfinite(actions)) < actions.size:
+                # a diverged policy: its episode ends here
                 bad = ~np.isfinite(actions.reshape(m, -1)).all(axis=1)
                 diverged |= bad & active
                 active &= ~bad
@@ -180,6 +181,7 @@ def _episodes(
             disc += scale * r
             lengths += active
             active &= ~(np.asarray(terminated) | np.asarray(truncated))
+            n_active = int(np.count_nonzero(active))
             scale *= gamma
             t += 1
     diverged |= np.isnan(disc) | np.isnan(undisc)
