@@ -1,10 +1,19 @@
-"""Wall time of one solver iteration (100 episodes + update) per task and solver.
+"""Cost per episode of the solver protocol against a plain Gymnasium loop, per task and solver.
 
-Each row times ``ask`` + one batched rollout of the 100 sampled policies in the native vector
-env + ``tell``, next to 100 episodes of policies drawn from the initial distribution N(0, 0.05 I)
-run one at a time through ``gymnasium.make`` in a Python loop (how MushroomRL-style code runs
-them; measured once per task, without any update), in the same run; the ratio is loop / batched.
-Batched times are medians over ``repeats`` iterations, one core (numpy single-threaded).
+Both are measured in the same run, interleaved (loop, protocol, loop, protocol, ...; ``repeats``
+times each, medians), on one core (numpy single-threaded):
+
+* protocol: ``optimize(make_solver(solver), task, epochs=epochs + 1)``; the time of epochs
+  2..epochs+1 (the first holds the env set-up) over the episodes they roll out. An epoch rolls
+  out 2 x ``episodes`` training episodes, ``episodes`` of sampled policies and ``episodes`` of
+  the mean policy, of which one per run on a deterministic task
+  (``ps_envs.TASKS[task].deterministic``: every mean-policy episode is the same).
+* plain loop: ``gymnasium.make(task)`` and a Python loop over the steps of ``loop_episodes``
+  episodes, one at a time, with the same policy (parameters drawn from the solver's initial
+  distribution), as MushroomRL-style code runs them.
+
+The ratio is loop / protocol. On tasks whose episodes end early (cart-pole, segway) both costs
+also depend on the episode lengths of the policies each one runs.
 
     OMP_NUM_THREADS=1 python benchmarks/solver_speed.py
 """
@@ -20,9 +29,9 @@ import gymnasium as gym
 import numpy as np
 
 import ps_envs
-from ps_solvers.evaluation import evaluate, make_batch_env
-from ps_solvers.protocol import default_discount, default_policy
+from ps_solvers.protocol import ITERATIONS_PER_EPOCH, default_discount, default_policy
 from ps_solvers.registry import SOLVERS, make_solver
+from ps_solvers.runner import optimize
 
 
 @dataclasses.dataclass
@@ -34,13 +43,22 @@ class Config:
     solvers: tuple[str, ...] = tuple(SOLVERS)
     """Solver names (see ``ps_solvers.registry.SOLVERS``)."""
     episodes: int = 100
-    """Episodes (= samples) per iteration."""
-    repeats: int = 5
-    """Iterations timed per (task, solver); the median is reported."""
+    """Episodes per iteration and per evaluation of the protocol."""
+    epochs: int = 5
+    """Timed epochs per protocol run (one more, the first, is not timed)."""
+    loop_episodes: int = 10
+    """Episodes per timed plain loop."""
+    repeats: int = 3
+    """Interleaved measurements of each (protocol and loop) per (task, solver); medians."""
 
 
-def _loop_episodes(env_id: str, policy, thetas: np.ndarray, gamma: float, seed: int) -> float:
-    """Runs the episodes one at a time through ``gymnasium.make``; returns seconds."""
+def loop_episode_seconds(env_id: str, solver_name: str, cfg: Config, seed: int) -> float:
+    """Seconds per episode of the plain loop: ``gymnasium.make`` and one step at a time."""
+    policy = default_policy(env_id)
+    gamma = default_discount(env_id)
+    solver = make_solver(solver_name)
+    rng = np.random.default_rng(seed)
+    thetas = solver.sample(solver.init(policy.n_params), rng, cfg.loop_episodes)
     env = gym.make(env_id)
     weights = policy.weights(thetas)
     start = time.perf_counter()
@@ -53,33 +71,43 @@ def _loop_episodes(env_id: str, policy, thetas: np.ndarray, gamma: float, seed: 
             ret += scale * float(r)
             scale *= gamma
             done = term or trunc
-    return time.perf_counter() - start
+    seconds = time.perf_counter() - start
+    env.close()
+    return seconds / cfg.loop_episodes
 
 
-def time_iteration(env_id: str, solver_name: str, cfg: Config) -> float:
-    """Median seconds of one batched iteration (ask + 100 episodes + tell)."""
-    policy = default_policy(env_id)
-    gamma = default_discount(env_id)
-    solver = make_solver(solver_name)
-    rng = np.random.default_rng(0)
-    state = solver.init(policy.n_params)
-    venv = make_batch_env(env_id, cfg.episodes)
-    batched = []
-    for k in range(cfg.repeats + 1):
-        start = time.perf_counter()
-        thetas = solver.ask(state, rng, cfg.episodes)
-        returns = evaluate(venv, policy, thetas, gamma=gamma, seed=k).discounted
-        state = solver.tell(state, thetas, returns)
-        batched.append(time.perf_counter() - start)
-    venv.close()
-    return float(np.median(batched[1:]))
+def protocol_episode_seconds(env_id: str, solver_name: str, cfg: Config, seed: int) -> float:
+    """Seconds per rolled-out episode of epochs 2..epochs+1 of one ``optimize`` run."""
+    n = cfg.episodes
+    result = optimize(
+        make_solver(solver_name),
+        env_id,
+        seed=seed,
+        epochs=cfg.epochs + 1,
+        episodes=n,
+        eval_episodes=n,
+    )
+    first, last = result.history[0], result.history[-1]
+    info = ps_envs.TASKS.get(env_id)
+    mean_episodes = 1 if info is not None and info.deterministic else n
+    per_epoch = ITERATIONS_PER_EPOCH * n + n + mean_episodes
+    return (last.wall_time - first.wall_time) / (per_epoch * (last.epoch - first.epoch))
 
 
-def time_loop(env_id: str, cfg: Config) -> float:
-    """Seconds for the episodes of one iteration, one at a time (thetas ~ N(0, 0.05 I))."""
-    policy = default_policy(env_id)
-    thetas = np.random.default_rng(0).normal(0.0, 0.05**0.5, (cfg.episodes, policy.n_params))
-    return _loop_episodes(env_id, policy, thetas, default_discount(env_id), seed=0)
+def measure(env_id: str, solver_name: str, cfg: Config) -> dict:
+    """Interleaved medians of the loop's and the protocol's seconds per episode."""
+    loop, protocol = [], []
+    for k in range(cfg.repeats):
+        loop.append(loop_episode_seconds(env_id, solver_name, cfg, seed=k))
+        protocol.append(protocol_episode_seconds(env_id, solver_name, cfg, seed=k))
+    episode_s, loop_episode_s = float(np.median(protocol)), float(np.median(loop))
+    return {
+        "task": env_id,
+        "solver": solver_name,
+        "episode_s": episode_s,
+        "loop_episode_s": loop_episode_s,
+        "ratio": loop_episode_s / episode_s,
+    }
 
 
 def main(argv: Sequence[str] | None = None) -> list[dict]:
@@ -88,19 +116,21 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
     parser.add_argument("--tasks", nargs="+", default=list(Config.tasks))
     parser.add_argument("--solvers", nargs="+", default=list(Config.solvers))
     parser.add_argument("--episodes", type=int, default=Config.episodes)
+    parser.add_argument("--epochs", type=int, default=Config.epochs)
+    parser.add_argument("--loop-episodes", type=int, default=Config.loop_episodes)
     parser.add_argument("--repeats", type=int, default=Config.repeats)
     a = parser.parse_args(argv)
-    cfg = Config(tuple(a.tasks), tuple(a.solvers), a.episodes, a.repeats)
-    print("| task | solver | iteration (ms) | loop over gymnasium.make (ms) | ratio |")
+    cfg = Config(tuple(a.tasks), tuple(a.solvers), a.episodes, a.epochs, a.loop_episodes, a.repeats)
+    print("| task | solver | protocol (ms/episode) | plain loop (ms/episode) | ratio |")
     print("|---|---|---|---|---|")
     rows = []
     for env_id in cfg.tasks:
-        loop = time_loop(env_id, cfg)
         for name in cfg.solvers:
-            it = time_iteration(env_id, name, cfg)
-            rows.append({"task": env_id, "solver": name, "iteration_s": it, "loop_s": loop})
+            row = measure(env_id, name, cfg)
+            rows.append(row)
             print(
-                f"| {env_id} | {name} | {it * 1e3:.1f} | {loop * 1e3:.0f} | {loop / it:.0f}x |",
+                f"| {env_id} | {name} | {row['episode_s'] * 1e3:.3f} "
+                f"| {row['loop_episode_s'] * 1e3:.2f} | {row['ratio']:.0f}x |",
                 flush=True,
             )
     return rows

@@ -38,12 +38,17 @@ def test_solver_speed_rows():
             "CMA-ES",
             "--episodes",
             "6",
+            "--epochs",
+            "2",
+            "--loop-episodes",
+            "2",
             "--repeats",
             "1",
         ]
     )
     assert [r["solver"] for r in rows] == ["DMD", "CMA-ES"]
-    assert all(r["iteration_s"] > 0 and r["loop_s"] > 0 for r in rows)
+    assert all(r["episode_s"] > 0 and r["loop_episode_s"] > 0 for r in rows)
+    assert all(r["ratio"] == r["loop_episode_s"] / r["episode_s"] for r in rows)
 
 
 def test_lqr_gaps_rejects_short_runs():
