@@ -53,7 +53,8 @@ class PendulumTask(Task):
         wrapped = np.mod(th + np.pi, 2 * np.pi) - np.pi  # Gymnasium's angle_normalize
         costs = wrapped**2 + 0.1 * thdot**2 + 0.001 * (u**2)
         newthdot = thdot + (3 * p.g / (2 * p.l) * np.sin(th) + 3.0 / (p.m * p.l**2) * u) * p.dt
-        np.clip(newthdot, -p.max_speed, p.max_speed, out=newthdot)
+        # np.clip's values (nonzero bounds) without its Python wrapper: a hot line
+        np.minimum(np.maximum(newthdot, -p.max_speed, out=newthdot), p.max_speed, out=newthdot)
         new = np.empty_like(state)
         new[:, 0] = th + newthdot * p.dt
         new[:, 1] = newthdot
