@@ -1,13 +1,14 @@
 """Cost per episode of the solver protocol against a plain Gymnasium loop, per task and solver.
 
-Both are measured in the same run, interleaved (loop, protocol, loop, protocol, ...; ``repeats``
-times each, medians), on one core (numpy single-threaded):
+Both are measured in the same run, interleaved: after every epoch of an ``optimize`` run (in its
+callback) a plain loop runs, ``repeats`` runs per (task, solver); the medians over the epochs and
+the loops are reported, on one core (numpy single-threaded):
 
-* protocol: ``optimize(make_solver(solver), task, epochs=epochs + 1)``; the time of epochs
-  2..epochs+1 (the first holds the env set-up) over the episodes they roll out. An epoch rolls
-  out 2 x ``episodes`` training episodes, ``episodes`` of sampled policies and ``episodes`` of
-  the mean policy, of which one per run on a deterministic task
-  (``ps_envs.TASKS[task].deterministic``: every mean-policy episode is the same).
+* protocol: ``optimize(make_solver(solver), task, epochs=epochs + 1)``; each of epochs
+  2..epochs+1 (the first holds the env set-up) over the episodes it rolls out: 2 x ``episodes``
+  training episodes, ``episodes`` of sampled policies and ``episodes`` of the mean policy, of
+  which one per run on a deterministic task (``ps_envs.TASKS[task].deterministic``: every
+  mean-policy episode is the same).
 * plain loop: ``gymnasium.make(task)`` and a Python loop over the steps of ``loop_episodes``
   episodes, one at a time, with the same policy (parameters drawn from the solver's initial
   distribution), as MushroomRL-style code runs them.
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
 import time
 from collections.abc import Sequence
 
@@ -31,7 +33,7 @@ import numpy as np
 import ps_envs
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH, default_discount, default_policy
 from ps_solvers.registry import SOLVERS, make_solver
-from ps_solvers.runner import optimize
+from ps_solvers.runner import EpochRecord, optimize
 
 
 @dataclasses.dataclass
@@ -46,10 +48,10 @@ class Config:
     """Episodes per iteration and per evaluation of the protocol."""
     epochs: int = 5
     """Timed epochs per protocol run (one more, the first, is not timed)."""
-    loop_episodes: int = 10
-    """Episodes per timed plain loop."""
+    loop_episodes: int = 5
+    """Episodes of the plain loop run after every epoch."""
     repeats: int = 3
-    """Interleaved measurements of each (protocol and loop) per (task, solver); medians."""
+    """``optimize`` runs per (task, solver)."""
 
 
 def loop_episode_seconds(env_id: str, solver_name: str, cfg: Config, seed: int) -> float:
@@ -76,30 +78,37 @@ def loop_episode_seconds(env_id: str, solver_name: str, cfg: Config, seed: int) 
     return seconds / cfg.loop_episodes
 
 
-def protocol_episode_seconds(env_id: str, solver_name: str, cfg: Config, seed: int) -> float:
-    """Seconds per rolled-out episode of epochs 2..epochs+1 of one ``optimize`` run."""
+def measure(env_id: str, solver_name: str, cfg: Config) -> dict:
+    """Medians of the protocol's and the loop's seconds per episode, measured interleaved.
+
+    A plain loop runs after every epoch of each ``optimize`` run (in its callback); an epoch's
+    protocol time is the time between two records less the loop run in between.
+    """
     n = cfg.episodes
-    result = optimize(
-        make_solver(solver_name),
-        env_id,
-        seed=seed,
-        epochs=cfg.epochs + 1,
-        episodes=n,
-        eval_episodes=n,
-    )
-    first, last = result.history[0], result.history[-1]
     info = ps_envs.TASKS.get(env_id)
     mean_episodes = 1 if info is not None and info.deterministic else n
-    per_epoch = ITERATIONS_PER_EPOCH * n + n + mean_episodes
-    return (last.wall_time - first.wall_time) / (per_epoch * (last.epoch - first.epoch))
-
-
-def measure(env_id: str, solver_name: str, cfg: Config) -> dict:
-    """Interleaved medians of the loop's and the protocol's seconds per episode."""
+    per_epoch = ITERATIONS_PER_EPOCH * n + n + mean_episodes  # episodes rolled out per epoch
     loop, protocol = [], []
     for k in range(cfg.repeats):
-        loop.append(loop_episode_seconds(env_id, solver_name, cfg, seed=k))
-        protocol.append(protocol_episode_seconds(env_id, solver_name, cfg, seed=k))
+        marks: list[tuple[float, float]] = []  # (record's wall time, seconds of the loop after it)
+
+        def after_epoch(_run: int, record: EpochRecord, k: int = k, marks: list = marks) -> None:
+            start = time.perf_counter()
+            loop.append(loop_episode_seconds(env_id, solver_name, cfg, 100 * k + record.epoch))
+            marks.append((record.wall_time, time.perf_counter() - start))
+
+        solver = make_solver(solver_name)
+        optimize(
+            solver,
+            env_id,
+            seed=k,
+            epochs=cfg.epochs + 1,
+            episodes=n,
+            eval_episodes=n,
+            callback=after_epoch,
+        )
+        for (t0, in_loop), (t1, _) in itertools.pairwise(marks):  # epochs 2..epochs+1
+            protocol.append((t1 - t0 - in_loop) / per_epoch)
     episode_s, loop_episode_s = float(np.median(protocol)), float(np.median(loop))
     return {
         "task": env_id,
