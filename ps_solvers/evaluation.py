@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.envs.registration import load_env_creator
 from gymnasium.vector import AutoresetMode
 
-from ps_envs.core import ControlVectorEnv, draws_step_noise, group_ids
+from ps_envs.core import ControlVectorEnv
 
 __all__ = ["EpisodeReturns", "evaluate", "make_batch_env"]
 
@@ -29,25 +31,32 @@ class EpisodeReturns:
 def make_batch_env(env_id: str, num_envs: int, **kwargs: Any) -> gym.vector.VectorEnv:
     """A vector env of ``num_envs`` copies of ``env_id``, for one episode per sub-env.
 
-    The ID's native batched env when it registers a ``vector_entry_point``, otherwise a
-    ``SyncVectorEnv`` of ``gymnasium.make`` (e.g. Gymnasium's own ``Pendulum-v1``). A native env
-    whose steps draw no noise is made with ``autoreset_mode="Disabled"``: finished sub-envs are
-    then frozen and cost nothing (:class:`ps_envs.core.ControlVectorEnv`). With step noise (the
-    cart-pole's force) the default ``NEXT_STEP`` mode is kept: its resets draw from the same
-    generator as the noise, so freezing would change the noise of the running episodes.
-    ``autoreset_mode`` in ``kwargs`` overrides the choice.
+    The ID's native batched env when its ``vector_entry_point`` is a
+    :class:`ps_envs.core.ControlVectorEnv`, made with ``autoreset_mode="Disabled"``: finished
+    sub-envs are then frozen and cost nothing. Any other ID gets a ``SyncVectorEnv`` of
+    ``gymnasium.make`` (e.g. Gymnasium's own ``Pendulum-v1`` and ``CartPole-v1``), whose
+    sub-envs each have their own generator and take one seed each; it keeps its default
+    ``NEXT_STEP`` mode (Gymnasium's ``DISABLED`` mode refuses to step a finished sub-env), and
+    :func:`evaluate` ignores the steps after an episode's end. ``autoreset_mode`` in ``kwargs``
+    overrides the native env's mode.
 
     Raises:
         gymnasium.error.Error: if ``env_id`` is not registered.
     """
-    spec = gym.spec(env_id)
-    if spec.vector_entry_point is None:
+    if not _native(env_id):
         return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="sync", **kwargs)
-    if "autoreset_mode" not in kwargs and draws_step_noise(env_id, **kwargs) is False:
-        kwargs = {**kwargs, "autoreset_mode": AutoresetMode.DISABLED}
+    kwargs = {"autoreset_mode": AutoresetMode.DISABLED, **kwargs}
     return gym.make_vec(
         env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs
     )
+
+
+def _native(env_id: str) -> bool:
+    """Whether the ``vector_entry_point`` of ``env_id`` is a :class:`ControlVectorEnv`."""
+    creator: Any = gym.spec(env_id).vector_entry_point
+    if isinstance(creator, str):
+        creator = load_env_creator(creator)
+    return isinstance(creator, type) and issubclass(creator, ControlVectorEnv)
 
 
 class _Actor:
@@ -80,9 +89,8 @@ def evaluate(
     thetas: np.ndarray,
     *,
     gamma: float = 1.0,
-    seed: int | None = None,
+    seed: int | Sequence[int] | None = None,
     max_steps: int | None = None,
-    shared_randomness: np.ndarray | None = None,
 ) -> EpisodeReturns:
     """Runs one episode per row of ``thetas``, all in one vector env, and returns the returns.
 
@@ -96,19 +104,18 @@ def evaluate(
             (:mod:`ps_solvers.policies`).
         thetas: Parameter vectors, shape ``(M, n_params)``.
         gamma: Discount factor in ``[0, 1]``.
-        seed: Seed of the batch reset.
+        seed: Seed of the batch reset: an int or None (the vector env's own rule), or one
+            non-negative int per row of ``thetas``, the seed of its sub-env (the env must take
+            a list of seeds in ``reset``, as ``SyncVectorEnv`` does). Rows with equal seeds
+            share their start state and step noise (common random numbers).
         max_steps: Optional cap on the number of batch steps.
-        shared_randomness: Common random numbers: a group id per row of ``thetas``, shape
-            ``(M,)``; the episodes of one group share their start state and step noise (a
-            vector env other than a native ``ps_envs`` one must take a list of seeds in
-            ``reset``, as ``SyncVectorEnv`` does). None: independent episodes.
 
     Returns:
         Discounted and undiscounted returns and lengths, each of shape ``(M,)``.
 
     Raises:
-        ValueError: If the batch size does not match, ``gamma`` is outside ``[0, 1]`` or
-            ``shared_randomness`` is not an integer array of shape ``(M,)``.
+        ValueError: If the batch size does not match, ``gamma`` is outside ``[0, 1]`` or a
+            list ``seed`` is not one non-negative int per row.
 
     Example:
         >>> import numpy as np, ps_envs
@@ -122,45 +129,69 @@ def evaluate(
         raise ValueError(f"gamma must be in [0, 1], got {gamma}")
     weights = policy.weights(thetas)
     m = len(weights)
-    groups = (
-        None
-        if shared_randomness is None
-        else group_ids(shared_randomness, m, "shared_randomness", "parameter vector")
-    )
+    seeds = _check_seed(seed, m)
     venv = make_batch_env(env, m) if isinstance(env, str) else env
     try:
         if venv.num_envs != m:
             raise ValueError(f"the vector env has {venv.num_envs} sub-envs but got {m} parameters")
-        return _episodes(venv, _Actor(policy, weights), gamma, seed, max_steps, groups)
+        return _episodes(venv, _Actor(policy, weights), gamma, seeds, max_steps)
     finally:
         if isinstance(env, str):
             venv.close()
 
 
-def _reset(venv: gym.vector.VectorEnv, seed: int | None, groups: np.ndarray | None) -> np.ndarray:
-    """The batch reset of :func:`evaluate`, sharing randomness within ``groups`` if given."""
-    if groups is None:
-        return venv.reset(seed=seed)[0]
-    if isinstance(venv.unwrapped, ControlVectorEnv):
-        return venv.reset(seed=seed, options={"shared_randomness": groups})[0]
-    _, inverse = np.unique(groups, return_inverse=True)
-    group_seeds = np.random.default_rng(seed).integers(2**31 - 1, size=int(inverse.max()) + 1)
-    seeds = [int(s) for s in group_seeds[inverse.reshape(-1)]]
-    # SyncVectorEnv and AsyncVectorEnv take one seed per sub-env (VectorEnv's stub says int)
-    return venv.reset(seed=seeds)[0]  # type: ignore[arg-type]
+def _check_seed(seed: Any, m: int) -> int | list[int] | None:
+    """``seed`` as an int, None or a list of ``m`` non-negative ints (Python ints).
+
+    Raises:
+        ValueError: if a sequence ``seed`` is not ``m`` non-negative integers.
+    """
+    if seed is None or isinstance(seed, (int, np.integer)):
+        return None if seed is None else int(seed)
+    values = np.asarray(seed)
+    if values.shape != (m,) or values.dtype.kind not in "iu" or (values < 0).any():
+        raise ValueError(
+            f"seed must be an int, None or {m} non-negative ints (one per parameter vector), "
+            f"got {seed!r}"
+        )
+    return [int(s) for s in values]
+
+
+def _reset(venv: gym.vector.VectorEnv, seed: int | list[int] | None) -> np.ndarray:
+    """The batch reset of :func:`evaluate`."""
+    try:
+        # SyncVectorEnv and AsyncVectorEnv take one seed per sub-env (VectorEnv's stub says int)
+        return venv.reset(seed=seed)[0]  # type: ignore[arg-type]
+    except gym.error.Error:
+        if not (isinstance(seed, list) and isinstance(venv.unwrapped, ControlVectorEnv)):
+            raise
+        return _reset_one_generator(venv, seed)
+
+
+def _reset_one_generator(venv: gym.vector.VectorEnv, seeds: list[int]) -> np.ndarray:
+    """BRIDGE until the native vector envs take a list of seeds (branch seed15); then unused.
+
+    A native env of one generator for the whole batch refuses a list: it is seeded with one int
+    derived from all the seeds, and sub-envs of equal seeds share their randomness through its
+    ``shared_randomness`` reset option. Deterministic, but a sub-env's episode then depends on
+    the other seeds of the batch.
+    """
+    one = int(np.random.SeedSequence(seeds).generate_state(1, np.uint64)[0] >> np.uint64(1))
+    groups = np.unique(seeds, return_inverse=True)[1].reshape(-1)
+    options = {"shared_randomness": groups} if len(np.unique(groups)) < len(seeds) else None
+    return venv.reset(seed=one, options=options)[0]
 
 
 def _episodes(
     venv: gym.vector.VectorEnv,
     actor: _Actor,
     gamma: float,
-    seed: int | None,
+    seed: int | list[int] | None,
     max_steps: int | None,
-    groups: np.ndarray | None = None,
 ) -> EpisodeReturns:
     """The batch loop of :func:`evaluate`: reset, then step until every episode has ended."""
     m = venv.num_envs
-    obs = _reset(venv, seed, groups)
+    obs = _reset(venv, seed)
     disc, undisc = np.zeros(m), np.zeros(m)
     lengths = np.zeros(m, dtype=np.int64)
     active = np.ones(m, dtype=bool)

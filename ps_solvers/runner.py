@@ -130,7 +130,9 @@ def optimize_many(
     Args:
         solver: an ask/tell solver (:class:`ps_solvers.base.Solver`).
         env_id: a registered Gymnasium ID.
-        seeds: one run per seed (solver randomness: ``np.random.default_rng(seed)``).
+        seeds: one run per seed (solver randomness: ``np.random.default_rng(seed)``; the seeds
+            of its episodes from a second generator derived from the seed alone, so a run's
+            numbers do not depend on the other seeds of the batch).
         epochs: number of epochs.
         iterations_per_epoch: solver updates per epoch.
         episodes: samples (= episodes) per iteration.
@@ -144,8 +146,9 @@ def optimize_many(
             ``"worst"`` (the run's lowest finite return). Evaluation means keep ``-inf``.
         progress: show a tqdm bar over epochs.
         callback: called as ``callback(run_index, record)`` after every epoch of every run.
-        crn: train under common random numbers: each run's population of an iteration shares
-            its start state and noise (docs/solvers.md). Evaluations are unaffected.
+        crn: train under common random numbers: each run's population of an iteration gets
+            one episode seed, so its episodes share their start state and noise
+            (docs/solvers.md). Evaluations are unaffected.
 
     Returns:
         One :class:`Result` per seed, in order.
@@ -307,14 +310,27 @@ class _BatchEnvs:
         return cls(train, evaluation, make(n_runs) if task.one_mean_episode else None)
 
 
+def _episode_seeds(seed: int) -> np.random.Generator:
+    """The generator of the episode seeds of the run of ``seed`` (docs/solvers.md, "The runner").
+
+    ``np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])``: derived from the run's
+    seed alone, and independent of its solver generator ``np.random.default_rng(seed)``.
+    """
+    return np.random.default_rng(np.random.SeedSequence(int(seed)).spawn(1)[0])
+
+
+_SEED_BOUND = 2**63 - 1
+"""Episode seeds are drawn uniformly from ``[0, _SEED_BOUND)``."""
+
+
 @dataclass
 class _Runs:
     """The runs of one batch as the epoch loop advances them (mutable bookkeeping)."""
 
     rngs: list[np.random.Generator]
     """Solver randomness, ``np.random.default_rng(seed)`` per run."""
-    env_rng: np.random.Generator
-    """Seeds of the batch resets, one draw per rollout, from all the seeds together."""
+    seed_rngs: list[np.random.Generator]
+    """Each run's episode seeds, :func:`_episode_seeds` of its seed."""
     states: list[Any]
     last: list[np.ndarray]
     """Each run's last asked samples (a stopped run keeps filling its batch slots with them)."""
@@ -329,7 +345,7 @@ class _Runs:
         n = len(seeds)
         return cls(
             rngs=[np.random.default_rng(s) for s in seeds],
-            env_rng=np.random.default_rng(np.random.SeedSequence([int(s) for s in seeds])),
+            seed_rngs=[_episode_seeds(s) for s in seeds],
             states=[solver.init(dim) for _ in seeds],
             last=[np.zeros((episodes, dim)) for _ in seeds],
             histories=[[] for _ in seeds],
@@ -337,27 +353,24 @@ class _Runs:
             running=list(range(n)),
         )
 
+    def draw(self, n: int) -> list[np.ndarray]:
+        """The next ``n`` episode seeds of every run (stopped runs too, for their slots)."""
+        return [rng.integers(_SEED_BOUND, size=n) for rng in self.seed_rngs]
+
     def rollout(
         self,
         task: _Task,
         venv: gym.vector.VectorEnv,
         thetas: list[np.ndarray],
-        shared: bool = False,
+        seeds: list[np.ndarray],
     ) -> EpisodeReturns:
-        """One episode per row of the concatenated ``thetas``, reset with the next seed.
-
-        With ``shared``, the rows of each element of ``thetas`` (one run's population) form one
-        group of ``shared_randomness``. The seed drawn is the same either way.
-        """
-        seed = int(self.env_rng.integers(2**31 - 1))
-        groups = np.repeat(np.arange(len(thetas)), [len(t) for t in thetas]) if shared else None
+        """One episode per row of the concatenated ``thetas``, each with its seed in ``seeds``."""
         return evaluate(
             venv,
             task.policy,
             np.concatenate(thetas),
             gamma=task.gamma,
-            seed=seed,
-            shared_randomness=groups,
+            seed=np.concatenate(seeds),
         )
 
     def add(
@@ -387,11 +400,14 @@ def _train(
 ) -> list[np.ndarray]:
     """One iteration of every running run: ask, roll out together, tell; the returns per run.
 
-    With ``crn``, each run's population shares its randomness (one group per run).
+    Each run draws ``episodes`` episode seeds; with ``crn`` its whole population gets the first.
     """
     for i in runs.running:
         runs.last[i] = solver.ask(runs.states[i], runs.rngs[i], episodes)
-    train = np.split(runs.rollout(task, venv, runs.last, crn).discounted, len(runs.last))
+    seeds = runs.draw(episodes)
+    if crn:
+        seeds = [np.repeat(s[:1], episodes) for s in seeds]
+    train = np.split(runs.rollout(task, venv, runs.last, seeds).discounted, len(runs.last))
     if nonfinite == "worst":
         train = [_worst_for_nonfinite(r) for r in train]
     for i in runs.running:
@@ -422,12 +438,14 @@ def _evaluate(
     states, rngs = runs.states, runs.rngs
     sampled = [solver.sample(states[i], rngs[i], eval_episodes) for i in range(n_runs)]
     means = [solver.mean(states[i])[None] for i in range(n_runs)]
-    ev_s = runs.rollout(task, envs.evaluation, sampled)
+    sampled_seeds, mean_seeds = runs.draw(eval_episodes), runs.draw(eval_episodes)
+    ev_s = runs.rollout(task, envs.evaluation, sampled, sampled_seeds)
     if envs.mean is not None:  # every mean-policy episode is the same: run one, copy it
-        one = runs.rollout(task, envs.mean, means)
+        one = runs.rollout(task, envs.mean, means, [s[:1] for s in mean_seeds])
         ev_m = [np.repeat(x, eval_episodes) for x in (one.undiscounted, one.discounted)]
     else:
-        full = runs.rollout(task, envs.evaluation, [np.repeat(m, eval_episodes, 0) for m in means])
+        repeated = [np.repeat(m, eval_episodes, 0) for m in means]
+        full = runs.rollout(task, envs.evaluation, repeated, mean_seeds)
         ev_m = [full.undiscounted, full.discounted]
     return [np.split(x, n_runs) for x in (ev_s.undiscounted, ev_s.discounted, *ev_m)]
 
