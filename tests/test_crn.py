@@ -1,4 +1,4 @@
-"""Common random numbers: the vector envs' ``shared_randomness`` reset option and evaluate's.
+"""Common random numbers: the vector envs' ``shared_randomness`` option, evaluate's equal seeds.
 
 References are hand rollouts of ``task.initial_state`` / ``task.transition`` on a generator
 seeded like the env's (``gymnasium.utils.seeding.np_random``), following the documented draws:
@@ -217,45 +217,42 @@ def _returns_by_group(r, groups):
 
 
 @pytest.mark.parametrize("env_id", IDS)
-def test_evaluate_shares_within_groups_on_native_envs(env_id):
+def test_evaluate_rows_of_equal_seeds_share_on_native_envs(env_id):
     policy = default_policy(env_id)
-    groups = np.array([7, -1, 3, 7, 10, -1, 3, 10])
+    seeds = [7, 1, 3, 7, 10, 1, 3, 10]
+    groups = np.unique(seeds, return_inverse=True)[1]
     per_group = np.random.default_rng(2).normal(0.0, 0.3, (4, policy.n_params))
-    thetas = per_group[np.unique(groups, return_inverse=True)[1]]
-    r = evaluate(
-        make_batch_env(env_id, 8), policy, thetas, gamma=0.97, seed=1, shared_randomness=groups
-    )
-    assert all(len(s) == 1 for s in _returns_by_group(r, groups))  # one outcome per group
-    if env_id in RANDOM:  # one parameter vector everywhere: groups differ, as do lone episodes
+    thetas = per_group[groups]
+    r = evaluate(make_batch_env(env_id, 8), policy, thetas, gamma=0.97, seed=seeds)
+    assert all(len(s) == 1 for s in _returns_by_group(r, groups))  # one outcome per seed
+    if env_id in RANDOM:  # one parameter vector everywhere: seeds differ, as do lone episodes
         same = np.repeat(per_group[:1], 8, 0)
-        shared = evaluate(
-            make_batch_env(env_id, 8), policy, same, gamma=0.97, seed=1, shared_randomness=groups
-        )
+        shared = evaluate(make_batch_env(env_id, 8), policy, same, gamma=0.97, seed=seeds)
         outcomes = _returns_by_group(shared, groups)
         assert all(len(s) == 1 for s in outcomes) and len(set.union(*outcomes)) > 1
         alone = evaluate(make_batch_env(env_id, 8), policy, same, gamma=0.97, seed=1)
         assert len(set(zip(alone.discounted, alone.lengths, strict=True))) > 1
 
 
-def test_evaluate_shares_on_a_sync_vector_env_by_seeds():
-    """Gymnasium's Pendulum-v1: one seed per group, ``default_rng(seed).integers(2**31 - 1)``."""
+def test_evaluate_seeds_each_sub_env_of_a_sync_vector_env():
+    """Gymnasium's Pendulum-v1: row i's episode is that of a lone sub-env seeded with seed[i]."""
     policy = default_policy("Pendulum-v1")
     theta = np.random.default_rng(3).normal(0.0, 0.5, (1, policy.n_params))
-    groups = np.array([4, 4, 4, 2, 2, 2])
-    r = evaluate(
-        make_batch_env("Pendulum-v1", 6),
-        policy,
-        np.repeat(theta, 6, 0),
-        seed=7,
-        shared_randomness=groups,
-    )
+    seeds = [4, 4, 4, 2, 2, 2]
+    r = evaluate(make_batch_env("Pendulum-v1", 6), policy, np.repeat(theta, 6, 0), seed=seeds)
     assert np.all(r.undiscounted[:3] == r.undiscounted[0])
     assert np.all(r.undiscounted[3:] == r.undiscounted[3])
     assert r.undiscounted[0] != r.undiscounted[3]
-    seeds = np.random.default_rng(7).integers(2**31 - 1, size=2)  # ids 2, 4 in increasing order
-    for s, i in ((seeds[0], 3), (seeds[1], 0)):
-        one = evaluate(make_batch_env("Pendulum-v1", 1), policy, theta, seed=int(s))
+    for s, i in ((2, 3), (4, 0)):
+        one = evaluate(make_batch_env("Pendulum-v1", 1), policy, theta, seed=[s])
         assert one.undiscounted[0] == r.undiscounted[i]
+        env = gym.make("Pendulum-v1")  # the same episode by hand
+        obs, _ = env.reset(seed=s)
+        total, done = 0.0, False
+        while not done:
+            obs, reward, term, trunc, _ = env.step(policy.act(policy.weights(theta), obs[None])[0])
+            total, done = total + reward, term or trunc
+        assert total == pytest.approx(r.undiscounted[i], rel=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -265,10 +262,16 @@ def test_bad_groups_are_refused(groups):
     env = _native(CARTPOLE, 6)
     with pytest.raises(ValueError, match=r"options\['shared_randomness'\] must be an integer"):
         env.reset(options={"shared_randomness": groups})
-    policy = default_policy(CARTPOLE)
-    thetas = np.zeros((6, policy.n_params))
-    with pytest.raises(ValueError, match=r"shared_randomness must be an integer array of shape"):
-        evaluate(env, policy, thetas, shared_randomness=groups)
+
+
+@pytest.mark.parametrize(
+    "seed", [[0] * 5, [0.0] * 6, np.zeros((6, 1), dtype=int), [True] * 6, [0, 1, 2, 3, 4, -1]]
+)
+def test_evaluate_refuses_a_seed_list_that_is_not_one_int_per_row(seed):
+    policy = default_policy("Pendulum-v1")
+    env = make_batch_env("Pendulum-v1", 6)
+    with pytest.raises(ValueError, match=r"seed must be an int, None or 6 non-negative ints"):
+        evaluate(env, policy, np.zeros((6, policy.n_params)), seed=seed)
 
 
 def test_unknown_option_error_lists_shared_randomness_and_single_env_refuses_it():

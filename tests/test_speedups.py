@@ -76,7 +76,11 @@ def test_frozen_subenv_returns_last_obs_zero_reward_and_its_flags():
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_evaluator_default_mode_equals_next_step_mode(env_id):
-    """The evaluator's batch env (frozen finished episodes where noise-free) == NEXT_STEP."""
+    """The evaluator's batch env (frozen finished episodes) == NEXT_STEP.
+
+    On cart-pole, whose steps draw noise, this needs sub-envs with their own generators
+    (branch seed15): with one generator per batch, NEXT_STEP's resets shift the others' noise.
+    """
     policy = default_policy(env_id)
     for scale in (0.05, 3.0):
         thetas = np.random.default_rng(1).normal(0.0, scale, (120, policy.n_params))
@@ -92,15 +96,17 @@ def test_evaluator_default_mode_equals_next_step_mode(env_id):
             np.testing.assert_array_equal(getattr(fast, field), getattr(slow, field))
 
 
-def test_batch_env_mode_follows_step_noise():
-    noisy = make_batch_env("ps_envs/CartPole-v0", 4)
-    quiet = make_batch_env("ps_envs/CartPole-v0", 4, noise=0.0)
-    assert isinstance(noisy, ControlVectorEnv)
-    assert noisy.autoreset_mode is gym.vector.AutoresetMode.NEXT_STEP
-    assert quiet.autoreset_mode is gym.vector.AutoresetMode.DISABLED
-    for env_id in IDS:
+def test_batch_env_is_disabled_on_native_ids_and_sync_otherwise():
+    for env_id in IDS:  # cart-pole too, whose steps draw noise
         env = make_batch_env(env_id, 2)
-        assert (env.autoreset_mode is gym.vector.AutoresetMode.DISABLED) == (not env.task.noisy)
+        assert isinstance(env, ControlVectorEnv)
+        assert env.autoreset_mode is gym.vector.AutoresetMode.DISABLED
+    chosen = make_batch_env("ps_envs/CartPole-v0", 2, autoreset_mode="NextStep")
+    assert chosen.autoreset_mode is gym.vector.AutoresetMode.NEXT_STEP
+    for env_id in ("Pendulum-v1", "CartPole-v1"):  # CartPole-v1 has a vector entry point
+        env = make_batch_env(env_id, 2)
+        assert isinstance(env, gym.vector.SyncVectorEnv)
+        assert env.autoreset_mode is gym.vector.AutoresetMode.NEXT_STEP
 
 
 def test_step_noise_is_known_without_building_the_env():
