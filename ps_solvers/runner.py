@@ -370,7 +370,7 @@ class _Runs:
             task.policy,
             np.concatenate(thetas),
             gamma=task.gamma,
-            seed=np.concatenate(seeds),
+            seed=np.concatenate(seeds).tolist(),
         )
 
     def add(

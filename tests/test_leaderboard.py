@@ -138,6 +138,16 @@ def test_dask_and_process_pool_equal_in_process(tmp_path, cluster_without_benchm
     assert _rows(tmp_path / "dask") == reference
 
 
+def test_dask_with_one_seed_per_job_equals_one_batch(tmp_path, cluster_without_benchmarks):
+    """A seed's rows do not depend on the seeds batched with it (LQR3: needs branch seed15,
+    tests/subenv_seeding.py)."""
+    args = ["--tasks", "LQR3", "--solvers", "CMA-ES", "--seeds", "3", *TINY]
+    sched = ["--scheduler", cluster_without_benchmarks, "--seeds-per-job", "1"]
+    assert main(["--out", str(tmp_path / "one"), "--jobs", "1", "--seeds-per-job", "3", *args]) == 0
+    assert main(["--out", str(tmp_path / "dask"), *sched, *args]) == 0
+    assert _rows(tmp_path / "dask") == _rows(tmp_path / "one")
+
+
 def test_refuses_existing_results_and_other_configurations(tmp_path, capsys):
     out = str(tmp_path / "run")
     args = ["--out", out, "--tasks", "LQR3", "--solvers", "DMD", "--seeds", "2", "--jobs", "1"]
