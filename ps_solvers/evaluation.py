@@ -178,7 +178,7 @@ def _reset_one_generator(venv: gym.vector.VectorEnv, seeds: list[int]) -> np.nda
     """
     one = int(np.random.SeedSequence(seeds).generate_state(1, np.uint64)[0] >> np.uint64(1))
     groups = np.unique(seeds, return_inverse=True)[1].reshape(-1)
-    options = {"shared_randomness": groups} if len(np.unique(groups)) < len(seeds) else None
+    options = {"shared_randomness": groups} if len(set(seeds)) < len(seeds) else None
     return venv.reset(seed=one, options=options)[0]
 
 
