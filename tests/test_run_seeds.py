@@ -32,18 +32,22 @@ def _records(result):
 
 
 class Recorder:
-    """REPS's ask/sample/mean; ``tell`` records the returns and keeps the state."""
+    """REPS's ask/sample/mean; ``tell`` records the returns and keeps the state.
 
-    def __init__(self):
+    With ``same``, every asked population is ``n`` copies of the mean.
+    """
+
+    def __init__(self, same=False):
         self.inner = make_solver("REPS")
-        self.name, self.params = self.inner.name, self.inner.params
+        self.name, self.params, self.same = self.inner.name, self.inner.params, same
         self.told: list[np.ndarray] = []
 
     def init(self, dim):
         return self.inner.init(dim)
 
     def ask(self, state, rng, n):
-        return self.inner.ask(state, rng, n)
+        x = self.inner.ask(state, rng, n)
+        return np.repeat(self.inner.mean(state)[None], n, 0) if self.same else x
 
     def tell(self, state, samples, returns):
         self.told.append(np.array(returns))
@@ -89,9 +93,7 @@ def test_crn_repeats_one_seed_per_population_and_draws_evaluations_as_without():
     On Gymnasium's Pendulum-v1 through SyncVectorEnv (returns that differ for every start).
     """
     env_id = "Pendulum-v1"
-    on, off = Recorder(), Recorder()
-    same = lambda r: lambda state, rng, n: np.repeat(r.inner.mean(state)[None], n, 0)  # noqa: E731
-    on.ask, off.ask = same(on), same(off)
+    on, off = Recorder(same=True), Recorder(same=True)
     kw = {"epochs": 2, "episodes": 5, "eval_episodes": 3}
     with_crn = optimize(on, env_id, seed=2, crn=True, **kw)
     without = optimize(off, env_id, seed=2, **kw)
@@ -111,8 +113,8 @@ def test_ps_solve_seed_equals_optimize(tmp_path, env_id):
     assert ps_solve([*argv, "--out", str(out)]) == 0
     history = json.loads(out.read_text())["history"]
     alone = optimize(make_solver("CMA-ES"), env_id, seed=1, epochs=2, episodes=4)
-    strip = lambda d: {k: v for k, v in d.items() if k != "wall_time"}  # noqa: E731
-    assert [strip(h) for h in history] == [strip(r.to_dict()) for r in alone.history]
+    expected = [r.to_dict() for r in _records(alone)]
+    assert [h | {"wall_time": 0.0} for h in history] == expected
 
 
 BOARD = ["--tasks", "LQR3", "PendulumFixed", "--solvers", "CMA-ES", "DMD", "--seeds", "3"]
