@@ -14,9 +14,9 @@ import ps_solvers.cli as cli
 from ps_solvers import make_solver, optimize
 from ps_solvers.cli import main as ps_solve
 
-DIVERGING = ["ps_envs/LQR7-v0", "--solver", "PGPE", "--set", "eta=10"]
-"""PGPE with a huge step on LQR7: epoch 9's training batch has non-finite returns (seed 0)."""
-DIVERGED_AT = 9
+DIVERGING = ["ps_envs/LQR7-v0", "--solver", "PGPE", "--set", "eta=10", "--seed", "2"]
+"""PGPE with a huge step on LQR7: epoch 7's training batch has non-finite returns (seed 2)."""
+DIVERGED_AT = 7
 
 
 def _read(path):
@@ -83,7 +83,7 @@ def test_nonfinite_worst_runs_on_through_the_divergence(diverged, tmp_path, caps
 
 
 def test_the_gap_column_has_a_fixed_width(diverged):
-    """``lqr_gap`` is printed with %.3g (it reached 2.7e+58 here, 59 digits in %.4f)."""
+    """``lqr_gap`` is printed with %.3g (it reached 2.8e+52 here, 53 digits in %.4f)."""
     _, out, _, doc = diverged
     rows = _rows(out)
     assert len(rows) == DIVERGED_AT - 1
