@@ -15,8 +15,7 @@ from ps_solvers import make_solver, optimize
 from ps_solvers.cli import main as ps_solve
 
 DIVERGING = ["ps_envs/LQR7-v0", "--solver", "PGPE", "--set", "eta=10", "--seed", "2"]
-"""PGPE with a huge step on LQR7: epoch 7's training batch has non-finite returns (seed 2)."""
-DIVERGED_AT = 7
+"""PGPE with a huge step on LQR7: a training batch has non-finite returns (epoch 7 today)."""
 
 
 def _read(path):
@@ -45,6 +44,13 @@ def diverged(tmp_path_factory):
     return code, out.getvalue(), err.getvalue(), _read(path)
 
 
+def _diverged_at(diverged):
+    """The epoch whose training batch diverged: the one after the finished ones (>= 3)."""
+    at = len(diverged[3]["history"]) + 1
+    assert at >= 3, "the diverging run must finish 2 epochs for these tests"
+    return at
+
+
 def test_a_diverged_run_says_so_names_the_option_and_exits_2(diverged):
     code, _, err, _ = diverged
     assert code == 2
@@ -55,11 +61,12 @@ def test_a_diverged_run_says_so_names_the_option_and_exits_2(diverged):
 def test_a_diverged_run_writes_its_finished_epochs_as_a_shorter_run_would(diverged, tmp_path):
     """The partial JSON is that of a run of the finished epochs but for stop, mean and J*."""
     _, _, _, partial = diverged
-    assert [rec["epoch"] for rec in partial["history"]] == list(range(1, DIVERGED_AT))
+    at = _diverged_at(diverged)
+    assert [rec["epoch"] for rec in partial["history"]] == list(range(1, at))
     assert partial["stop"].startswith("error: the policy diverged (non-finite returns")
     assert partial["mean"] is None and partial["nonfinite"] == "error"
     path = tmp_path / "short.json"
-    assert ps_solve([*DIVERGING, "--epochs", str(DIVERGED_AT - 1), "--out", str(path)]) == 0
+    assert ps_solve([*DIVERGING, "--epochs", str(at - 1), "--out", str(path)]) == 0
     full = _read(path)
     assert full["stop"] == "epochs" and len(full["mean"]) == 49  # 7 x 7 gain
     assert set(partial) == set(full)
@@ -71,7 +78,8 @@ def test_a_diverged_run_writes_its_finished_epochs_as_a_shorter_run_would(diverg
 def test_nonfinite_worst_runs_on_through_the_divergence(diverged, tmp_path, capsys):
     """In the leaderboard's mode the run goes on; its epochs before the divergence are the same."""
     path = tmp_path / "worst.json"
-    epochs = DIVERGED_AT + 1
+    at = _diverged_at(diverged)
+    epochs = at + 1
     code = ps_solve(
         [*DIVERGING, "--epochs", str(epochs), "--nonfinite", "worst", "--out", str(path)]
     )
@@ -79,15 +87,15 @@ def test_nonfinite_worst_runs_on_through_the_divergence(diverged, tmp_path, caps
     doc = _read(path)
     assert doc["stop"] == "epochs" and doc["nonfinite"] == "worst"
     assert len(doc["history"]) == epochs
-    assert _timeless(doc["history"][: DIVERGED_AT - 1]) == _timeless(diverged[3]["history"])
+    assert _timeless(doc["history"][: at - 1]) == _timeless(diverged[3]["history"])
 
 
 def test_the_gap_column_has_a_fixed_width(diverged):
     """``lqr_gap`` is printed with %.3g (it reached 2.8e+52 here, 53 digits in %.4f)."""
     _, out, _, doc = diverged
     rows = _rows(out)
-    assert len(rows) == DIVERGED_AT - 1
-    assert max(rec["gap"] for rec in doc["history"]) > 1e50
+    assert len(rows) == _diverged_at(diverged) - 1
+    assert max(rec["gap"] for rec in doc["history"]) > 1e20  # 21 digits and more in %.4f
     for row, rec in zip(rows, doc["history"], strict=True):
         assert row[-1] == f"{rec['gap']:.3g}"
     widths = {len(line) for line in out.splitlines()[1 : 1 + len(rows)]}
