@@ -30,7 +30,6 @@ __all__ = [
     "ControlVectorEnv",
     "Task",
     "draws_step_noise",
-    "group_ids",
     "uniform",
     "wrap_angle",
 ]
@@ -256,32 +255,6 @@ def _show(a: np.ndarray, bad: np.ndarray | None = None, limit: int = 5) -> str:
     idx = np.flatnonzero(bad)
     more = f", ... ({idx.size} in total)" if idx.size > limit else ""
     return f" at index {idx[:limit].tolist()}{more}: {a[idx[:limit]].tolist()}"
-
-
-def group_ids(groups: Any, n: int, name: str, per: str) -> np.ndarray:
-    """``groups`` as an integer array of shape ``(n,)`` (group ids, e.g. of common random numbers).
-
-    Not used by ``ps_envs`` any more (``ps_solvers.evaluation`` imports it).
-
-    Args:
-        groups: the ids (any integers).
-        n: the number of ids expected.
-        name: what the error calls ``groups``.
-        per: what each id belongs to, for the error (e.g. ``"parameter vector"``).
-
-    Raises:
-        ValueError: if ``groups`` is not an integer array of shape ``(n,)``.
-    """
-    try:
-        g = np.asarray(groups)
-    except (ValueError, TypeError):  # ragged nested sequences
-        g = np.asarray(groups, dtype=object)
-    if g.shape != (n,) or g.dtype.kind not in "iu":
-        raise ValueError(
-            f"{name} must be an integer array of shape ({n},) (one group id per {per}), "
-            f"got dtype {g.dtype} and shape {g.shape}"
-        )
-    return g
 
 
 _ALLOWED_OPTIONS = ("state",)
