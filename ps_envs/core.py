@@ -23,6 +23,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ps_envs.checks import check_int, shown
+from ps_envs.seeding import np_randoms
 
 __all__ = [
     "NOISE_BLOCK",
@@ -359,6 +360,8 @@ def _seed_list(seed: Any, n: int) -> list[int | None]:
             "If seeds are passed as a list the length must match "
             f"num_envs={n} but got length={len(seed)}."
         )
+    if all(type(s) is int and s >= 0 for s in seed):  # the usual list: kept as it is
+        return list(seed)
     return [None if s is None else _check_seed(s, f" (seed[{i}])") for i, s in enumerate(seed)]
 
 
@@ -675,13 +678,17 @@ class ControlVectorEnv(VectorEnv):
         given = None
         if "state" in options:
             given = self.task.parse_state(options["state"], self.num_envs)[mask]
-        if not self._rngs:
-            drawn = [seeding.np_random(s) for s in seeds]
+        first = not self._rngs
+        reseed = {i: s for i, s in enumerate(seeds) if s is not None and (first or mask[i])}
+        made = dict(zip(reseed, np_randoms(list(reseed.values())), strict=True))  # batched
+        if first:  # a sub-env seeded by None draws fresh entropy
+            drawn = [
+                (made[i], s) if s is not None else seeding.np_random() for i, s in enumerate(seeds)
+            ]
             self._rngs, self._seeds = [r for r, _ in drawn], [e for _, e in drawn]
         else:
-            for i, s in enumerate(seeds):
-                if s is not None and mask[i]:
-                    self._rngs[i], self._seeds[i] = seeding.np_random(s)
+            for i, rng in made.items():
+                self._rngs[i], self._seeds[i] = rng, reseed[i]
         new = self._start(mask)
         if given is not None:
             new = given

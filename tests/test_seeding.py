@@ -5,6 +5,9 @@ Gymnasium's TimeLimit, OrderEnforcing and env-checker wrappers) seeded ``s + i``
 one. The native env must return the same bits.
 """
 
+import copy
+import pickle
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -13,6 +16,7 @@ from gymnasium.vector import AutoresetMode
 
 import ps_envs  # noqa: F401  (registers the IDs)
 from ps_envs.core import NOISE_BLOCK
+from ps_envs.seeding import np_randoms
 
 IDS = sorted(k for k in gym.registry if k.startswith("ps_envs/"))
 MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED]
@@ -184,3 +188,71 @@ def test_reset_mask_of_the_wrong_shape(mask):
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"`options\['reset_mask'\]` must have shape `\(3,\)`"):
         env.reset(options={"reset_mask": mask})
+
+
+_EDGE_SEEDS = [0, 1, 2, 2**32 - 1, 2**32, 2**32 + 1, 2**63 - 2, 2**64 - 1, 2**64, 2**96 + 5]
+_EDGE_SEEDS += [2**128 - 1, 2**128, 2**160 + 12345, 2**300 + 7]  # more words than the pool
+_EDGE_SEEDS += np.random.default_rng(2024).integers(2**63 - 1, size=50).tolist()  # 63-bit
+_EDGE_SEEDS += [2**32 - 2 + i for i in range(4)] + [7 + i for i in range(20)]  # s + i batches
+
+
+def _assert_same_generator(mine, theirs):
+    assert mine.bit_generator.state == theirs.bit_generator.state
+    assert mine.bit_generator.seed_seq.state == theirs.bit_generator.seed_seq.state
+    np.testing.assert_array_equal(
+        mine.bit_generator.seed_seq.pool, theirs.bit_generator.seed_seq.pool
+    )
+    for draw in (
+        lambda g: g.random(7),
+        lambda g: g.integers(0, 2**62, 7),
+        lambda g: g.normal(size=7),
+        lambda g: g.integers(0, 5, 3, dtype=np.int32),  # 32-bit draws (the buffered half word)
+        lambda g: g.spawn(2)[1].random(3),
+    ):
+        np.testing.assert_array_equal(draw(mine), draw(theirs))
+
+
+def test_batched_generators_are_those_of_np_random():
+    """``np_randoms(seeds)`` hashes the seeds into PCG64 words in batch: each generator draws,
+    and spawns, as ``seeding.np_random(s)[0]`` for seeds of 1 to 10 uint32 words."""
+    generators = np_randoms(_EDGE_SEEDS)
+    assert len({id(g) for g in generators}) == len(_EDGE_SEEDS)
+    for s, mine in zip(_EDGE_SEEDS, generators, strict=True):
+        _assert_same_generator(mine, seeding.np_random(s)[0])
+    assert np_randoms([]) == []
+
+
+def test_batched_generators_pickle_and_copy_as_numpy_ones():
+    """A pickled or copied generator has numpy's own SeedSequence (and the same streams)."""
+    mine = np_randoms([2**40 + 1])[0]
+    mine.random(3)
+    for copied in (pickle.loads(pickle.dumps(mine)), copy.deepcopy(mine)):
+        theirs = seeding.np_random(2**40 + 1)[0]
+        theirs.random(3)
+        assert type(copied.bit_generator.seed_seq) is np.random.SeedSequence
+        _assert_same_generator(copied, theirs)
+    assert repr(mine.bit_generator.seed_seq) == repr(
+        seeding.np_random(2**40 + 1)[0].bit_generator.seed_seq
+    )
+
+
+def test_reseeded_sub_envs_get_fresh_generators():
+    """A seed list reseeds the reset sub-envs with new generator objects (as SyncVectorEnv),
+    an earlier tuple of ``np_random`` keeps its streams, and ``np_random_seed`` is the seeds."""
+    env = gym.make_vec("ps_envs/LQR3-v0", 4)
+    env.reset(seed=[5, None, 2**64, 5])
+    before = env.unwrapped.np_random
+    states = [r.bit_generator.state for r in before]
+    assert env.unwrapped.np_random_seed[::2] == (5, 2**64) and env.unwrapped.np_random_seed[3] == 5
+    env.reset(seed=[9, 1, 2, 3], options={"reset_mask": np.array([True, False, True, False])})
+    assert [r.bit_generator.state for r in before] == states
+    after = env.unwrapped.np_random
+    assert after[1] is before[1] and after[3] is before[3] and after[0] is not before[0]
+    assert env.unwrapped.np_random_seed[::2] == (9, 2)
+    for i, s in ((0, 9), (2, 2)):
+        assert after[i].bit_generator.seed_seq.state == {
+            "entropy": s,
+            "spawn_key": (),
+            "pool_size": 4,
+            "n_children_spawned": 0,
+        }
