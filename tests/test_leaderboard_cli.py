@@ -1,7 +1,9 @@
 """The leaderboard's command line as a user meets it: titles, wall times, presets, bad --out."""
 
+import gzip
 import json
 import os
+import shutil
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import _Results, main
@@ -59,3 +61,21 @@ def test_a_stop_before_any_finished_run_does_not_claim_stored_rows(tmp_path):
     assert results.kept() == "no run had finished; nothing stored"
     (tmp_path / store.RESULTS).write_text('{"a": 1}\n')
     assert results.kept() == f"kept in {os.path.join(str(tmp_path), store.RESULTS)}"
+
+
+def test_a_directory_holding_only_the_published_rows_rewrites_its_report(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["--out", str(out), *TINY]) == 0
+    published = out / store.PUBLISHED
+    with gzip.open(published, "rb") as f:
+        assert f.read() == (out / store.RESULTS).read_bytes()  # the rows, compressed
+    copy = tmp_path / "published"
+    copy.mkdir()
+    shutil.copy(published, copy)
+    capsys.readouterr()
+    assert main(["--out", str(copy), *TINY, "--resume"]) == 0
+    assert "all 1 runs finished already" in capsys.readouterr().out  # nothing ran
+    assert (copy / "leaderboard.md").read_text().splitlines()[4:] == (
+        (out / "leaderboard.md").read_text().splitlines()[4:]
+    )  # the same report but for the header's run facts (wall time, packages and commit)
+    assert (copy / store.PUBLISHED).read_bytes() == published.read_bytes()

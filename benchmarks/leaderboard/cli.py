@@ -107,6 +107,7 @@ class _Driver:
                 self._write(stage.after(self.ctx, rows))
         reference = None if self.cfg.compare is None else _reference(self.cfg.compare)
         times = store.record_invocation(self.cfg.out, time.perf_counter() - start)
+        store.publish(self.cfg.out)
         return write_report(
             self.cfg.out,
             self.experiment,

@@ -3,6 +3,8 @@
 * ``results.jsonl``: append-only, one JSON row per (task, label, seed, epoch); each job's rows are
   written in one write, then flushed and fsynced. A torn last line (a kill during that write) is
   the only thing ever removed from it.
+* ``results.jsonl.gz``: the same rows, gzip-compressed, rewritten with every report
+  (:func:`publish`); a directory holding only it (and the report) resumes from it.
 * ``run.json``: the experiment (what determines the numbers), the package versions and the wall
   time of every invocation (``invocations``, seconds); written atomically.
 
@@ -14,8 +16,10 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import gzip
 import json
 import os
+import shutil
 import sys
 import typing
 from typing import Any
@@ -26,6 +30,8 @@ from ps_solvers.io import write_json_atomic
 from ps_solvers.runner import EpochRecord
 
 RESULTS, RUN = "results.jsonl", "run.json"
+PUBLISHED = "results.jsonl.gz"
+"""The rows compressed (gzip), written with every report: what a committed directory holds."""
 
 write_json = write_json_atomic
 """Writes JSON atomically (the library's writer, :func:`ps_solvers.io.write_json_atomic`)."""
@@ -142,6 +148,35 @@ def _check_same(out: str, old: dict[str, Any], record: dict[str, Any]) -> None:
         print(f"warning: package versions differ from {os.path.join(out, RUN)}", file=sys.stderr)
 
 
+def publish(out: str) -> str:
+    """Writes ``out/results.jsonl.gz`` from ``out/results.jsonl``; returns its path.
+
+    Atomically, with reproducible bytes (no file name or time in the gzip header).
+    """
+    source, path = os.path.join(out, RESULTS), os.path.join(out, PUBLISHED)
+    tmp = f"{path}.{os.getpid()}.tmp"
+    try:
+        with open(source, "rb") as f, open(tmp, "wb") as raw:
+            with gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0) as z:
+                shutil.copyfileobj(f, z)
+            raw.flush()
+            os.fsync(raw.fileno())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def _unpublish(out: str) -> None:
+    """``out/results.jsonl`` from ``out/results.jsonl.gz`` when only the latter is there."""
+    source, path = os.path.join(out, PUBLISHED), os.path.join(out, RESULTS)
+    tmp = f"{path}.{os.getpid()}.tmp"
+    with gzip.open(source, "rb") as z, open(tmp, "wb") as f:
+        shutil.copyfileobj(z, f)
+    os.replace(tmp, path)
+
+
 def record_invocation(out: str, wall_time: float) -> tuple[list[float], bool]:
     """Appends this invocation's wall time to ``out/run.json``.
 
@@ -170,6 +205,12 @@ def prepare_dir(out: str, experiment: Experiment, resume: bool) -> list[Row]:
     os.makedirs(out, exist_ok=True)
     run_path, results = os.path.join(out, RUN), os.path.join(out, RESULTS)
     record = {"experiment": experiment_json(experiment), "versions": versions()}
+    if resume and not os.path.exists(results) and os.path.exists(os.path.join(out, PUBLISHED)):
+        _unpublish(out)  # a published directory: its rows are the store
+        if not os.path.exists(run_path):
+            write_json(
+                run_path, {**record, "invocations": [], "earlier_invocations_unrecorded": True}
+            )
     if os.path.exists(run_path):
         if not resume:
             raise ValueError(
