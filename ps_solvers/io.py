@@ -2,11 +2,32 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
-from typing import Any
+from collections.abc import Iterator
+from typing import IO, Any
 
-__all__ = ["write_json_atomic"]
+__all__ = ["atomic_open", "write_json_atomic"]
+
+
+@contextlib.contextmanager
+def atomic_open(path: str, mode: str = "w") -> Iterator[IO[Any]]:
+    """A file that replaces ``path`` when the block ends, or leaves nothing if it raises.
+
+    Written to a temporary file in the same folder, flushed and fsynced, then renamed over
+    ``path`` (``os.replace``): a reader sees the old file or the complete new one.
+    """
+    tmp = f"{path}.{os.getpid()}.tmp"
+    try:
+        with open(tmp, mode) as f:
+            yield f
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
 
 def write_json_atomic(path: str, doc: Any, indent: int = 1) -> None:
@@ -21,13 +42,5 @@ def write_json_atomic(path: str, doc: Any, indent: int = 1) -> None:
         OSError: the folder is missing or not writable.
     """
     text = json.dumps(doc, indent=indent) + "\n"
-    tmp = f"{path}.{os.getpid()}.tmp"
-    try:
-        with open(tmp, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    with atomic_open(path) as f:
+        f.write(text)

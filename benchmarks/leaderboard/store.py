@@ -26,7 +26,7 @@ from typing import Any
 
 from benchmarks.leaderboard.model import Entry, Experiment, Label, Row
 from benchmarks.leaderboard.provenance import versions
-from ps_solvers.io import write_json_atomic
+from ps_solvers.io import atomic_open, write_json_atomic
 from ps_solvers.runner import EpochRecord
 
 RESULTS, RUN = "results.jsonl", "run.json"
@@ -153,28 +153,18 @@ def publish(out: str) -> str:
 
     Atomically, with reproducible bytes (no file name or time in the gzip header).
     """
-    source, path = os.path.join(out, RESULTS), os.path.join(out, PUBLISHED)
-    tmp = f"{path}.{os.getpid()}.tmp"
-    try:
-        with open(source, "rb") as f, open(tmp, "wb") as raw:
-            with gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0) as z:
-                shutil.copyfileobj(f, z)
-            raw.flush()
-            os.fsync(raw.fileno())
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    path = os.path.join(out, PUBLISHED)
+    with open(os.path.join(out, RESULTS), "rb") as f, atomic_open(path, "wb") as raw:
+        with gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0) as z:
+            shutil.copyfileobj(f, z)
     return path
 
 
 def _unpublish(out: str) -> None:
     """``out/results.jsonl`` from ``out/results.jsonl.gz`` when only the latter is there."""
-    source, path = os.path.join(out, PUBLISHED), os.path.join(out, RESULTS)
-    tmp = f"{path}.{os.getpid()}.tmp"
-    with gzip.open(source, "rb") as z, open(tmp, "wb") as f:
-        shutil.copyfileobj(z, f)
-    os.replace(tmp, path)
+    with gzip.open(os.path.join(out, PUBLISHED), "rb") as z:
+        with atomic_open(os.path.join(out, RESULTS), "wb") as f:
+            shutil.copyfileobj(z, f)
 
 
 def record_invocation(out: str, wall_time: float) -> tuple[list[float], bool]:
