@@ -79,3 +79,7 @@ def test_a_directory_holding_only_the_published_rows_rewrites_its_report(tmp_pat
         (out / "leaderboard.md").read_text().splitlines()[4:]
     )  # the same report but for the header's run facts (wall time, packages and commit)
     assert (copy / store.PUBLISHED).read_bytes() == published.read_bytes()
+    rows = store.read_rows(str(published))  # --compare reads a published directory too
+    assert [store.row_json(r) for r in rows] == [
+        store.row_json(r) for r in store.read_rows(str(out / store.RESULTS))
+    ]

@@ -67,11 +67,19 @@ class _Results:
 
 
 def _compare_path(directory: str) -> str:
-    """``DIR/results.jsonl``; raises ValueError if it does not exist (checked before any run)."""
-    path = os.path.join(directory, store.RESULTS)
-    if not os.path.isfile(path):
-        raise ValueError(f"--compare {directory}: no {store.RESULTS} there (a leaderboard --out)")
-    return path
+    """``DIR/results.jsonl``, else ``DIR/results.jsonl.gz`` (a published directory).
+
+    Raises:
+        ValueError: neither exists (checked before any run).
+    """
+    for name in (store.RESULTS, store.PUBLISHED):
+        path = os.path.join(directory, name)
+        if os.path.isfile(path):
+            return path
+    raise ValueError(
+        f"--compare {directory}: no {store.RESULTS} or {store.PUBLISHED} there "
+        "(a leaderboard --out)"
+    )
 
 
 class _Driver:

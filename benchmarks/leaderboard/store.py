@@ -101,14 +101,14 @@ def experiment_json(exp: Experiment) -> dict[str, Any]:
 
 
 def read_rows(path: str, repair: bool = False) -> list[Row]:
-    """Rows of a results file; with ``repair``, a torn last line is cut off the file.
+    """Rows of a results file (``.gz``: compressed); with ``repair``, a torn last line is cut off.
 
     Raises:
         ValueError: a broken line that is not the last one, or a torn last line without repair.
     """
     if not os.path.exists(path):
         return []
-    with open(path, "rb") as f:
+    with (gzip.open if path.endswith(".gz") else open)(path, "rb") as f:
         data = f.read()
     rows, offset = [], 0
     for line in data.splitlines(keepends=True):
