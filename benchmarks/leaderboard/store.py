@@ -26,7 +26,7 @@ from typing import Any
 
 from benchmarks.leaderboard.model import Entry, Experiment, Label, Row
 from benchmarks.leaderboard.provenance import versions
-from ps_solvers.io import write_json_atomic
+from ps_solvers.io import atomic_open, write_json_atomic
 from ps_solvers.runner import EpochRecord
 
 RESULTS, RUN = "results.jsonl", "run.json"
@@ -101,14 +101,14 @@ def experiment_json(exp: Experiment) -> dict[str, Any]:
 
 
 def read_rows(path: str, repair: bool = False) -> list[Row]:
-    """Rows of a results file; with ``repair``, a torn last line is cut off the file.
+    """Rows of a results file (``.gz``: compressed); with ``repair``, a torn last line is cut off.
 
     Raises:
         ValueError: a broken line that is not the last one, or a torn last line without repair.
     """
     if not os.path.exists(path):
         return []
-    with open(path, "rb") as f:
+    with (gzip.open if path.endswith(".gz") else open)(path, "rb") as f:
         data = f.read()
     rows, offset = [], 0
     for line in data.splitlines(keepends=True):
@@ -153,28 +153,18 @@ def publish(out: str) -> str:
 
     Atomically, with reproducible bytes (no file name or time in the gzip header).
     """
-    source, path = os.path.join(out, RESULTS), os.path.join(out, PUBLISHED)
-    tmp = f"{path}.{os.getpid()}.tmp"
-    try:
-        with open(source, "rb") as f, open(tmp, "wb") as raw:
-            with gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0) as z:
-                shutil.copyfileobj(f, z)
-            raw.flush()
-            os.fsync(raw.fileno())
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    path = os.path.join(out, PUBLISHED)
+    with open(os.path.join(out, RESULTS), "rb") as f, atomic_open(path, "wb") as raw:
+        with gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0) as z:
+            shutil.copyfileobj(f, z)
     return path
 
 
 def _unpublish(out: str) -> None:
     """``out/results.jsonl`` from ``out/results.jsonl.gz`` when only the latter is there."""
-    source, path = os.path.join(out, PUBLISHED), os.path.join(out, RESULTS)
-    tmp = f"{path}.{os.getpid()}.tmp"
-    with gzip.open(source, "rb") as z, open(tmp, "wb") as f:
-        shutil.copyfileobj(z, f)
-    os.replace(tmp, path)
+    with gzip.open(os.path.join(out, PUBLISHED), "rb") as z:
+        with atomic_open(os.path.join(out, RESULTS), "wb") as f:
+            shutil.copyfileobj(z, f)
 
 
 def record_invocation(out: str, wall_time: float) -> tuple[list[float], bool]:
