@@ -21,6 +21,8 @@ markdown_extensions:
   - admonition
   - pymdownx.superfences
   - pymdownx.highlight
+  - pymdownx.snippets:  # docs/changelog.md includes the root CHANGELOG.md
+      check_paths: true
 
 plugins:
   - search

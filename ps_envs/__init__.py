@@ -18,7 +18,7 @@ from typing import Any as _Any
 from gymnasium.envs.registration import register as _register_id
 from gymnasium.envs.registration import registry as _registry
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 """The distribution's version (its one source: pyproject.toml reads it from here)."""
 
 
