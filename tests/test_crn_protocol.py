@@ -7,52 +7,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from recorder import Recorder
 
 from benchmarks.leaderboard import store, table
 from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.config import parse
 from benchmarks.leaderboard.model import Label
 from benchmarks.leaderboard.presets import crn, registry, tuned
-from ps_solvers import make_solver, optimize, optimize_many
+from ps_solvers import optimize, optimize_many
 from ps_solvers.cli import main as ps_solve
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE = str(ROOT / "benchmarks" / "hyperparameters.json")
 TINY = ["--episodes", "6", "--eval-episodes", "4", "--epochs", "2", "--seeds", "2"]
 TINY += ["--jobs", "1", "--quiet"]
-
-
-class Recorder:
-    """A solver's ask/sample/mean, with ``tell`` recording the returns and leaving the state.
-
-    With ``same``, every asked population is ``n`` copies of the mean: its members differ
-    only in their episodes' randomness.
-    """
-
-    def __init__(self, name="REPS", same=False):
-        self.inner = make_solver(name)
-        self.name, self.params, self.same = self.inner.name, self.inner.params, same
-        self.told: list[np.ndarray] = []
-
-    def init(self, dim):
-        return self.inner.init(dim)
-
-    def ask(self, state, rng, n):
-        x = self.inner.ask(state, rng, n)
-        return np.repeat(self.inner.mean(state)[None], n, 0) if self.same else x
-
-    def tell(self, state, samples, returns):
-        self.told.append(np.array(returns))
-        return state
-
-    def sample(self, state, rng, n):
-        return self.inner.sample(state, rng, n)
-
-    def mean(self, state):
-        return self.inner.mean(state)
-
-    def diagnostics(self, state):
-        return self.inner.diagnostics(state)
 
 
 @pytest.mark.parametrize("env_id", ["ps_envs/Pendulum-v0", "ps_envs/CartPole-v0", "Pendulum-v1"])

@@ -14,6 +14,7 @@ import os
 
 import numpy as np
 import pytest
+from recorder import Recorder
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main as leaderboard
@@ -32,38 +33,6 @@ NATIVE = ["ps_envs/LQR3-v0", "ps_envs/Pendulum-v0", "ps_envs/CartPole-v0"]
 def _records(result):
     """The history without wall times (every other field compared bit for bit)."""
     return [dataclasses.replace(r, wall_time=0.0) for r in result.history]
-
-
-class Recorder:
-    """REPS's ask/sample/mean; ``tell`` records the returns and keeps the state.
-
-    With ``same``, every asked population is ``n`` copies of the mean.
-    """
-
-    def __init__(self, same=False):
-        self.inner = make_solver("REPS")
-        self.name, self.params, self.same = self.inner.name, self.inner.params, same
-        self.told: list[np.ndarray] = []
-
-    def init(self, dim):
-        return self.inner.init(dim)
-
-    def ask(self, state, rng, n):
-        x = self.inner.ask(state, rng, n)
-        return np.repeat(self.inner.mean(state)[None], n, 0) if self.same else x
-
-    def tell(self, state, samples, returns):
-        self.told.append(np.array(returns))
-        return state
-
-    def sample(self, state, rng, n):
-        return self.inner.sample(state, rng, n)
-
-    def mean(self, state):
-        return self.inner.mean(state)
-
-    def diagnostics(self, state):
-        return self.inner.diagnostics(state)
 
 
 @pytest.mark.parametrize("crn", [False, True])
