@@ -15,6 +15,7 @@ from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.config import parse
 from benchmarks.leaderboard.model import Label
 from benchmarks.leaderboard.presets import tuned as tune
+from benchmarks.leaderboard.scoring import tuning_score
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE = str(ROOT / "benchmarks" / "hyperparameters.json")
@@ -48,18 +49,18 @@ def test_score_is_the_mean_over_epochs_of_the_mean_over_seeds():
 
     # eval_return: epoch 1 mean (1 + 3) / 2 = 2, epoch 2 mean (5 + 7) / 2 = 6 -> 4
     assert (
-        tune.score(rows({(1, 0): 1.0, (1, 1): 3.0, (2, 0): 5.0, (2, 1): 7.0}, "eval_return")) == 4
+        tuning_score(rows({(1, 0): 1.0, (1, 1): 3.0, (2, 0): 5.0, (2, 1): 7.0}, "eval_return")) == 4
     )
     # LQR: -log10 gap; epoch 1 (-1 - 2) / 2 = -1.5, epoch 2 (12 [floor 1e-12] + 0) / 2 = 6
     gaps = {(1, 0): 10.0, (1, 1): 100.0, (2, 0): 0.0, (2, 1): 1.0}
-    assert tune.score(rows(gaps, "gap")) == pytest.approx((-1.5 + 6.0) / 2, abs=1e-12)
+    assert tuning_score(rows(gaps, "gap")) == pytest.approx((-1.5 + 6.0) / 2, abs=1e-12)
     # one epoch has three seeds, the other one: still the mean of the two epoch means
     assert (
-        tune.score(rows({(1, 0): 0.0, (1, 1): 0.0, (1, 2): 3.0, (2, 0): 5.0}, "eval_return")) == 3
+        tuning_score(rows({(1, 0): 0.0, (1, 1): 0.0, (1, 2): 3.0, (2, 0): 5.0}, "eval_return")) == 3
     )
-    assert tune.score(rows({(1, 0): 1.0, (1, 1): math.nan}, "eval_return")) == -math.inf
-    assert tune.score(rows({(1, 0): 1.0, (1, 1): math.inf}, "gap")) == -math.inf
-    assert tune.score(rows({(1, 0): 1.0, (1, 1): None}, "gap")) == -math.inf
+    assert tuning_score(rows({(1, 0): 1.0, (1, 1): math.nan}, "eval_return")) == -math.inf
+    assert tuning_score(rows({(1, 0): 1.0, (1, 1): math.inf}, "gap")) == -math.inf
+    assert tuning_score(rows({(1, 0): 1.0, (1, 1): None}, "gap")) == -math.inf
 
 
 def test_ties_go_to_the_smaller_step_then_the_earlier_point():
@@ -162,7 +163,9 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
             assert key in entry
         assert entry["seeds"] == [1000] and entry["epochs"] == 2
         for res in entry["results"]:  # every grid point's score, from its rows
-            assert res["score"] == pytest.approx(tune.score(as_rows(by_label[res["label"]])), abs=0)
+            assert res["score"] == pytest.approx(
+                tuning_score(as_rows(by_label[res["label"]])), abs=0
+            )
         if label == "CMA-ES":
             assert entry["results"] == [] and "not tuned" in entry["source"]
             continue

@@ -80,14 +80,14 @@ def _verdict(ok: bool) -> str:
 def _by_task(st: dict[Key, Stats]) -> dict[str, dict[str, np.ndarray]]:
     """Final results of plain solver labels, task -> solver -> array over seeds.
 
-    The task's metric (:func:`.scoring.metric`): final gaps on exact tasks, else final returns.
+    The task's metric (:func:`.scoring.metric`): final gaps on exact tasks (the only ones whose
+    :class:`.stats.Stats` have gaps), else final returns.
     Tasks and solvers in sorted order, so the report does not depend on the rows' order.
     """
     out: dict[str, dict[str, np.ndarray]] = {}
     for (task, label), s in sorted(st.items()):  # not in the rows' (completion) order
         if label.plain:
-            gap = s.gap if metric(task) == METRIC_EXACT else None
-            out.setdefault(task, {})[label.solver] = s.final if gap is None else gap
+            out.setdefault(task, {})[label.solver] = s.final if s.gap is None else s.gap
     return out
 
 

@@ -52,7 +52,6 @@ STAGES = ("tune-1", "tune-2")
 """Subdirectories of ``--out`` holding the two tuning stages."""
 TUNING, TUNING_MD = "tuning.json", "tuning.md"
 """The files in ``--out`` with every grid point's score and the choice (JSON, markdown)."""
-CRITERION = TUNING_CRITERION
 
 RAW_ETA = (1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0)
 RANK_ETA = (0.25, 0.5, 1.0, 2.0, 4.0)
@@ -166,11 +165,6 @@ def second_points(table: Table, best: Point) -> list[Point]:
     return out
 
 
-def score(rows: Sequence[Row]) -> float:
-    """The tuning score of one label's rows (:func:`.scoring.tuning_score`)."""
-    return tuning_score(rows)
-
-
 def choose(points: list[Point], scores: dict[Label, float]) -> Point:
     """The highest-scoring point; ties go to the smaller step, then to the earlier point."""
     step = STEP.get(points[0].reading.solver, "")
@@ -213,7 +207,7 @@ def scores(rows: Sequence[Row]) -> dict[str, dict[Label, float]]:
         by.setdefault((r.task, r.label), []).append(r)
     out: dict[str, dict[Label, float]] = {}
     for (task, label), rs in by.items():
-        out.setdefault(task, {})[label] = score(rs)
+        out.setdefault(task, {})[label] = tuning_score(rs)
     return out
 
 
@@ -274,7 +268,7 @@ def tuned_section(cfg: Config, table: Table, rows: Sequence[Row], commit: str) -
     """
     found = scores(rows)
     provenance = {
-        "criterion": CRITERION,
+        "criterion": TUNING_CRITERION,
         "seeds": list(tuning_seeds(cfg)),
         "epochs": cfg.tune_epochs,
         "episodes": cfg.episodes,
@@ -378,7 +372,7 @@ class Tuned(Preset):
 
 def markdown(tasks: dict[str, dict[str, Any]]) -> str:
     """``tuning.md``: per task, the choice per label, then every grid point's score."""
-    lines = ["# Tuning stage of --preset tuned", "", f"Score: {CRITERION}.", ""]
+    lines = ["# Tuning stage of --preset tuned", "", f"Score: {TUNING_CRITERION}.", ""]
     for task, labels in tasks.items():
         lines += [f"## {task}", "", "| label | chosen | score | grid points |", "|---|---|---|---|"]
         for label, e in labels.items():
