@@ -201,6 +201,19 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     assert _tuned(tmp_path, again, "--resume")[0] == 0
     assert json.loads((again / tune.TUNING).read_text()) == doc
     assert table.load_table(cfg).doc["tuned"]["tasks"][LQR3]["DMD[full]"]["git_commit"] == "0" * 40
+    # --keep-tuning: only the final stage, on the choices the table holds: the same final rows
+    kept = tmp_path / "kept"
+    assert _tuned(tmp_path, kept, "--keep-tuning")[0] == 0
+    assert _rows(kept) == _rows(out)
+    assert not any(os.path.exists(kept / stage) for stage in tune.STAGES)
+
+
+@pytest.mark.parametrize("preset", ["quick", "full", "crn", "ablation-eta"])
+def test_keep_tuning_is_refused_off_the_tuned_preset(tmp_path, preset, capsys):
+    argv = ["--out", str(tmp_path / "x"), "--preset", preset, "--keep-tuning", *TINY]
+    assert main(argv) == 2
+    assert "--keep-tuning applies to --preset tuned only" in capsys.readouterr().err
+    assert not os.path.exists(tmp_path / "x")
 
 
 @pytest.mark.parametrize(

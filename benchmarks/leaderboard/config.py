@@ -48,6 +48,9 @@ class Config:
     """Tuned preset: seeds per grid point of the tuning stage, 1000..1000+N-1."""
     tune_epochs: int = 30
     """Tuned preset: epochs per run of the tuning stage."""
+    keep_tuning: bool = False
+    """Tuned preset: skip the two tuning stages and run the final stage on the choices already
+    in the table's tuned section (e.g. to rerun the comparison with new code)."""
     seeds_per_job: Annotated[int | None, _shown("all seeds", "INT")] = None
     """Seeds batched in one vector env per job (part of the numbers)."""
     episodes: int = EPISODES_PER_ITERATION

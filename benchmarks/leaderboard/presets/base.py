@@ -73,7 +73,9 @@ class Preset(abc.ABC):
     summary: str
     """One line for ``--help`` and for the list of presets."""
 
-    refuses: tuple[tuple[str, str], ...] = ()
+    refuses: tuple[tuple[str, str], ...] = (
+        ("keep_tuning", "--keep-tuning applies to --preset tuned only"),
+    )
     """(boolean option of :class:`.config.Config`, the error when it is set): what this preset
     refuses."""
 

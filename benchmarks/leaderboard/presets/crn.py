@@ -75,7 +75,10 @@ class CRN(Preset):
     name = "crn"
     summary = "the tuned values under common random numbers"
 
-    refuses = (("sweep", "--sweep and --preset crn exclude each other"),)
+    refuses = (
+        *Preset.refuses,
+        ("sweep", "--sweep and --preset crn exclude each other"),
+    )
 
     def stages(self, cfg: Config) -> tuple[Stage, ...]:
         """One stage in ``--out``."""

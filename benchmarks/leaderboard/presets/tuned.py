@@ -346,7 +346,13 @@ class Tuned(Preset):
     )
 
     def stages(self, cfg: Config) -> tuple[Stage, ...]:
-        """``tune-1``, ``tune-2`` (writes tuning.json, tuning.md and the table), final."""
+        """``tune-1``, ``tune-2`` (writes tuning.json, tuning.md and the table), final.
+
+        With ``--keep-tuning`` only the final stage, on the table's tuned section as it is.
+        """
+        final = Stage("final", "", lambda ctx: final_stage(ctx.cfg, ctx.table))
+        if cfg.keep_tuning:
+            return (final,)
         return (
             Stage(STAGES[0], STAGES[0], lambda ctx: stage_one(ctx.cfg, ctx.table)),
             Stage(
@@ -355,7 +361,7 @@ class Tuned(Preset):
                 lambda ctx: stage_two(ctx.cfg, ctx.table, ctx.rows),
                 self._write_back,
             ),
-            Stage("final", "", lambda ctx: final_stage(ctx.cfg, ctx.table)),
+            final,
         )
 
     @staticmethod
