@@ -27,6 +27,7 @@ from ps_envs.seeding import np_randoms
 
 __all__ = [
     "NOISE_BLOCK",
+    "READ_AHEAD",
     "ControlEnv",
     "ControlVectorEnv",
     "Task",
@@ -36,8 +37,11 @@ __all__ = [
 ]
 
 NOISE_BLOCK = 32
-"""Steps of noise an env's generator draws at a time: with the start state at each reset, and
-again when they are used up (the same in single and vector envs, whatever the batch size)."""
+"""Steps of noise an env reserves at a time: with the start state at each reset, and again when
+they are used up (the same in single and vector envs, whatever the batch size)."""
+READ_AHEAD = 1024
+"""Numbers an env's generator draws per call once its stream continues past the first reset
+(autoresets, noise blocks); part of the speed, not of the numbers."""
 
 
 def uniform(u: np.ndarray, low: Any, high: Any) -> np.ndarray:
@@ -273,36 +277,71 @@ def _check_options(options: dict[str, Any] | None, allowed: tuple[str, ...]) -> 
 
 
 class _Streams:
-    """The random draws of ``n`` envs, each from its own generator, in one ``(n, width)`` array.
+    """The random draws of ``n`` envs, each one sequence of doubles from its own generator.
 
-    A reset of env ``i`` fills row ``i`` by one ``rng.random`` call: ``start_draws`` numbers for
-    the start state, then :data:`NOISE_BLOCK` steps of ``noise_draws`` numbers each; when a
-    block is used up the next step refills the noise part by one more call. Single envs
-    (``n = 1``) and vector envs draw the same way, so they consume a generator identically.
+    A reset of env ``i`` takes the next ``start_draws`` numbers of its sequence for the start
+    state, then reserves the next :data:`NOISE_BLOCK` steps of ``noise_draws`` numbers each; a
+    step past the reserved block reserves the next block. Reserved numbers that a reset finds
+    unused are skipped. Single envs (``n = 1``) and vector envs take the numbers alike, so they
+    consume a generator identically.
+
+    The numbers come from ``rng.random`` calls: the first after a new generator (the env calls
+    :meth:`forget`) draws
+    exactly what the reset needs, later ones read up to :data:`READ_AHEAD` numbers ahead, so that
+    a continuing stream (autoreset, noise) costs one call per many episodes. The numbers each
+    reset and step gets are those of one ``rng.random(k)`` call per reserve (a generator's
+    doubles come in the same sequence whatever the calls' sizes); only the generator's state in
+    between is ahead.
     """
 
     def __init__(self, task: Task, n: int):
         self.task = task
         self.k, self.m = task.start_draws, task.noise_draws
-        self.u = np.zeros((n, self.k + NOISE_BLOCK * self.m))
-        self._rows = list(self.u)  # row views: each generator writes its row in place
-        self._noise_rows = [row[self.k :] for row in self._rows]
-        self._env = np.arange(n)[:, None]
-        self._cols = self.k + np.arange(self.m)
+        self.row = self.k + NOISE_BLOCK * self.m  # numbers a reset reserves
+        self.width = max(self.row, READ_AHEAD) if self.row else 0
+        self.buf = np.zeros((n, self.width))
+        self._rows = list(self.buf)  # row views: each generator writes its row in place
+        self.pos = np.zeros(n, dtype=np.int64)  # next unreserved number of each row
+        self.end = np.zeros(n, dtype=np.int64)  # numbers held in each row (from pos: unused)
+        self.fresh = np.ones(n, dtype=bool)  # no number drawn since the generator was set
+        self.block = np.zeros(n, dtype=np.int64)  # where each env's noise block starts
         self.cursor = np.zeros(n, dtype=np.int64)  # each env's next step in its noise block
+        self._env = np.arange(n)[:, None]
+        self._start_cols = np.arange(self.k)
+        self._cols = np.arange(self.m)
+
+    def forget(self, envs: list[int]) -> None:
+        """Drops the numbers read ahead for ``envs``: their generators were replaced."""
+        self.pos[envs] = self.end[envs] = 0
+        self.fresh[envs] = True
+
+    def _reserve(self, rngs: Sequence[np.random.Generator], envs: np.ndarray, size: int) -> None:
+        """Makes ``size`` numbers available from ``pos`` in the rows of ``envs``."""
+        short = envs[self.pos[envs] + size > self.end[envs]]
+        for i in short.tolist():
+            rng, row = rngs[i], self._rows[i]
+            p, e = int(self.pos[i]), int(self.end[i])
+            kept = e - p
+            row[:kept] = row[p:e]
+            stop = size if self.fresh[i] else self.width
+            rng.random(out=row[kept:stop])
+            self.pos[i], self.end[i], self.fresh[i] = 0, stop, False
 
     def start(self, rngs: Sequence[np.random.Generator], envs: np.ndarray) -> np.ndarray:
-        """Draws the start-state numbers and the first noise block of ``envs`` (indices).
+        """Reserves the start-state numbers and the first noise block of ``envs`` (indices).
 
         Returns:
             Their start-state numbers, shape ``(len(envs), start_draws)``.
         """
-        if self.u.shape[1]:
-            rows = self._rows
-            for i in envs.tolist():
-                rngs[i].random(out=rows[i])
+        if not self.row:
+            return np.zeros((len(envs), 0))
+        self._reserve(rngs, envs, self.row)
+        at = self.pos[envs]
+        u = self.buf[envs[:, None], at[:, None] + self._start_cols]
+        self.block[envs] = at + self.k
+        self.pos[envs] = at + self.row
         self.cursor[envs] = 0
-        return self.u[envs, : self.k]
+        return u
 
     def noise(
         self, rngs: Sequence[np.random.Generator], running: np.ndarray | None
@@ -318,11 +357,14 @@ class _Streams:
         if running is not None:
             full &= running
         if full.any():
-            for i in np.flatnonzero(full).tolist():
-                rngs[i].random(out=self._noise_rows[i])
-            c[full] = 0
-        at = np.minimum(c, NOISE_BLOCK - 1)[:, None] * self.m + self._cols
-        u = self.u[self._env, at]
+            envs = np.flatnonzero(full)
+            size = NOISE_BLOCK * self.m
+            self._reserve(rngs, envs, size)
+            self.block[envs] = self.pos[envs]
+            self.pos[envs] += size
+            c[envs] = 0
+        at = (self.block + np.minimum(c, NOISE_BLOCK - 1) * self.m)[:, None] + self._cols
+        u = self.buf[self._env, at]
         c += 1 if running is None else running
         return self.task.step_noise(u)
 
@@ -457,6 +499,15 @@ class ControlEnv(gym.Env):
         self._ended: str | None = None  # "terminated", then "warned" once stepped on; None: not
         self._window: Any = None
         self._streams = _Streams(self.task, 1)
+        self._drawn_from: np.random.Generator | None = None  # the generator of _streams' numbers
+
+    def _rng(self) -> tuple[np.random.Generator]:
+        """``(self.np_random,)``, first dropping numbers read ahead from a replaced generator."""
+        rng = self.np_random
+        if rng is not self._drawn_from:
+            self._streams.forget([0])
+            self._drawn_from = rng
+        return (rng,)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -469,7 +520,7 @@ class ControlEnv(gym.Env):
         super().reset(seed=seed)
         options = _check_options(options, _ALLOWED_OPTIONS)
         given = self.task.parse_state(options["state"], 1) if "state" in options else None
-        u = self._streams.start((self.np_random,), _ONE)
+        u = self._streams.start(self._rng(), _ONE)
         s = self.task.start_state(u) if given is None else given
         self.state = s[0]
         self._ended = None
@@ -491,7 +542,7 @@ class ControlEnv(gym.Env):
         if self._ended == "terminated":
             gym.logger.warn(_STEP_AFTER_TERMINATED)
             self._ended = "warned"
-        noise = self._streams.noise((self.np_random,), None)
+        noise = self._streams.noise(self._rng(), None)
         s, r, term = self.task.transition(self.state[None, :], a[None], noise)
         self.state = s[0]
         if term[0] and self._ended is None:
@@ -689,6 +740,7 @@ class ControlVectorEnv(VectorEnv):
         else:
             for i, rng in made.items():
                 self._rngs[i], self._seeds[i] = rng, reseed[i]
+        self._streams.forget(list(range(self.num_envs)) if first else list(made))
         new = self._start(mask)
         if given is not None:
             new = given
@@ -726,14 +778,13 @@ class ControlVectorEnv(VectorEnv):
             raise gym.error.ResetNeeded("call reset() before step()")
         a = self.task.validate_action(actions, self.num_envs)
         mode = self.autoreset_mode
-        idle = self.prev_done if mode is AutoresetMode.DISABLED else None
-        n_idle = 0 if idle is None else int(np.count_nonzero(idle))  # cheaper than idle.any()
-        resting = mode is not AutoresetMode.SAME_STEP and self.prev_done.any()
+        n_done = int(np.count_nonzero(self.prev_done))  # cheaper than prev_done.any()
+        idle = self.prev_done if n_done and mode is AutoresetMode.DISABLED else None
+        resting = n_done and mode is not AutoresetMode.SAME_STEP and self._streams.m
         noise = self._streams.noise(self._rngs, ~self.prev_done if resting else None)
-        state, reward, terminated = self._transition(a, idle if n_idle else None, noise)
+        state, reward, terminated = self._transition(a, idle, noise)
         self.steps += 1
-        if n_idle:  # frozen: last state and flags, reward 0, no step
-            assert idle is not None
+        if idle is not None:  # frozen: last state and flags, reward 0, no step
             self.steps -= idle
             terminated |= idle & self._terminated
         if self.max_episode_steps is None:
@@ -741,7 +792,7 @@ class ControlVectorEnv(VectorEnv):
         else:
             truncated = self.steps >= self.max_episode_steps
         info: dict[str, Any] = {}
-        if mode is AutoresetMode.NEXT_STEP and self.prev_done.any():
+        if n_done and mode is AutoresetMode.NEXT_STEP:
             d = self.prev_done
             state[d] = self._start(d)
             self.steps[d] = 0

@@ -7,6 +7,7 @@ one. The native env must return the same bits.
 
 import copy
 import pickle
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -15,7 +16,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 
 import ps_envs  # noqa: F401  (registers the IDs)
-from ps_envs.core import NOISE_BLOCK
+from ps_envs.core import NOISE_BLOCK, READ_AHEAD
 from ps_envs.seeding import np_randoms
 
 IDS = sorted(k for k in gym.registry if k.startswith("ps_envs/"))
@@ -118,6 +119,61 @@ def test_a_sub_env_draws_its_start_state_then_noise_blocks_from_its_generator():
         np.testing.assert_array_equal(env.unwrapped.state[running], ref[running])
         running &= ~term
     assert running.any()  # some sub-env was compared into the second block
+
+
+def _cartpole_episodes(env, lengths, actions):
+    """Runs episodes of the given lengths (unseeded resets after the first); the states."""
+    states = []
+    for j, length in enumerate(lengths):
+        env.reset(seed=3 if j == 0 else None)
+        states.append(env.state.copy())
+        for t in range(length):
+            env.step(actions[t % len(actions)])
+            states.append(env.state.copy())
+    return states
+
+
+def test_a_continuing_stream_takes_its_numbers_in_sequence():
+    """Hand reference for cart-pole's stream over many unseeded resets: the numbers are one
+    sequence of the generator's doubles; an episode of L steps takes 1 start number, then
+    NOISE_BLOCK noise numbers per block begun (at least one), the rest of its last block skipped.
+    The episodes take more numbers than the env reads ahead per call (READ_AHEAD)."""
+    lengths = [5, 0, NOISE_BLOCK, NOISE_BLOCK + 1, 70, 1, 2 * NOISE_BLOCK, 40, 3, 90, 33, 64] * 3
+    env = gym.make("ps_envs/CartPole-v0").unwrapped
+    task, actions = env.task, [0, 2, 2, 1, 0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # stepping on after termination warns; the test does it
+        states = _cartpole_episodes(env, lengths, actions)
+    seq = seeding.np_random(3)[0].random(8000)
+    p, ref = 0, []
+    for length in lengths:
+        s = np.array([[-np.pi / 8 + np.pi / 4 * seq[p], 0.0]])
+        ref.append(s[0].copy())
+        for t in range(length):
+            s, _, _ = task.transition(
+                s, np.array([actions[t % len(actions)]]), -10 + 20 * seq[p + 1 + t : p + 2 + t]
+            )
+            ref.append(s[0].copy())
+        p += 1 + NOISE_BLOCK * max(1, -(-length // NOISE_BLOCK))
+    assert p > READ_AHEAD
+    np.testing.assert_array_equal(np.array(states), np.array(ref))
+
+
+def test_a_replaced_generator_is_read_from_its_start():
+    """Setting ``np_random`` between resets drops the numbers read ahead from the old one: the
+    next unseeded reset and steps are those of a fresh env reset with the new one's seed."""
+    used, fresh = (gym.make("ps_envs/CartPole-v0").unwrapped for _ in range(2))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # stepping on after termination warns; the test does it
+        _cartpole_episodes(used, [40, 40], [0, 2])  # its stream has read ahead
+        used.np_random = seeding.np_random(3)[0]
+        used.reset()
+        after = _cartpole_episodes(fresh, [40], [0, 2])  # reset(seed=3), 40 steps
+        mine = [used.state.copy()]
+        for t in range(40):
+            used.step([0, 2][t % 2])
+            mine.append(used.state.copy())
+    np.testing.assert_array_equal(np.array(mine), np.array(after))
 
 
 def test_equal_seeds_share_start_states_and_noise():
