@@ -56,3 +56,30 @@ def test_lqr_gaps_rejects_short_runs():
 
     with pytest.raises(SystemExit, match="^2$"):
         lqr_gaps.main(["--epochs", "5"])
+
+
+def test_report_diff_reads_top_three_and_verdicts_of_both_report_forms():
+    from benchmarks.report_diff import section
+
+    def table(rows):
+        head = "| rank | solver | final return (95% CI) | AUC |\n|---|---|---|---|\n"
+        return head + "".join(
+            f"| {i} | {s} | {v} [-1, 1] | 0 |\n" for i, (s, v) in enumerate(rows, 1)
+        )
+
+    old = (
+        "# x\n\n## ps_envs/LQR3-v0\n\n"
+        + table([("A", 1), ("B", 2), ("C", 3), ("D", 4)])
+        + "\n## Claims\n\n### 1. One. **HOLDS**\n\ntext\n\n### 2. Two. **DOES NOT HOLD**\n"
+    )
+    new = (
+        "# x\n\n## ps_envs/LQR3-v0\n\n"
+        + table([("B", 0.5), ("A", 1), ("D", 2)])
+        + "\n## Claims\n\n| claim | plain | other |\n|---|---|---|\n"
+        "| 1. One. | HOLDS | HOLDS |\n| 2. Two. | HOLDS | DOES NOT HOLD |\n\n### Rules\n"
+    )
+    text = section(old, new)
+    assert "| LQR3-v0 | A (1), B (2), C (3) | B (0.5), A (1), D (2) |" in text
+    assert "| 1 | plain | HOLDS | HOLDS | no |" in text
+    assert "| 2 | plain | DOES NOT HOLD | HOLDS | **yes** |" in text
+    assert "| 2 | other | - | DOES NOT HOLD | - |" in text
