@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import ast
-import dataclasses
 import json
 import os
 import re
@@ -47,6 +46,7 @@ import numpy as np
 
 import ps_envs
 from ps_solvers.base import Solver
+from ps_solvers.contracts import hyperparameters_of
 from ps_solvers.io import write_json_atomic
 from ps_solvers.protocol import EPISODES_PER_ITERATION, ITERATIONS_PER_EPOCH, default_discount
 from ps_solvers.registry import (
@@ -282,7 +282,7 @@ def _partial(
         solver=solver.name,
         env_id=args.env_id,
         seed=args.seed,
-        hyperparameters=dataclasses.asdict(solver.params),
+        hyperparameters=hyperparameters_of(solver),
         history=tuple(history),
         mean=np.zeros(0),
         episodes=history[-1].episodes,

@@ -128,6 +128,16 @@ class LinearPolicy:
         """Actions ``(M, n_out)`` float64 for observations ``(M, k)`` (the env casts them)."""
         return self.scores(weights, obs)
 
+    def gain(self, theta: np.ndarray) -> np.ndarray | None:
+        """The ``(n_out, dim)`` matrix ``K`` of ``u = K s`` at ``theta``, or None.
+
+        None unless the features are the state itself (:class:`IdentityFeatures`): the policy
+        is then not linear in the state.
+        """
+        if not isinstance(self.features, IdentityFeatures):
+            return None
+        return self.weights(np.asarray(theta)[None])[0]
+
 
 @dataclass(frozen=True)
 class DiscretePolicy(LinearPolicy):
@@ -136,3 +146,7 @@ class DiscretePolicy(LinearPolicy):
     def act(self, weights: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """Action indices ``(M,)`` int64."""
         return np.argmax(self.scores(weights, obs), axis=1)
+
+    def gain(self, theta: np.ndarray) -> None:
+        """None: an argmax policy is not linear state feedback."""
+        return None

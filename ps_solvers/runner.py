@@ -22,10 +22,16 @@ from tqdm.auto import tqdm
 
 import ps_envs
 from ps_solvers.base import Solver
+from ps_solvers.contracts import (
+    check_policy,
+    check_solver,
+    diagnostics_of,
+    gain_of,
+    hyperparameters_of,
+)
 from ps_solvers.diagnostics import Diagnostics
 from ps_solvers.evaluation import EpisodeReturns, evaluate, make_batch_env
 from ps_solvers.io import write_json_atomic
-from ps_solvers.policies import IdentityFeatures
 from ps_solvers.protocol import (
     EPISODES_PER_ITERATION,
     ITERATIONS_PER_EPOCH,
@@ -67,14 +73,18 @@ class EpochRecord:
     """Seconds since the start of the run."""
     diagnostics: Diagnostics
     """Search diagnostics of the epoch's last update."""
+    extra: dict[str, Any] = field(default_factory=dict)
+    """Diagnostics a solver reports beyond the known ones (:mod:`ps_solvers.contracts`)."""
 
     def to_dict(self) -> dict[str, Any]:
         """The record as one flat mapping, the fields of ``diagnostics`` in its place.
 
-        None values are kept, so the records of every solver have the same keys.
+        None values are kept, so the records of every solver have the same keys; ``extra`` is
+        a key only where a solver reported extra diagnostics.
         """
-        flat = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "diagnostics"}
-        return flat | asdict(self.diagnostics)
+        skip = ("diagnostics", "extra")
+        flat = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
+        return flat | asdict(self.diagnostics) | ({"extra": self.extra} if self.extra else {})
 
 
 @dataclass(frozen=True)
@@ -162,9 +172,14 @@ def optimize_many(
         One :class:`Result` per seed, in order.
 
     Raises:
+        TypeError: a solver or policy lacking a required part of its contract
+            (:mod:`ps_solvers.contracts`, docs/extending.md).
         ValueError: for non-positive budgets, an empty ``seeds``, an unknown ``nonfinite`` or a
             ``crn`` that is not a bool.
     """
+    check_solver(solver)
+    if policy is not None:
+        check_policy(policy)
     _check_arguments(epochs, iterations_per_epoch, episodes, eval_episodes, seeds, nonfinite)
     if not isinstance(crn, (bool, np.bool_)):
         raise ValueError(f"crn must be True or False, got {shown(crn)}")
@@ -296,8 +311,8 @@ class _Exact:
         horizon = getattr(lqr, "max_episode_steps", None)
         if info is None or not info.exact_optimum:
             why = "the task has no exact optimum"
-        elif not isinstance(task.policy.features, IdentityFeatures):
-            why = "the policy is not linear in the state"  # expected_return takes a gain
+        elif (no_gain := gain_of(task.policy, np.zeros(task.policy.n_params))[1]) is not None:
+            why = no_gain  # expected_return takes a gain
         elif horizon is None:
             why = "the episodes have no time limit (max_episode_steps=None)"
         elif not 0.0 < task.gamma <= 1.0:
@@ -314,6 +329,11 @@ class _Exact:
         """``(expected_return, gap, why)`` of the mean policy ``u = -gain x`` (None: none)."""
         if self.lqr is None:
             return None, None, self.why
+        if gain is None:
+            return None, None, "the policy is not linear in the state at the mean"
+        shape = self.lqr.task.system.B.T.shape
+        if gain.shape != shape:
+            return None, None, f"the policy's gain has shape {gain.shape}; the LQR needs {shape}"
         bound = self.lqr.acting_bound(gain, self.horizon)
         if bound is not None:
             why = f"the mean policy's return is not exact: {bound}"
@@ -523,9 +543,13 @@ def _record(
     From the run's returns, its solver state and the exact reference.
     """
     mean = solver.mean(state)
-    gain = None if exact.lqr is None else -task.policy.weights(mean[None])[0]  # u = W x = -K x
+    gain = None
+    if exact.lqr is not None:
+        k, _ = gain_of(task.policy, mean)  # u = K x = -(-K) x
+        gain = None if k is None else -k
     expected, gap, why = exact.of(gain)
     eval_return, eval_discounted, mean_return, mean_discounted = (float(np.mean(x)) for x in evals)
+    diagnostics, extra = diagnostics_of(solver, state)
     return EpochRecord(
         epoch=epoch,
         episodes=episodes,
@@ -537,7 +561,8 @@ def _record(
         expected_return=expected,
         gap=gap,
         wall_time=time.perf_counter() - start,
-        diagnostics=solver.diagnostics(state),
+        diagnostics=diagnostics,
+        extra=extra,
     ), why
 
 
@@ -551,7 +576,7 @@ def _results(
     crn: bool,
 ) -> list[Result]:
     """One :class:`Result` per run."""
-    hyper = asdict(solver.params)
+    hyper = hyperparameters_of(solver)
     return [
         Result(
             solver=solver.name,

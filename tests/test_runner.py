@@ -223,7 +223,9 @@ def test_record_to_dict_is_flat_with_every_diagnostics_field():
     r = optimize(make_solver("DMD"), "ps_envs/LQR3-v0", epochs=1, episodes=4, eval_episodes=2)
     (rec,) = r.history
     d = rec.to_dict()
-    names = [f.name for f in dataclasses.fields(EpochRecord) if f.name != "diagnostics"]
+    names = [
+        f.name for f in dataclasses.fields(EpochRecord) if f.name not in ("diagnostics", "extra")
+    ]
     assert list(d) == names + [f.name for f in dataclasses.fields(Diagnostics)]
     assert d["gap"] == rec.gap and d["ess"] == rec.diagnostics.ess > 1 and d["ess_z"] is None
     assert r.to_dict()["history"] == [d]

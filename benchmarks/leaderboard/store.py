@@ -55,7 +55,7 @@ def row_json(row: Row) -> dict[str, Any]:
         value = getattr(row.record, f.name)
         if f.name in _nested():
             record.update(dataclasses.asdict(value))
-        else:
+        elif f.name != "extra" or value:  # extra diagnostics: a key only where there are some
             record[f.name] = value
     head = {"task": row.task, "label": str(row.label), "solver": row.solver, "seed": row.seed}
     return {**head, **record, "job_wall_time": row.job_wall_time}
@@ -74,7 +74,7 @@ def row_from_json(doc: dict[str, Any]) -> Row:
             values[f.name] = kind(**{g.name: doc.get(g.name) for g in dataclasses.fields(kind)})
         elif f.name in doc:
             values[f.name] = doc[f.name]
-        elif f.default is dataclasses.MISSING:
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
             raise ValueError(f"a result row lacks {f.name!r}: {doc}")
     label = Label.parse(doc["label"])
     if label.solver != doc.get("solver", label.solver):
