@@ -22,7 +22,7 @@ def test_help_exits_0_and_names_every_option_with_its_meaning(capsys):
     assert main(["--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     for field in dataclasses.fields(Config):
-        option = "--" + field.name.replace("_", "-")
+        option = "--" + field.name.rstrip("_").replace("_", "-")  # set_: --set
         assert option in text, option
     # tyro takes each option's help from the field's docstring: every field has one
     source = inspect.getsource(Config)

@@ -17,7 +17,7 @@ from collections.abc import Sequence
 
 from tqdm.auto import tqdm
 
-from benchmarks.leaderboard import store
+from benchmarks.leaderboard import plugins, store
 from benchmarks.leaderboard.config import PROG, Config, parse
 from benchmarks.leaderboard.execute import WorkerDied, execute
 from benchmarks.leaderboard.model import Experiment, Row, finished
@@ -85,8 +85,10 @@ def _compare_path(directory: str) -> str:
 class _Driver:
     """Runs the stages of a preset in order, keeping the current stage's results."""
 
-    def __init__(self, cfg: Config, preset: Preset, ctx: Context):
-        self.cfg, self.preset, self.ctx = cfg, preset, ctx
+    def __init__(
+        self, cfg: Config, preset: Preset, ctx: Context, added: tuple[plugins.Plugin, ...] = ()
+    ):
+        self.cfg, self.preset, self.ctx, self.added = cfg, preset, ctx, added
         if os.path.exists(cfg.out) and not os.path.isdir(cfg.out):
             raise ValueError(f"--out {cfg.out} is a file, not a directory; choose another --out")
         self.stages = preset.stages(cfg)
@@ -97,6 +99,8 @@ class _Driver:
 
     def _open(self, stage: Stage) -> tuple[Experiment, _Results]:
         exp = stage.plan(self.ctx)
+        if stage is self.stages[-1]:  # plug-in solvers join the compared (last) stage
+            exp = plugins.extend(exp, self.added)
         out = os.path.join(self.cfg.out, stage.subdir) if stage.subdir else self.cfg.out
         return exp, _Results(out, exp, store.prepare_dir(out, exp, self.cfg.resume))
 
@@ -188,7 +192,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if cfg.compare is not None:
             _compare_path(cfg.compare)
         preset = registry.choose(cfg)
-        driver = _Driver(cfg, preset, Context(cfg, table))
+        added = plugins.load(cfg.solver, cfg.set_)
+        driver = _Driver(cfg, preset, Context(cfg, table), added)
     except (ValueError, TypeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

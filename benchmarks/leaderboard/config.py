@@ -24,6 +24,12 @@ def _shown(default: str, metavar: str) -> Any:
 
 Names = Annotated[tuple[str, ...], _shown("the preset's", "NAME [NAME ...]")]
 FromPreset = Annotated[int | None, _shown("the preset's", "INT")]
+Sources = Annotated[
+    tuple[str, ...], tyro.conf.UseAppendAction, tyro.conf.arg(metavar="MODULE:ATTRIBUTE")
+]
+Settings = Annotated[
+    tuple[str, ...], tyro.conf.UseAppendAction, tyro.conf.arg(name="set", metavar="NAME=VALUE")
+]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,6 +46,13 @@ class Config:
     """Only these tasks (IDs or short names such as LQR3)."""
     solvers: Names = ()
     """Only these solvers (DMD ADMD-1 ADMD-2 REPS PGPE CMA-ES)."""
+    solver: Sources = ()
+    """Add your solver (repeatable): a solver object or zero-argument factory, from an importable
+    module or a .py file (e.g. docs/examples/ars.py:ARS); labelled by its name, run on the last
+    stage's tasks, seeds and epochs (docs/extending.md)."""
+    set_: Settings = ()
+    """A hyperparameter of the --solver plug-ins (repeatable; their params must be a dataclass;
+    the value a Python literal); it appears in their label, e.g. ARS[alpha=0.02]."""
     seeds: FromPreset = None
     """Number of seeds per (task, label), seeds 0..N-1 (tuned: of the final stage)."""
     epochs: FromPreset = None

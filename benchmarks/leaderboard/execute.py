@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from benchmarks.leaderboard.model import Job, Row
+from benchmarks.leaderboard.plugins import solver_of
 from benchmarks.leaderboard.threads import init_worker
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH
 from ps_solvers.registry import make_solver
@@ -31,7 +32,7 @@ def run_job(job: Job) -> list[Row]:
     e = job.entry
     start = time.perf_counter()
     results = optimize_many(
-        make_solver(e.solver, **e.hp),
+        make_solver(e.solver, **e.hp) if e.source is None else solver_of(e),
         e.task,
         list(job.seeds),
         epochs=job.epochs,

@@ -136,11 +136,14 @@ class Entry:
     """Gymnasium ID."""
     label: Label
     hp: dict[str, Any]
-    """All hyperparameters: registry defaults, then the table's cell, then the overrides."""
+    """All hyperparameters: registry defaults, then the table's cell, then the overrides (a
+    plug-in solver: its params as recorded)."""
+    source: str | None = None
+    """A plug-in solver's ``MODULE:ATTRIBUTE`` (:mod:`.plugins`); None: the registry's."""
 
     @property
     def solver(self) -> str:
-        """Registry name of the solver."""
+        """Registry name of the solver (a plug-in: its ``name``)."""
         return self.label.solver
 
 

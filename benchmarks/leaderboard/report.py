@@ -79,9 +79,13 @@ def _task_md(task: str, table: list[dict], entries: dict[Label, Entry]) -> list[
     lines = [f"## {task}", "", head, "|---" * (head.count("|") - 1) + "|"]
     for i, r in enumerate(table, 1):
         entry = entries[r["label"]]
-        default = default_hyperparameters(entry.solver)
-        shown = {k: v for k, v in entry.hp.items() if k not in default or v != default[k]}
-        hyper = ", ".join(f"{k}={v}" for k, v in shown.items()) or "defaults"
+        if entry.source is None:
+            default = default_hyperparameters(entry.solver)
+            shown = {k: v for k, v in entry.hp.items() if k not in default or v != default[k]}
+            hyper = ", ".join(f"{k}={v}" for k, v in shown.items()) or "defaults"
+        else:  # a plug-in: its recorded params and where it comes from
+            hyper = ", ".join(f"{k}={v}" for k, v in entry.hp.items()) or "its own"
+            hyper += f" (`--solver {entry.source}`)"
         gap = f" {num(r['gap_mean'], r['gap_lo'], r['gap_hi'])} |" if lqr else ""
         e95 = "-" if r["epochs_to_95"] is None else str(r["epochs_to_95"])
         lines.append(

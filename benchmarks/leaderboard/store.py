@@ -85,11 +85,13 @@ def row_from_json(doc: dict[str, Any]) -> Row:
 def experiment_json(exp: Experiment) -> dict[str, Any]:
     """The JSON form of an experiment stored in ``run.json`` (the entries under ``runs``).
 
-    ``crn`` is recorded only when set, so directories written before it existed resume.
+    ``crn`` and a plug-in entry's ``source`` are recorded only when set, so directories written
+    before they existed resume.
     """
 
     def entry(e: Entry) -> dict[str, Any]:
-        return {"task": e.task, "label": str(e.label), "solver": e.solver, "hp": e.hp}
+        doc = {"task": e.task, "label": str(e.label), "solver": e.solver, "hp": e.hp}
+        return doc if e.source is None else {**doc, "source": e.source}
 
     doc: dict[str, Any] = {"preset": exp.preset, "runs": [entry(e) for e in exp.entries]}
     doc |= {"seeds": list(exp.seeds), "epochs": exp.epochs, "seeds_per_job": exp.seeds_per_job}

@@ -30,6 +30,8 @@ def choose(cfg: Config) -> Preset:
         raise ValueError(f"unknown preset {cfg.preset!r}; allowed: {list(PRESETS)}")
     named = PRESETS[cfg.preset]
     named.check(cfg)
+    if cfg.sweep and cfg.solver:
+        raise ValueError("--solver and --sweep exclude each other (the sweep tunes the table)")
     return SWEEP if cfg.sweep else named
 
 

@@ -1,0 +1,91 @@
+"""Your solver next to the built-in ones: ``--solver MODULE:ATTRIBUTE`` and ``--set NAME=VALUE``.
+
+Each plug-in solver is loaded and checked before anything runs (one line naming what is wrong,
+exit 2), labelled by its ``name`` (with the ``--set`` values, e.g. ``ARS[alpha=0.02]``) and
+added to the last stage of the preset on every task of that stage, with the stage's seeds,
+epochs and CRN setting. Its entries record the import path (``run.json``), so ``--resume``
+refuses a directory run with another; a worker loads the solver from that path.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+from collections.abc import Sequence
+from typing import Any
+
+from benchmarks.leaderboard.model import Entry, Experiment, Label
+from ps_solvers.contracts import hyperparameters_of
+from ps_solvers.plugins import load_solver, with_settings
+from ps_solvers.registry import SOLVERS
+
+__all__ = ["Plugin", "extend", "load", "solver_of"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Plugin:
+    """A loaded plug-in solver: where it comes from, its label and its recorded params."""
+
+    source: str
+    label: Label
+    hp: dict[str, Any]
+
+
+def _setting(text: str) -> tuple[str, Any]:
+    """``NAME=VALUE``, the value a Python literal or else the text itself.
+
+    Raises:
+        ValueError: no ``=`` or an empty name.
+    """
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip():
+        raise ValueError(f"--set {text!r}: expected NAME=VALUE")
+    try:
+        parsed = ast.literal_eval(value)
+    except (ValueError, SyntaxError):
+        parsed = value
+    return name.strip(), parsed
+
+
+def load(sources: Sequence[str], settings: Sequence[str]) -> tuple[Plugin, ...]:
+    """The plug-ins of ``--solver`` (with ``--set`` applied), loaded and checked.
+
+    Raises:
+        ValueError: a source that does not load or is not a solver, a name that clashes with a
+            built-in solver or another plug-in, ``--set`` without ``--solver``, or settings a
+            solver does not take.
+    """
+    sets = tuple(_setting(s) for s in settings)
+    if sets and not sources:
+        raise ValueError("--set applies to --solver plug-ins; without one there is nothing to set")
+    plugins: list[Plugin] = []
+    for source in sources:
+        solver = with_settings(load_solver(source), dict(sets))
+        if solver.name in SOLVERS:
+            raise ValueError(
+                f"--solver {source}: its name {solver.name!r} is a built-in solver's; "
+                f"rename it (built-in: {list(SOLVERS)})"
+            )
+        if any(p.label.solver == solver.name for p in plugins):
+            raise ValueError(f"--solver {source}: two plug-ins are named {solver.name!r}")
+        plugins.append(Plugin(source, Label(solver.name, None, sets), hyperparameters_of(solver)))
+    return tuple(plugins)
+
+
+def extend(exp: Experiment, plugins: Sequence[Plugin]) -> Experiment:
+    """``exp`` with every plug-in added on each of its tasks (in the tasks' order)."""
+    if not plugins:
+        return exp
+    tasks = list(dict.fromkeys(e.task for e in exp.entries))
+    added = [
+        Entry(task, dataclasses.replace(p.label, crn=exp.crn), p.hp, p.source)
+        for task in tasks
+        for p in plugins
+    ]
+    return dataclasses.replace(exp, entries=(*exp.entries, *added))
+
+
+def solver_of(entry: Entry) -> Any:
+    """The solver object of a plug-in entry (loaded from its source, its label's settings)."""
+    assert entry.source is not None
+    return with_settings(load_solver(entry.source), dict(entry.label.overrides))

@@ -1,0 +1,112 @@
+"""Solvers from outside the registry: ``module:attribute`` or ``path/to/file.py:attribute``.
+
+The attribute is a solver object (meeting :mod:`ps_solvers.contracts`) or a zero-argument
+factory of one (a class, a function). ``ps-solve --solver`` and the leaderboard's ``--solver``
+load solvers this way (docs/extending.md).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import hashlib
+import importlib
+import importlib.util
+import os
+import sys
+from collections.abc import Mapping
+from typing import Any
+
+from ps_solvers.contracts import SOLVER_REQUIRED, check_solver
+
+__all__ = ["is_plugin", "load_solver", "with_settings"]
+
+
+def is_plugin(spec: str) -> bool:
+    """Whether a ``--solver`` value names an import (``module:attribute``), not a registry name."""
+    return ":" in spec
+
+
+def _module(name: str) -> Any:
+    """The module of a spec: imported by name, or loaded from a ``.py`` file (once per path)."""
+    if not name.endswith(".py"):
+        return importlib.import_module(name)
+    path = os.path.abspath(name)
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"no file {name}")
+    key = "ps_solvers_plugin_" + hashlib.sha1(path.encode()).hexdigest()[:12]
+    if key in sys.modules:
+        return sys.modules[key]
+    spec = importlib.util.spec_from_file_location(key, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[key] = module  # dataclasses and pickling look their module up here
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[key]
+        raise
+    return module
+
+
+def load_solver(spec: str) -> Any:
+    """The solver that ``spec`` (``module:attribute`` or ``file.py:attribute``) names.
+
+    The attribute may be dotted (``module:Class.factory``). A solver object is taken as it is;
+    anything else callable is called with no arguments and must return one.
+
+    Raises:
+        ValueError: a spec without ``:``, a module that does not import, a missing attribute,
+            a factory that fails, or a result lacking part of the solver contract (the one
+            line names what is missing).
+    """
+    module_name, sep, attribute = spec.rpartition(":")
+    if not sep or not module_name or not attribute:
+        raise ValueError(f"--solver {spec!r}: expected MODULE:ATTRIBUTE or FILE.py:ATTRIBUTE")
+    try:
+        obj = _module(module_name)
+    except Exception as err:
+        raise ValueError(
+            f"--solver {spec}: cannot import {module_name}: {type(err).__name__}: {err}"
+        ) from err
+    for part in attribute.split("."):
+        if not hasattr(obj, part):
+            raise ValueError(f"--solver {spec}: {module_name} has no attribute {attribute!r}")
+        obj = getattr(obj, part)
+    looks_done = not isinstance(obj, type) and all(hasattr(obj, m) for m in SOLVER_REQUIRED)
+    if not looks_done and callable(obj):
+        try:
+            obj = obj()
+        except Exception as err:
+            raise ValueError(
+                f"--solver {spec}: calling {attribute}() failed: {type(err).__name__}: {err}"
+            ) from err
+    try:
+        check_solver(obj)
+    except TypeError as err:
+        raise ValueError(f"--solver {spec}: {err}") from err
+    return obj
+
+
+def with_settings(solver: Any, settings: Mapping[str, Any]) -> Any:
+    """A copy of ``solver`` whose dataclass ``params`` have ``settings`` replaced.
+
+    Raises:
+        ValueError: settings for a solver whose ``params`` is not a dataclass, or a name that
+            is not one of its fields (the allowed ones listed).
+    """
+    if not settings:
+        return solver
+    params = getattr(solver, "params", None)
+    if not dataclasses.is_dataclass(params) or isinstance(params, type):
+        raise ValueError(
+            f"--set applies to solvers whose params is a dataclass; {solver.name}'s is "
+            f"{type(params).__name__}"
+        )
+    names = [f.name for f in dataclasses.fields(params) if f.init]
+    unknown = sorted(set(settings) - set(names))
+    if unknown:
+        raise ValueError(f"--set: {solver.name} has no hyperparameter {unknown}; allowed: {names}")
+    changed = copy.copy(solver)
+    changed.params = dataclasses.replace(params, **settings)
+    return changed
