@@ -48,6 +48,7 @@ import ps_envs
 from ps_solvers.base import Solver
 from ps_solvers.contracts import hyperparameters_of
 from ps_solvers.io import write_json_atomic
+from ps_solvers.plugins import is_plugin, load_solver, parse_setting, with_settings
 from ps_solvers.protocol import EPISODES_PER_ITERATION, ITERATIONS_PER_EPOCH, default_discount
 from ps_solvers.registry import (
     SOLVERS,
@@ -164,7 +165,10 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--list", action="store_true", help="list the task IDs and exit")
     parser.add_argument(
-        "--solver", choices=list(SOLVERS), help="the solver (hyperparameters listed below)"
+        "--solver",
+        metavar="NAME",
+        help=f"the solver: one of {', '.join(SOLVERS)} (hyperparameters listed below), or your "
+        "own as MODULE:ATTRIBUTE or FILE.py:ATTRIBUTE (docs/extending.md)",
     )
     parser.add_argument(
         "--set",
@@ -353,6 +357,22 @@ def _run(args: argparse.Namespace, env_kwargs: dict[str, Any], solver: Solver) -
     return 0
 
 
+def _solver(name: str, settings: list[str]) -> Any:
+    """The solver of ``--solver`` with ``--set`` applied: a registry name or a plug-in.
+
+    Raises:
+        ValueError: an unknown name, a plug-in that does not load, or bad settings.
+    """
+    if is_plugin(name):
+        return with_settings(load_solver(name), dict(parse_setting(s) for s in settings))
+    if name not in SOLVERS:
+        raise ValueError(
+            f"argument --solver: invalid choice: {name!r} (choose from "
+            f"{', '.join(map(repr, SOLVERS))}, or MODULE:ATTRIBUTE)"
+        )
+    return make_solver(name, **parse_assignments(name, settings))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ps-solve``; returns the exit status (2 for bad input, 130 on Ctrl-C)."""
     try:
@@ -367,7 +387,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             env_kwargs = _check_arguments(args)
             if args.out:
                 _prepare_out(args.out)
-            solver = make_solver(args.solver, **parse_assignments(args.solver, args.set))
+            solver = _solver(args.solver, args.set)
         except (ValueError, TypeError) as e:
             print(f"ps-solve: error: {e}", file=sys.stderr)
             return 2

@@ -7,6 +7,7 @@ load solvers this way (docs/extending.md).
 
 from __future__ import annotations
 
+import ast
 import copy
 import dataclasses
 import hashlib
@@ -19,7 +20,7 @@ from typing import Any
 
 from ps_solvers.contracts import SOLVER_REQUIRED, check_solver
 
-__all__ = ["is_plugin", "load_solver", "with_settings"]
+__all__ = ["is_plugin", "load_solver", "parse_setting", "with_settings"]
 
 
 def is_plugin(spec: str) -> bool:
@@ -86,6 +87,22 @@ def load_solver(spec: str) -> Any:
     except TypeError as err:
         raise ValueError(f"--solver {spec}: {err}") from err
     return obj
+
+
+def parse_setting(text: str) -> tuple[str, Any]:
+    """``NAME=VALUE`` of ``--set``: the value a Python literal, or else the text itself.
+
+    Raises:
+        ValueError: no ``=`` or an empty name.
+    """
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip():
+        raise ValueError(f"--set {text!r}: expected NAME=VALUE")
+    try:
+        parsed = ast.literal_eval(value)
+    except (ValueError, SyntaxError):
+        parsed = value
+    return name.strip(), parsed
 
 
 def with_settings(solver: Any, settings: Mapping[str, Any]) -> Any:

@@ -213,8 +213,7 @@ def test_cli_writes_json_and_rejects_bad_input(tmp_path, capsys):
     assert cli_main(["ps_envs/LQR3-v0", "--solver", "DMD", "--set", "eta=abc"]) == 2
     assert cli_main(["ps_envs/Nope-v0", "--solver", "DMD"]) == 2
     assert cli_main(["ps_envs/LQR3-v0", "--solver", "DMD", "--set", "eta"]) == 2
-    with pytest.raises(SystemExit, match="^2$"):  # argparse's usage-error exit status
-        cli_main(["ps_envs/LQR3-v0", "--solver", "SGD"])
+    assert cli_main(["ps_envs/LQR3-v0", "--solver", "SGD"]) == 2
     assert "invalid choice: 'SGD'" in capsys.readouterr().err
 
 

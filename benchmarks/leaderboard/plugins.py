@@ -9,14 +9,13 @@ refuses a directory run with another; a worker loads the solver from that path.
 
 from __future__ import annotations
 
-import ast
 import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
 from benchmarks.leaderboard.model import Entry, Experiment, Label
 from ps_solvers.contracts import hyperparameters_of
-from ps_solvers.plugins import load_solver, with_settings
+from ps_solvers.plugins import load_solver, parse_setting, with_settings
 from ps_solvers.registry import SOLVERS
 
 __all__ = ["Plugin", "extend", "load", "solver_of"]
@@ -31,22 +30,6 @@ class Plugin:
     hp: dict[str, Any]
 
 
-def _setting(text: str) -> tuple[str, Any]:
-    """``NAME=VALUE``, the value a Python literal or else the text itself.
-
-    Raises:
-        ValueError: no ``=`` or an empty name.
-    """
-    name, sep, value = text.partition("=")
-    if not sep or not name.strip():
-        raise ValueError(f"--set {text!r}: expected NAME=VALUE")
-    try:
-        parsed = ast.literal_eval(value)
-    except (ValueError, SyntaxError):
-        parsed = value
-    return name.strip(), parsed
-
-
 def load(sources: Sequence[str], settings: Sequence[str]) -> tuple[Plugin, ...]:
     """The plug-ins of ``--solver`` (with ``--set`` applied), loaded and checked.
 
@@ -55,7 +38,7 @@ def load(sources: Sequence[str], settings: Sequence[str]) -> tuple[Plugin, ...]:
             built-in solver or another plug-in, ``--set`` without ``--solver``, or settings a
             solver does not take.
     """
-    sets = tuple(_setting(s) for s in settings)
+    sets = tuple(parse_setting(s) for s in settings)
     if sets and not sources:
         raise ValueError("--set applies to --solver plug-ins; without one there is nothing to set")
     plugins: list[Plugin] = []
