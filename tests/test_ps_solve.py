@@ -261,7 +261,7 @@ def test_ps_solve_runs_a_plugin_solver_with_settings(tmp_path, capsys):
     spec = os.path.join(os.path.dirname(__file__), "plugin_solvers.py") + ":Hill"
     out = tmp_path / "hill.json"
     argv = ["ps_envs/LQR3-v0", "--solver", spec, "--set", "sigma=0.1", "--epochs", "2"]
-    assert ps_solve([*argv, "--episodes", "6", "--eval-episodes", "3", "--out", str(out)]) == 0
+    assert ps_solve([*argv, "--episodes", "6", "--out", str(out)]) == 0
     data = json.loads(out.read_text())
     assert data["solver"] == "Hill" and data["hyperparameters"] == {"sigma": 0.1}
     assert len(data["history"]) == 2 and data["history"][-1]["gap"] is not None
