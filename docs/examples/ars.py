@@ -8,7 +8,8 @@ Not taken from the paper: the state normalization of V2 (the protocol's policies
 features of the state), its per-task hyperparameters and rollout lengths (ours: the task's),
 and its parallel workers. ``sample`` (the evaluation policies) draws theta + nu N(0, I).
 
-    python -m benchmarks.leaderboard --preset quick --out results/ars --solver docs/examples/ars.py:ARS
+    python -m benchmarks.leaderboard --preset quick --out results/ars \
+        --solver docs/examples/ars.py:ARS
 """
 
 from dataclasses import dataclass
