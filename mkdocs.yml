@@ -58,6 +58,7 @@ nav:
       - Segway: tasks/segway.md
       - LQR: tasks/lqr.md
   - Solvers: solvers.md
+  - Extending: extending.md
   - Leaderboard:
       - The leaderboard's code: leaderboard.md
       - Full run: results/README.md
