@@ -99,3 +99,16 @@ def test_bad_settings_exit_2(tmp_path, capsys, extra, message):
     assert main(["--out", str(tmp_path / "x"), *TINY, *extra]) == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_solvers_naming_only_the_plugin_runs_only_it(tmp_path, capsys):
+    out = tmp_path / "run"
+    argv = ["--out", str(out), *TINY, "--jobs", "1", "--solver", f"{FILE}:Hill"]
+    argv = [a if a != "DMD" else "Hill" for a in argv]  # --solvers Hill
+    assert main(argv) == 0
+    assert {r["label"] for r in _rows(out)} == {"Hill"}
+    title = (out / "leaderboard.md").read_text().splitlines()[0]
+    assert "--solvers" in title
+    tuned = ["--preset", "tuned", "--out", str(tmp_path / "t"), "--solvers", "Hill"]
+    assert main([*tuned, "--solver", f"{FILE}:Hill", "--tasks", "LQR3"]) == 2
+    assert "names only plug-ins, but --preset tuned has 3 stages" in capsys.readouterr().err

@@ -86,12 +86,24 @@ class _Driver:
     """Runs the stages of a preset in order, keeping the current stage's results."""
 
     def __init__(
-        self, cfg: Config, preset: Preset, ctx: Context, added: tuple[plugins.Plugin, ...] = ()
+        self,
+        cfg: Config,
+        preset: Preset,
+        ctx: Context,
+        added: tuple[plugins.Plugin, ...] = (),
+        only_plugins: bool = False,
     ):
         self.cfg, self.preset, self.ctx, self.added = cfg, preset, ctx, added
+        self.only_plugins = only_plugins
         if os.path.exists(cfg.out) and not os.path.isdir(cfg.out):
             raise ValueError(f"--out {cfg.out} is a file, not a directory; choose another --out")
         self.stages = preset.stages(cfg)
+        if only_plugins and len(self.stages) > 1:
+            raise ValueError(
+                f"--solvers names only plug-ins, but --preset {cfg.preset} has "
+                f"{len(self.stages)} stages (its earlier ones run the built-in solvers); "
+                "name a built-in solver too, or use a one-stage preset"
+            )
         multi = len(self.stages) > 1
         if multi and not cfg.resume and os.path.exists(os.path.join(cfg.out, store.RUN)):
             raise ValueError(f"{cfg.out} already holds a run ({store.RUN}); pass --resume")
@@ -100,7 +112,7 @@ class _Driver:
     def _open(self, stage: Stage) -> tuple[Experiment, _Results]:
         exp = stage.plan(self.ctx)
         if stage is self.stages[-1]:  # plug-in solvers join the compared (last) stage
-            exp = plugins.extend(exp, self.added)
+            exp = plugins.extend(exp, self.added, self.only_plugins)
         out = os.path.join(self.cfg.out, stage.subdir) if stage.subdir else self.cfg.out
         return exp, _Results(out, exp, store.prepare_dir(out, exp, self.cfg.resume))
 
@@ -191,9 +203,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         table = load_table(cfg.config)
         if cfg.compare is not None:
             _compare_path(cfg.compare)
-        preset = registry.choose(cfg)
         added = plugins.load(cfg.solver, cfg.set_)
-        driver = _Driver(cfg, preset, Context(cfg, table), added)
+        planning, only_plugins = plugins.selected(cfg, added)
+        preset = registry.choose(planning)
+        driver = _Driver(cfg, preset, Context(planning, table), added, only_plugins)
     except (ValueError, TypeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

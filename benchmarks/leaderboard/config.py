@@ -45,7 +45,8 @@ class Config:
     tasks: Names = ()
     """Only these tasks (IDs or short names such as LQR3)."""
     solvers: Names = ()
-    """Only these solvers (DMD ADMD-1 ADMD-2 REPS PGPE CMA-ES)."""
+    """Only these solvers (DMD ADMD-1 ADMD-2 REPS PGPE CMA-ES, or a --solver plug-in's name;
+    naming only plug-ins runs only them)."""
     solver: Sources = ()
     """Add your solver (repeatable): a solver object or zero-argument factory, from an importable
     module or a .py file (e.g. docs/examples/ars.py:ARS); labelled by its name, run on the last

@@ -13,12 +13,13 @@ import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
+from benchmarks.leaderboard.config import Config
 from benchmarks.leaderboard.model import Entry, Experiment, Label
 from ps_solvers.contracts import hyperparameters_of
 from ps_solvers.plugins import load_solver, parse_setting, with_settings
 from ps_solvers.registry import SOLVERS
 
-__all__ = ["Plugin", "extend", "load", "solver_of"]
+__all__ = ["Plugin", "extend", "load", "selected", "solver_of"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,8 +56,24 @@ def load(sources: Sequence[str], settings: Sequence[str]) -> tuple[Plugin, ...]:
     return tuple(plugins)
 
 
-def extend(exp: Experiment, plugins: Sequence[Plugin]) -> Experiment:
-    """``exp`` with every plug-in added on each of its tasks (in the tasks' order)."""
+def selected(cfg: Config, plugins: Sequence[Plugin]) -> tuple[Config, bool]:
+    """The options the preset plans with, and whether ``--solvers`` names only plug-ins.
+
+    ``--solvers`` may name plug-ins by their ``name``: they are taken out of the options the
+    preset sees (which know only the built-in solvers). When it names nothing else, the preset
+    plans as without ``--solvers`` and :func:`extend` then keeps only the plug-ins.
+    """
+    names = {p.label.solver for p in plugins}
+    builtin = tuple(s for s in cfg.solvers if s not in names)
+    only = bool(cfg.solvers) and not builtin
+    return dataclasses.replace(cfg, solvers=builtin), only
+
+
+def extend(exp: Experiment, plugins: Sequence[Plugin], only: bool = False) -> Experiment:
+    """``exp`` with every plug-in added on each of its tasks (in the tasks' order).
+
+    With ``only``, the plug-ins replace the experiment's entries.
+    """
     if not plugins:
         return exp
     tasks = list(dict.fromkeys(e.task for e in exp.entries))
@@ -65,7 +82,7 @@ def extend(exp: Experiment, plugins: Sequence[Plugin]) -> Experiment:
         for task in tasks
         for p in plugins
     ]
-    return dataclasses.replace(exp, entries=(*exp.entries, *added))
+    return dataclasses.replace(exp, entries=(*(() if only else exp.entries), *added))
 
 
 def solver_of(entry: Entry) -> Any:
