@@ -23,6 +23,25 @@ __version__ = "0.2.0"
 
 
 @_dataclass(frozen=True)
+class ScoreScale:
+    """Fixed returns that map a task's returns to normalized scores, the same in every run.
+
+    ``score = (J - zero) / (one - zero)``, with ``J`` the final mean-policy return of a run: on
+    the LQR tasks the exact expected discounted return (``expected_return``), elsewhere the
+    undiscounted mean-policy return (``mean_return``).
+    """
+
+    zero: float
+    """The return of the W = 0 policy: the mean policy of every solver's initial search
+    distribution (``benchmarks/zero_returns.py``)."""
+    one: float | None
+    """The reference return: LQR, the exact optimum J*; the other tasks, the best final
+    mean-policy return (seed mean of a label) in the committed runs (None: not set yet)."""
+    source: str
+    """Where the two numbers come from."""
+
+
+@_dataclass(frozen=True)
 class TaskInfo:
     """One benchmark task of the policy-search protocol."""
 
@@ -40,6 +59,8 @@ class TaskInfo:
     exact_optimum: bool = False
     """The env carries its exact optimum J* and the exact expected return of any linear policy
     (``optimal_return``, ``expected_return``): the LQR tasks."""
+    scale: ScoreScale | None = None
+    """The 0 and 1 of the task's normalized score (None: not set)."""
 
 
 LQR_DISCOUNT = 0.9
@@ -48,14 +69,36 @@ LQR_HORIZON = 50
 """Episode length of every LQR ID (its ``max_episode_steps``) and of the LQR envs' exact
 optimality methods."""
 
+_ZERO = "zero: benchmarks/zero_returns.py"
+_RANDOM_ZERO = f"{_ZERO} (mean of 100,000 episodes, seeds 0-99999; standard error {{}})"
+_NO_ONE = "one: not set yet (the committed 0.2.0 runs)"
+_LQR = "zero: exact expected return of u = 0; one: the exact optimum J* (discount 0.9, 50 steps)"
+_LQR_RETURNS = {3: (-32.829925418158446, -4.867091623918826), 5: (-38.79900276691452,
+    -6.764458220019842), 7: (-44.76808011567059, -8.661824816120857)}  # fmt: skip
+
 TASKS: dict[str, TaskInfo] = {
     t.id: t
     for t in (
-        TaskInfo("ps_envs/Pendulum-v0", 200, 1.0, "pendulum swing-up, random start"),
-        TaskInfo("ps_envs/PendulumFixed-v0", 200, 1.0, "pendulum swing-up, hanging start", True),
-        TaskInfo("ps_envs/CartPole-v0", 300, 0.95, "three-action pole balancing (pole only)"),
-        TaskInfo("ps_envs/ShipSteering-v0", 400, 0.99, "ship through a gate (small field)", True),
-        TaskInfo("ps_envs/Segway-v0", 300, 0.97, "segway balancing", True),
+        TaskInfo(
+            "ps_envs/Pendulum-v0", 200, 1.0, "pendulum swing-up, random start",
+            scale=ScoreScale(-1218.0518310090054, None, f"{_RANDOM_ZERO.format(1.13)}; {_NO_ONE}"),
+        ),
+        TaskInfo(
+            "ps_envs/PendulumFixed-v0", 200, 1.0, "pendulum swing-up, hanging start", True,
+            scale=ScoreScale(-1973.9208802178748, None, f"{_ZERO} (one episode); {_NO_ONE}"),
+        ),
+        TaskInfo(
+            "ps_envs/CartPole-v0", 300, 0.95, "three-action pole balancing (pole only)",
+            scale=ScoreScale(-1.0, None, f"{_RANDOM_ZERO.format(0)}; {_NO_ONE}"),
+        ),
+        TaskInfo(
+            "ps_envs/ShipSteering-v0", 400, 0.99, "ship through a gate (small field)", True,
+            scale=ScoreScale(-183.0, None, f"{_ZERO} (one episode); {_NO_ONE}"),
+        ),
+        TaskInfo(
+            "ps_envs/Segway-v0", 300, 0.97, "segway balancing", True,
+            scale=ScoreScale(-10184.659011742158, None, f"{_ZERO} (one episode); {_NO_ONE}"),
+        ),
         *(
             TaskInfo(
                 f"ps_envs/LQR{d}-v0",
@@ -63,11 +106,12 @@ TASKS: dict[str, TaskInfo] = {
                 LQR_DISCOUNT,
                 f"{d}-d LQR, random initial state",
                 exact_optimum=True,
+                scale=ScoreScale(*_LQR_RETURNS[d], _LQR),
             )
             for d in (3, 5, 7)
         ),
     )
-}
+}  # fmt: skip
 """The benchmark tasks: ID -> :class:`TaskInfo` (horizon, discount, summary, determinism).
 
 The one home of the horizons: the registry's ``max_episode_steps`` is taken from here (vector-env
@@ -136,6 +180,7 @@ __all__ = [
     "LQR_DISCOUNT",
     "LQR_HORIZON",
     "TASKS",
+    "ScoreScale",
     "TaskInfo",
     "short_name",
     "task_info",
