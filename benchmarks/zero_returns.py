@@ -12,6 +12,7 @@ its standard error.
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -27,7 +28,7 @@ def zero_return(env_id: str, episodes: int = EPISODES) -> tuple[float, float]:
     """``(return, standard error)`` of the W = 0 policy (standard error 0: exact)."""
     info = ps_envs.TASKS[env_id]
     if info.exact_optimum:
-        env = gym.make(env_id).unwrapped
+        env: Any = gym.make(env_id).unwrapped  # an LQR env: expected_return, horizon
         policy = default_policy(env_id, env)
         k = np.zeros((env.action_space.shape[0], env.observation_space.shape[0]))
         assert policy.n_params == k.size

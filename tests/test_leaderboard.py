@@ -342,5 +342,3 @@ def test_task_table_metrics_on_a_hand_made_curve():
         2.2622 * np.std(NOISE, ddof=1) / np.sqrt(10), rel=1e-4
     )
     assert a["auc"] == pytest.approx(5.0) and b["auc"] == pytest.approx(2.5)
-    # start 0, best 10: threshold 9.5 -> A reaches it at epoch 2, B never
-    assert a["epochs_to_95"] == 2 and b["epochs_to_95"] is None

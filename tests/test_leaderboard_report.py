@@ -77,8 +77,6 @@ def test_lqr_ranked_by_final_gap_not_by_sampled_return():
     a, b = table
     assert a["gap_mean"] == pytest.approx(0.01) and a["final_mean"] == -100.0  # kept as a column
     assert a["auc"] == pytest.approx((0 - 2) / 2) and b["auc"] == pytest.approx((0 - 1) / 2)
-    # score -log10 gap: start 0, best 2, threshold 1.9: A reaches it at epoch 2, B never
-    assert a["epochs_to_95"] == 2 and b["epochs_to_95"] is None
 
 
 # ---- claims ----------------------------------------------------------------------------------
@@ -177,7 +175,8 @@ def test_every_figure_has_a_caption_and_labels_keep_distinct_styles(tmp_path):
     text = Path(write_report(str(tmp_path), _experiment(keys, 3, 4), rows, 1.0)).read_text()
     lines = text.splitlines()
     figures = [i for i, line in enumerate(lines) if line.startswith("![")]
-    assert len(figures) == 3  # two tasks and the overview (no diagnostics in these rows)
+    # two tasks, the across-tasks figure (LQR3 has a scale) and the overview (no diagnostics)
+    assert len(figures) == 4
     assert all(lines[i + 2].startswith("*Figure:") and "3 seeds" in lines[i + 2] for i in figures)
     assert "bootstrap percentile" in lines[figures[0] + 2]
     lqr = text.split("## ps_envs/LQR3-v0")[1]

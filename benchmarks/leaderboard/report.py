@@ -6,6 +6,8 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
+from benchmarks.leaderboard import report_across
+from benchmarks.leaderboard.across import LEVELS, curves, episodes_to, summarize
 from benchmarks.leaderboard.model import Entry, Experiment, Label, Row, task_title
 from benchmarks.leaderboard.plots import diagnostics_name, plot_all, plot_diagnostics, png_name
 from benchmarks.leaderboard.presets.base import ReportSpec
@@ -23,6 +25,8 @@ from benchmarks.leaderboard.text import num
 from ps_solvers.registry import default_hyperparameters
 
 REPORT = "leaderboard.md"
+Reach = dict[tuple[str, Label], tuple[int | None, ...]]
+"""(task, label) -> training episodes to each of :data:`.across.LEVELS` (None: not reached)."""
 
 
 def _seeds(table: list[dict]) -> str:
@@ -71,11 +75,16 @@ def _diagnostics_md(task: str, table: list[dict], drawn: bool, episodes: int) ->
     return [f"![{task} search diagnostics]({name})", "", caption, ""]
 
 
-def _task_md(task: str, table: list[dict], entries: dict[Label, Entry]) -> list[str]:
+def _episodes(n: int | None) -> str:
+    return "-" if n is None else f"{n:,}"
+
+
+def _task_md(task: str, table: list[dict], entries: dict[Label, Entry], reach: Reach) -> list[str]:
     lqr = table[0]["lqr"]
     head = "| rank | solver |" + " final gap (95% CI) |" * lqr + " final return (95% CI) |"
     head += " AUC log10 gap |" if lqr else " AUC |"
-    head += " epochs to 95% | mean-policy return | hyperparameters |"
+    levels = " / ".join(f"{x:g}" for x in LEVELS)
+    head += f" episodes to {levels} | mean-policy return | hyperparameters |"
     lines = [f"## {task}", "", head, "|---" * (head.count("|") - 1) + "|"]
     for i, r in enumerate(table, 1):
         entry = entries[r["label"]]
@@ -87,10 +96,11 @@ def _task_md(task: str, table: list[dict], entries: dict[Label, Entry]) -> list[
             hyper = ", ".join(f"{k}={v}" for k, v in entry.hp.items()) or "its own"
             hyper += f" (`--solver {entry.source}`)"
         gap = f" {num(r['gap_mean'], r['gap_lo'], r['gap_hi'])} |" if lqr else ""
-        e95 = "-" if r["epochs_to_95"] is None else str(r["epochs_to_95"])
+        found = reach.get((task, r["label"]))
+        to = "n/a" if found is None else " / ".join(_episodes(n) for n in found)
         lines.append(
             f"| {i} | {r['label']} |{gap} {num(r['final_mean'], r['final_lo'], r['final_hi'])} | "
-            f"{num(r['auc'])} | {e95} | {num(r['mean_return'])} | {hyper} |"
+            f"{num(r['auc'])} | {to} | {num(r['mean_return'])} | {hyper} |"
         )
     return [*lines, "", f"![{task} learning curves]({png_name(task)})", ""]
 
@@ -127,10 +137,10 @@ def _header(exp: Experiment, meta: dict[str, Any]) -> list[str]:
         f"intervals of the mean over seeds (scipy.stats.bootstrap, {RESAMPLES} resamples,",
         f"seed {BOOTSTRAP_SEED}); unlike Student-t intervals they stay within the data's range.",
         "AUC = mean eval_return over epochs; LQR: mean log10 gap over epochs and seeds (lower",
-        "is better). Epochs to 95% = first epoch where the seed-mean score curve reaches",
-        "start + 0.95 (best - start), start = mean first-epoch score over all solvers of the",
-        "task, best = best final mean score; the score is eval_return, on LQR -log10 gap; '-'",
-        "if never. Mean-policy return = final mean_return.",
+        "is better). Episodes to 0.5 / 0.9 = the training episodes at the first epoch from",
+        "which the seed-mean normalized score (see Across tasks) stays at or above 0.5 / 0.9",
+        "to the last epoch; '-' if it does not; n/a where the task has no reference return.",
+        "Mean-policy return = final mean_return.",
         "",
     ]
 
@@ -157,17 +167,19 @@ def markdown(
     later: list[str],
     meta: dict[str, Any],
     figures: dict[str, tuple[str, bool]],
+    reach: Reach | None = None,
 ) -> str:
     """The text of ``leaderboard.md``.
 
     ``later``: the lines of :func:`sections`; ``figures``: task -> (y axis shown, diagnostics
-    drawn).
+    drawn); ``reach``: (task, label) -> training episodes to each of :data:`.across.LEVELS`.
     """
+    reach = {} if reach is None else reach
     lines = _header(exp, meta)
     for task, table in tables.items():
         entries = {e.label: e for e in exp.entries if e.task == task}
         shown, diagnostics = figures[task]
-        lines += _task_md(task, table, entries)
+        lines += _task_md(task, table, entries, reach)
         lines += [_curve_caption(task, table, shown), ""]
         lines += _diagnostics_md(task, table, diagnostics, exp.episodes)
     lines += later
@@ -219,8 +231,12 @@ def write_report(
     tables = {t: task_table(st, t) for t in tasks if any(k[0] == t for k in st)}
     shown = plot_all(out, st, list(tables))
     figures = {t: (shown[t], plot_diagnostics(out, st, t)) for t in tables}
+    summary = summarize(rows)
+    report_across.plot(out, summary)
+    reach = {k: tuple(episodes_to(c, x) for x in LEVELS) for k, c in curves(rows).items()}
     path = os.path.join(out, REPORT)
     with open(path, "w") as f:
-        later = sections(spec or ReportSpec(), rows, reference, tasks)
-        f.write(markdown(exp, tables, later, meta, figures))
+        later = report_across.section(summary, list(tables))
+        later += sections(spec or ReportSpec(), rows, reference, tasks)
+        f.write(markdown(exp, tables, later, meta, figures, reach))
     return path

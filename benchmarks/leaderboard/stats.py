@@ -225,12 +225,8 @@ def task_table(st: dict[Key, Stats], task: str) -> list[dict[str, Any]]:
     labels = {lab: s for (t, lab), s in sorted(st.items()) if t == task}
     lqr = has_exact_optimum(task)
     scores = {lab: _score(s, lqr).mean(axis=0) for lab, s in labels.items()}
-    start = float(np.mean([c[0] for c in scores.values()]))
-    best = max(float(c[-1]) for c in scores.values())
-    threshold = start + 0.95 * (best - start)
     out = []
     for lab, s in labels.items():
-        reached = np.flatnonzero(scores[lab] >= threshold)
         out.append(
             {
                 "label": lab,
@@ -239,7 +235,6 @@ def task_table(st: dict[Key, Stats], task: str) -> list[dict[str, Any]]:
                 "epochs": s.curve.shape[1],
                 **_mean_and_interval(s.final, "final"),
                 "auc": float(-np.mean(scores[lab]) if lqr else np.mean(scores[lab])),
-                "epochs_to_95": int(reached[0]) + 1 if len(reached) else None,
                 "mean_return": float(np.mean(s.mean_return)),
                 **_mean_and_interval(s.gap, "gap"),
             }

@@ -1,0 +1,191 @@
+"""One verdict across tasks: normalized scores, their aggregates and the sample efficiency.
+
+A row's normalized score is ``(J - zero) / (one - zero)`` with the task's fixed
+:class:`ps_envs.ScoreScale` (0: the W = 0 policy, 1: the reference return) and ``J`` the
+mean-policy return of the row: on the LQR tasks its exact expected discounted return
+(``expected_return``; where that is None, e.g. a bound acts, the sampled ``mean_discounted``),
+elsewhere the undiscounted ``mean_return``. Non-finite returns score ``-inf``. The aggregates
+(:mod:`.aggregate`) take per label the ``(seeds, tasks)`` matrix of final scores over the tasks
+that have a full scale, for the labels with the same seeds on every one of them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+import ps_envs
+from benchmarks.leaderboard import aggregate
+from benchmarks.leaderboard.model import Label, Row, has_exact_optimum
+
+REFERENCE = "CMA-ES"
+"""The label every other is compared with (probability of improvement)."""
+LEVELS = (0.5, 0.9)
+"""The normalized scores whose first lasting reach the tables give in training episodes."""
+TAUS = np.linspace(-0.5, 1.5, 81)
+"""Thresholds of the performance profiles."""
+SEED = 0
+"""Seed of the bootstrap generator of the intervals."""
+
+
+def scale_of(task: str) -> ps_envs.ScoreScale | None:
+    """The task's score scale if both its ends are set, else None."""
+    info = ps_envs.task_info(task)
+    scale = None if info is None else info.scale
+    return scale if scale is not None and scale.one is not None else None
+
+
+def normalized(row: Row) -> float | None:
+    """The row's normalized score (None: its task has no full scale)."""
+    scale = scale_of(row.task)
+    if scale is None:
+        return None
+    rec = row.record
+    if has_exact_optimum(row.task):
+        j = rec.mean_discounted if rec.expected_return is None else rec.expected_return
+    else:
+        j = rec.mean_return
+    assert scale.one is not None
+    x = (j - scale.zero) / (scale.one - scale.zero)
+    return x if math.isfinite(x) else -math.inf
+
+
+@dataclasses.dataclass(frozen=True)
+class Curves:
+    """Normalized scores of one (task, label) and the training episodes of each epoch.
+
+    ``scores``: ``(seeds, epochs)``; ``episodes``: used by the end of each epoch.
+    """
+
+    seeds: tuple[int, ...]
+    scores: np.ndarray
+    episodes: np.ndarray
+
+
+def curves(rows: Sequence[Row]) -> dict[tuple[str, Label], Curves]:
+    """The normalized score curves of every (task, label) whose task has a full scale.
+
+    Only the epochs that every seed of a (task, label) reached are kept.
+    """
+    cells: dict[tuple[str, Label], dict[int, dict[int, tuple[float, int]]]] = {}
+    for r in rows:
+        x = normalized(r)
+        if x is not None:
+            cells.setdefault((r.task, r.label), {}).setdefault(r.seed, {})[r.epoch] = (
+                x,
+                r.record.episodes,
+            )
+    out = {}
+    for key, by_seed in cells.items():
+        seeds = tuple(sorted(by_seed))
+        epochs = sorted(set.intersection(*(set(by_seed[s]) for s in seeds)))
+        scores = np.array([[by_seed[s][e][0] for e in epochs] for s in seeds])
+        episodes = np.array([by_seed[seeds[0]][e][1] for e in epochs])
+        out[key] = Curves(seeds, scores, episodes)
+    return out
+
+
+def episodes_to(c: Curves, level: float) -> int | None:
+    """Training episodes at the first epoch from which the seed-mean score stays >= ``level``.
+
+    It must stay there to the last epoch; None: never.
+    """
+    below = np.flatnonzero(~(c.scores.mean(axis=0) >= level))
+    first = 0 if len(below) == 0 else int(below[-1]) + 1
+    return None if first >= len(c.episodes) else int(c.episodes[first])
+
+
+@dataclasses.dataclass(frozen=True)
+class Estimate:
+    """A point estimate and its 95% interval."""
+
+    value: float
+    lo: float
+    hi: float
+
+
+@dataclasses.dataclass(frozen=True)
+class LabelSummary:
+    """The aggregates of one label over the tasks."""
+
+    label: Label
+    iqm: Estimate
+    median: Estimate
+    mean: Estimate
+    improvement: Estimate | None
+    """P(label > :data:`REFERENCE`) (None: no reference label, or the label is it)."""
+    profile: np.ndarray
+    profile_lo: np.ndarray
+    profile_hi: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class Summary:
+    """The across-tasks verdict of a report."""
+
+    tasks: tuple[str, ...]
+    """Tasks aggregated over."""
+    no_scale: tuple[str, ...]
+    """Tasks of the rows without a full score scale (left out)."""
+    left_out: tuple[tuple[Label, str], ...]
+    """Labels left out and why (a missing task, other seeds)."""
+    labels: tuple[LabelSummary, ...]
+    """Best IQM first."""
+    seeds: int
+
+
+def _estimate(
+    x: np.ndarray, statistic: Callable[[np.ndarray], np.ndarray], rng: np.random.Generator
+) -> Estimate:
+    lo, hi = aggregate.interval(x, statistic, rng)
+    return Estimate(float(statistic(x)), lo, hi)
+
+
+def summarize(rows: Sequence[Row]) -> Summary | None:
+    """The across-tasks verdict of the rows' final scores (None: no task has a full scale)."""
+    found = curves(rows)
+    all_tasks = list(dict.fromkeys(r.task for r in rows))
+    tasks = tuple(t for t in all_tasks if scale_of(t) is not None)
+    if not tasks:
+        return None
+    labels = list(dict.fromkeys(r.label for r in rows))
+    matrices, left_out = {}, []
+    for label in labels:
+        cells = [found.get((t, label)) for t in tasks]
+        if any(c is None for c in cells):
+            missing = [t for t, c in zip(tasks, cells, strict=True) if c is None]
+            left_out.append((label, f"no rows on {', '.join(map(ps_envs.short_name, missing))}"))
+            continue
+        seeds = {c.seeds for c in cells if c is not None}
+        if len(seeds) != 1:
+            left_out.append((label, "other seeds on some tasks"))
+            continue
+        matrices[label] = np.column_stack([c.scores[:, -1] for c in cells if c is not None])
+    rng = np.random.default_rng(SEED)
+    reference = next((m for lab, m in matrices.items() if str(lab) == REFERENCE), None)
+    out = []
+    for label, m in matrices.items():
+        lo, hi = aggregate.score_distribution_band(m, TAUS, rng)
+        improvement = None
+        if reference is not None and str(label) != REFERENCE:
+            p_lo, p_hi = aggregate.probability_of_improvement_interval(m, reference, rng)
+            improvement = Estimate(aggregate.probability_of_improvement(m, reference), p_lo, p_hi)
+        out.append(
+            LabelSummary(
+                label,
+                _estimate(m, aggregate.iqm, rng),
+                _estimate(m, aggregate.median, rng),
+                _estimate(m, aggregate.mean, rng),
+                improvement,
+                aggregate.score_distribution(m, TAUS),
+                lo,
+                hi,
+            )
+        )
+    out.sort(key=lambda s: -s.iqm.value)
+    no_scale = tuple(t for t in all_tasks if t not in tasks)
+    n = len(next(iter(matrices.values()))) if matrices else 0
+    return Summary(tasks, no_scale, tuple(left_out), tuple(out), n)

@@ -1,0 +1,126 @@
+"""The report's "Across tasks" section and ``aggregate.png`` (from :func:`.across.summarize`)."""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib
+import numpy as np
+
+import ps_envs
+from benchmarks.leaderboard import aggregate
+from benchmarks.leaderboard.across import REFERENCE, SEED, TAUS, Estimate, Summary
+from benchmarks.leaderboard.plots import line_styles
+from benchmarks.leaderboard.text import num
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+FIGURE = "aggregate.png"
+
+
+def _est(e: Estimate | None) -> str:
+    return "-" if e is None else num(e.value, e.lo, e.hi)
+
+
+def _scales(tasks: tuple[str, ...]) -> list[str]:
+    lines = ["| task | 0 (W = 0) | 1 (reference) | sources |", "|---|---|---|---|"]
+    for task in tasks:
+        info = ps_envs.task_info(task)
+        assert info is not None and info.scale is not None
+        s = info.scale
+        one = "not set" if s.one is None else num(s.one)
+        lines.append(f"| {ps_envs.short_name(task)} | {num(s.zero)} | {one} | {s.source} |")
+    return lines
+
+
+def section(summary: Summary | None, tasks: list[str]) -> list[str]:
+    """The markdown lines of the section (a note when no task has a full scale)."""
+    lines = ["## Across tasks", ""]
+    if summary is None:
+        return [*lines, "No task of this run has a full score scale (`ps_envs.TASKS`).", ""]
+    names = ", ".join(ps_envs.short_name(t) for t in summary.tasks)
+    lines += [
+        f"Normalized final scores over {summary.seeds} seeds x {len(summary.tasks)} tasks "
+        f"({names}): per run, (J - zero) / (one - zero), J the final mean-policy return (LQR: "
+        "the exact expected discounted return of the mean policy), zero the return of the "
+        "W = 0 policy (every solver's initial mean policy), one the task's fixed reference "
+        "return. IQM: the 25%-trimmed mean of all runs and tasks; median and mean: of the "
+        "per-task mean scores; P(X > CMA-ES): the probability that a run of X scores above a "
+        "run of CMA-ES on a task, averaged over tasks (0.5: alike). Intervals: 95% stratified "
+        f"bootstrap percentile intervals (runs resampled within each task; {aggregate.REPS} "
+        "resamples, 2000 for P; rliable's estimators, `benchmarks/leaderboard/aggregate.py`), "
+        f"bootstrap seed {SEED}. Best IQM first.",
+        "",
+        f"| label | IQM (95% CI) | median (95% CI) | mean (95% CI) | P(X > {REFERENCE}) |",
+        "|---|---|---|---|---|",
+    ]
+    for s in summary.labels:
+        lines.append(
+            f"| {s.label} | {_est(s.iqm)} | {_est(s.median)} | {_est(s.mean)} | "
+            f"{_est(s.improvement)} |"
+        )
+    lines.append("")
+    for label, why in summary.left_out:
+        lines.append(f"- {label} is left out: {why}.")
+    if summary.no_scale:
+        shown = ", ".join(ps_envs.short_name(t) for t in summary.no_scale)
+        lines.append(f"- Left out for want of a reference return: {shown}.")
+    if summary.left_out or summary.no_scale:
+        lines.append("")
+    lines += ["Score scales (fixed in `ps_envs.TASKS`, the same in every run):", ""]
+    lines += [*_scales(tuple(tasks)), ""]
+    lines += [
+        f"![aggregate metrics]({FIGURE})",
+        "",
+        f"*Figure: {summary.seeds} seeds x {len(summary.tasks)} tasks per label; left, IQM, "
+        "median and mean of the normalized final scores per label with "
+        "their 95% stratified bootstrap intervals; middle, performance profiles: the fraction "
+        "of all runs and tasks with a final score above tau, band its pointwise 95% interval "
+        f"(2000 resamples); right, P(X > {REFERENCE}) with its 95% interval.*",
+        "",
+    ]
+    return lines
+
+
+def plot(out: str, summary: Summary | None) -> None:
+    """Writes ``aggregate.png`` (nothing without a summary)."""
+    if summary is None or not summary.labels:
+        return
+    labels = [str(s.label) for s in summary.labels]
+    styles = line_styles(labels)
+    fig, axes = plt.subplots(1, 5, figsize=(18, 0.45 * len(labels) + 2), squeeze=False)
+    y = np.arange(len(labels))[::-1]
+    for ax, name in zip(axes[0][:3], ("iqm", "median", "mean"), strict=True):
+        for yi, s in zip(y, summary.labels, strict=True):
+            e = getattr(s, name)
+            c = styles[str(s.label)]["color"]
+            ax.plot([e.lo, e.hi], [yi, yi], color=c, lw=6, alpha=0.5, solid_capstyle="butt")
+            ax.plot([e.value], [yi], "|", color="black", markersize=12)
+        ax.set_yticks(y, labels if name == "iqm" else [])
+        ax.set_title(name.upper() if name == "iqm" else name)
+        ax.set_xlabel("normalized score")
+        ax.grid(axis="x", alpha=0.3)
+    ax = axes[0][3]
+    for s in summary.labels:
+        st = styles[str(s.label)]
+        ax.plot(TAUS, s.profile, label=str(s.label), color=st["color"], linestyle=st["linestyle"])
+        ax.fill_between(TAUS, s.profile_lo, s.profile_hi, color=st["color"], alpha=0.15, lw=0)
+    ax.set_xlabel("normalized score tau")
+    ax.set_ylabel("fraction of runs with score > tau")
+    ax.set_title("performance profiles")
+    ax.grid(alpha=0.3)
+    ax = axes[0][4]
+    for yi, s in zip(y, summary.labels, strict=True):
+        if s.improvement is not None:
+            e, c = s.improvement, styles[str(s.label)]["color"]
+            ax.plot([e.lo, e.hi], [yi, yi], color=c, lw=6, alpha=0.5, solid_capstyle="butt")
+            ax.plot([e.value], [yi], "|", color="black", markersize=12)
+    ax.axvline(0.5, color="grey", lw=1, linestyle="--")
+    ax.set_yticks(y, labels)
+    ax.set_xlim(0, 1)
+    ax.set_title(f"P(X > {REFERENCE})")
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, FIGURE), dpi=100, bbox_inches="tight")
+    plt.close(fig)

@@ -1,0 +1,92 @@
+"""Normalized scores and the across-tasks verdict (benchmarks.leaderboard.across), by hand."""
+
+import math
+
+import numpy as np
+import pytest
+from rowkit import as_rows
+
+import ps_envs
+from benchmarks.leaderboard import across, aggregate
+
+LQR3, PF = "ps_envs/LQR3-v0", "ps_envs/PendulumFixed-v0"
+S3 = ps_envs.TASKS[LQR3].scale
+
+
+def _row(**fields):
+    return as_rows([{"task": LQR3, "label": "DMD", "seed": 0, "epoch": 1, **fields}])[0]
+
+
+def test_lqr_score_is_the_exact_return_between_zero_and_j_star():
+    assert across.normalized(_row(expected_return=S3.zero)) == 0.0
+    assert across.normalized(_row(expected_return=S3.one)) == 1.0
+    half = (S3.zero + S3.one) / 2
+    assert across.normalized(_row(expected_return=half)) == pytest.approx(0.5, rel=1e-15)
+    # no exact return (a bound acts): the sampled discounted mean-policy return
+    assert across.normalized(_row(mean_discounted=half)) == pytest.approx(0.5, rel=1e-15)
+    assert across.normalized(_row(mean_discounted=-math.inf)) == -math.inf
+
+
+def test_a_task_without_a_reference_has_no_score(monkeypatch):
+    row = as_rows([{"task": PF, "label": "DMD", "seed": 0, "epoch": 1, "mean_return": -500.0}])
+    if ps_envs.TASKS[PF].scale.one is None:
+        assert across.normalized(row[0]) is None
+    scale = ps_envs.ScoreScale(-2000.0, -200.0, "test")
+    monkeypatch.setitem(ps_envs.TASKS, PF, ps_envs.TaskInfo(PF, 200, 1.0, "x", True, scale=scale))
+    assert across.normalized(row[0]) == pytest.approx(1500 / 1800, rel=1e-15)
+
+
+def test_episodes_to_a_level_counts_only_a_lasting_reach():
+    """Seed means 0.2, 0.6, 0.4, 0.7, 0.95 at 200, 400, ... episodes: 0.5 is reached for good
+    at epoch 4 (800 episodes; epoch 2 falls back), 0.9 at epoch 5, 0.99 never."""
+    c = across.Curves(
+        (0, 1), np.array([[0.1, 0.5, 0.4, 0.6, 0.9], [0.3, 0.7, 0.4, 0.8, 1.0]]),
+        np.arange(1, 6) * 200,
+    )  # fmt: skip
+    assert across.episodes_to(c, 0.5) == 800
+    assert across.episodes_to(c, 0.9) == 1000
+    assert across.episodes_to(c, 0.99) is None
+    assert across.episodes_to(c, 0.0) == 200
+
+
+def _rows(finals):
+    """LQR3 rows: per label, seed -> final normalized score (2 epochs, the first at 0)."""
+    out = []
+    for label, scores in finals.items():
+        for seed, x in enumerate(scores):
+            for epoch, y in ((1, 0.0), (2, x)):
+                j = S3.zero + y * (S3.one - S3.zero)
+                out.append(
+                    {"task": LQR3, "label": label, "seed": seed, "epoch": epoch,
+                     "episodes": 200 * epoch, "expected_return": j}
+                )  # fmt: skip
+    return as_rows(out)
+
+
+def test_summary_is_the_aggregates_of_the_final_score_matrix():
+    rng = np.random.default_rng(5)
+    finals = {"CMA-ES": rng.uniform(0, 1, 12), "DMD": rng.uniform(0.2, 1.2, 12)}
+    rows = _rows(finals)
+    summary = across.summarize(rows)
+    assert summary.tasks == (LQR3,) and summary.seeds == 12
+    by = {str(s.label): s for s in summary.labels}
+    for label, x in finals.items():
+        m = x[:, None]
+        assert by[label].iqm.value == pytest.approx(float(aggregate.iqm(m)), rel=1e-9)
+        assert by[label].mean.value == pytest.approx(float(np.mean(x)), rel=1e-9)
+        assert by[label].iqm.lo <= by[label].iqm.value <= by[label].iqm.hi
+    assert by["CMA-ES"].improvement is None
+    expected = aggregate.probability_of_improvement(
+        finals["DMD"][:, None], finals["CMA-ES"][:, None]
+    )
+    assert by["DMD"].improvement.value == pytest.approx(expected, rel=1e-12)
+    assert [str(s.label) for s in summary.labels] == sorted(by, key=lambda k: -by[k].iqm.value)
+
+
+def test_labels_missing_a_task_are_left_out_and_named():
+    rows = _rows({"CMA-ES": [0.5, 0.6]})
+    lqr5 = {"task": "ps_envs/LQR5-v0", "epoch": 1, "expected_return": -10.0}
+    other = as_rows({**lqr5, "label": lab, "seed": s} for lab in ("CMA-ES", "DMD") for s in (0, 1))
+    summary = across.summarize(rows + other)
+    assert [str(s.label) for s in summary.labels] == ["CMA-ES"]
+    assert [(str(lab), why) for lab, why in summary.left_out] == [("DMD", "no rows on LQR3")]
