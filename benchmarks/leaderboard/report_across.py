@@ -110,6 +110,7 @@ def plot(out: str, summary: Summary | None) -> None:
     ax.set_ylabel("fraction of runs with score > tau")
     ax.set_title("performance profiles")
     ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower left")
     ax = axes[0][4]
     for yi, s in zip(y, summary.labels, strict=True):
         if s.improvement is not None:
