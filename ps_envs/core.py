@@ -306,7 +306,8 @@ class _Streams:
         self.fresh = np.ones(n, dtype=bool)  # no number drawn since the generator was set
         self.block = np.zeros(n, dtype=np.int64)  # where each env's noise block starts
         self.cursor = np.zeros(n, dtype=np.int64)  # each env's next step in its noise block
-        self._env = np.arange(n)[:, None]
+        self._flat = self.buf.reshape(-1)  # a view: the rows' numbers by flat index
+        self._base = np.arange(n) * self.width  # flat index of each row's first number
         self._start_cols = np.arange(self.k)
         self._cols = np.arange(self.m)
 
@@ -337,7 +338,7 @@ class _Streams:
             return np.zeros((len(envs), 0))
         self._reserve(rngs, envs, self.row)
         at = self.pos[envs]
-        u = self.buf[envs[:, None], at[:, None] + self._start_cols]
+        u = self._flat.take((self._base[envs] + at)[:, None] + self._start_cols)
         self.block[envs] = at + self.k
         self.pos[envs] = at + self.row
         self.cursor[envs] = 0
@@ -363,8 +364,11 @@ class _Streams:
             self.block[envs] = self.pos[envs]
             self.pos[envs] += size
             c[envs] = 0
-        at = (self.block + np.minimum(c, NOISE_BLOCK - 1) * self.m)[:, None] + self._cols
-        u = self.buf[self._env, at]
+        if running is None:  # every cursor is inside its block now
+            at = self._base + self.block + c * self.m
+        else:  # a frozen env's cursor may sit at its block's end: it reads its last numbers
+            at = self._base + self.block + np.minimum(c, NOISE_BLOCK - 1) * self.m
+        u = self._flat.take(at[:, None] if self.m == 1 else at[:, None] + self._cols)
         c += 1 if running is None else running
         return self.task.step_noise(u)
 
