@@ -12,6 +12,9 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
+# needs rliable (tests/data/make_rliable_reference.py says how); its output is committed
+collect_ignore = ["data/make_rliable_reference.py"]
+
 CHECK_ENV_WARNINGS = {
     "observation low -inf": "A Box observation space minimum value is -infinity. "
     "This is probably too low.",
