@@ -6,6 +6,7 @@ docs_dir: docs
 strict: true
 exclude_docs: |
   griffe_roles.py
+  results/**/*.jsonl.gz
 
 theme:
   name: material

@@ -301,6 +301,7 @@ class _Streams:
         self.width = max(self.row, READ_AHEAD) if self.row else 0
         self.buf = np.zeros((n, self.width))
         self._rows = list(self.buf)  # row views: each generator writes its row in place
+        self._heads = [r[: self.row] for r in self._rows]  # what a reset of a new one takes
         self.pos = np.zeros(n, dtype=np.int64)  # next unreserved number of each row
         self.end = np.zeros(n, dtype=np.int64)  # numbers held in each row (from pos: unused)
         self.fresh = np.ones(n, dtype=bool)  # no number drawn since the generator was set
@@ -319,14 +320,22 @@ class _Streams:
     def _reserve(self, rngs: Sequence[np.random.Generator], envs: np.ndarray, size: int) -> None:
         """Makes ``size`` numbers available from ``pos`` in the rows of ``envs``."""
         short = envs[self.pos[envs] + size > self.end[envs]]
-        for i in short.tolist():
-            rng, row = rngs[i], self._rows[i]
+        if not len(short):
+            return
+        fresh = self.fresh[short]
+        new = short[fresh]  # new generators (e.g. a seeded reset): exactly ``size`` numbers
+        if len(new):
+            heads = self._heads if size == self.row else [r[:size] for r in self._rows]
+            for i in new.tolist():
+                rngs[i].random(out=heads[i])
+            self.pos[new], self.end[new], self.fresh[new] = 0, size, False
+        for i in short[~fresh].tolist():  # continuing streams: keep the rest, read ahead
+            row = self._rows[i]
             p, e = int(self.pos[i]), int(self.end[i])
             kept = e - p
             row[:kept] = row[p:e]
-            stop = size if self.fresh[i] else self.width
-            rng.random(out=row[kept:stop])
-            self.pos[i], self.end[i], self.fresh[i] = 0, stop, False
+            rngs[i].random(out=row[kept:])
+            self.pos[i], self.end[i] = 0, self.width
 
     def start(self, rngs: Sequence[np.random.Generator], envs: np.ndarray) -> np.ndarray:
         """Reserves the start-state numbers and the first noise block of ``envs`` (indices).
