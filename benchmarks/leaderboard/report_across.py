@@ -52,7 +52,7 @@ def section(summary: Summary | None, tasks: list[str]) -> list[str]:
         "resamples, 2000 for P; rliable's estimators, `benchmarks/leaderboard/aggregate.py`), "
         f"bootstrap seed {SEED}. Best IQM first.",
         "",
-        f"| label | IQM (95% CI) | median (95% CI) | mean (95% CI) | P(X > {REFERENCE}) |",
+        f"| label | IQM (95% CI) | median (95% CI) | mean (95% CI) | P(X > {REFERENCE}) (95% CI) |",
         "|---|---|---|---|---|",
     ]
     for s in summary.labels:
