@@ -51,3 +51,21 @@ class NoTell:
         return None
 
     ask = sample = mean = init
+
+
+class Settings:
+    """Hyperparameters that are neither a dataclass nor a mapping."""
+
+    sigma = 0.25
+
+    def __repr__(self):
+        return "Settings(sigma=0.25)"
+
+
+class PlainHill(Hill):
+    """Non-dataclass params and no diagnostics method (what a third-party solver may have)."""
+
+    name = "PlainHill"
+
+    def __init__(self):
+        self.params = Settings()

@@ -112,3 +112,19 @@ def test_solvers_naming_only_the_plugin_runs_only_it(tmp_path, capsys):
     tuned = ["--preset", "tuned", "--out", str(tmp_path / "t"), "--solvers", "Hill"]
     assert main([*tuned, "--solver", f"{FILE}:Hill", "--tasks", "LQR3"]) == 2
     assert "names only plug-ins, but --preset tuned has 3 stages" in capsys.readouterr().err
+
+
+def test_a_solver_with_plain_params_and_no_diagnostics_is_ranked(tmp_path):
+    out = tmp_path / "run"
+    argv = ["--out", str(out), *TINY, "--jobs", "1", "--solver", f"{FILE}:PlainHill"]
+    assert main([*argv, "--tasks", "LQR3"]) == 0
+    rows = [r for r in _rows(out) if r["label"] == "PlainHill"]
+    assert len(rows) == 2 * 2 and all(r["ess"] is None and "extra" not in r for r in rows)
+    runs = json.loads((out / store.RUN).read_text())["experiment"]["runs"]
+    assert [r["hp"] for r in runs if r["label"] == "PlainHill"] == [
+        {"repr": "Settings(sigma=0.25)"}
+    ]
+    report = (out / "leaderboard.md").read_text()
+    assert "| PlainHill |" in report and "repr=Settings(sigma=0.25)" in report
+    argv = ["--out", str(tmp_path / "x"), *TINY, "--solver", f"{FILE}:PlainHill"]
+    assert main([*argv, "--set", "sigma=0.1"]) == 2  # --set needs dataclass params
