@@ -68,7 +68,8 @@ def test_a_directory_holding_only_the_published_rows_rewrites_its_report(tmp_pat
     assert main(["--out", str(out), *TINY]) == 0
     published = out / store.PUBLISHED
     with gzip.open(published, "rb") as f:
-        assert f.read() == (out / store.RESULTS).read_bytes()  # the rows, compressed
+        runs = [json.loads(line) for line in f]
+    assert len(runs) == 1 and runs[0]["epoch"] == [1]  # one line per run, fields over epochs
     copy = tmp_path / "published"
     copy.mkdir()
     shutil.copy(published, copy)
@@ -80,6 +81,34 @@ def test_a_directory_holding_only_the_published_rows_rewrites_its_report(tmp_pat
     )  # the same report but for the header's run facts (wall time, packages and commit)
     assert (copy / store.PUBLISHED).read_bytes() == published.read_bytes()
     rows = store.read_rows(str(published))  # --compare reads a published directory too
-    assert [store.row_json(r) for r in rows] == [
+    timings = ("wall_time", "job_wall_time")
+    mine = [store.row_json(r) for r in rows]
+    theirs = [store.row_json(r) for r in store.read_rows(str(out / store.RESULTS))]
+    assert [{k: v for k, v in d.items() if k not in timings} for d in mine] == [
+        {k: v for k, v in d.items() if k not in timings} for d in theirs
+    ]  # exactly, but for the timings: to the millisecond
+    for a, b in zip(mine, theirs, strict=True):
+        assert all(abs(a[k] - b[k]) <= 5e-4 for k in timings)
+
+
+def test_published_rows_of_one_line_per_row_still_read(tmp_path):
+    """Files written before the one-line-per-run form (0.2.0's first ones) read as they were."""
+    out = tmp_path / "run"
+    assert main(["--out", str(out), *TINY]) == 0
+    older = tmp_path / "older.jsonl.gz"
+    with gzip.open(older, "wb") as f:
+        f.write((out / store.RESULTS).read_bytes())
+    assert [store.row_json(r) for r in store.read_rows(str(older))] == [
         store.row_json(r) for r in store.read_rows(str(out / store.RESULTS))
     ]
+
+
+def test_extra_diagnostics_survive_publishing(tmp_path):
+    spec = os.path.join(os.path.dirname(__file__), os.pardir, "docs", "examples", "ars.py")
+    out = tmp_path / "run"
+    argv = ["--out", str(out), *TINY, "--solvers", "ARS", "--solver", f"{spec}:ARS"]
+    assert main(argv) == 0
+    (out / store.RESULTS).unlink()
+    assert main([*argv, "--resume"]) == 0  # from the published rows only
+    rows = store.read_rows(str(out / store.RESULTS))
+    assert rows and all(set(r.record.extra) == {"sigma_r"} for r in rows)

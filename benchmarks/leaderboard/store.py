@@ -19,7 +19,6 @@ import functools
 import gzip
 import json
 import os
-import shutil
 import sys
 import typing
 from typing import Any
@@ -117,7 +116,7 @@ def read_rows(path: str, repair: bool = False) -> list[Row]:
         try:
             if not line.endswith(b"\n"):
                 raise ValueError("no line end")
-            doc = json.loads(line)
+            docs = _unpacked(json.loads(line))
         except ValueError:
             if offset + len(line) < len(data) or not repair:
                 raise ValueError(f"{path}: broken line at byte {offset}") from None
@@ -125,7 +124,7 @@ def read_rows(path: str, repair: bool = False) -> list[Row]:
             with open(path, "r+b") as f:
                 f.truncate(offset)
             break
-        rows.append(row_from_json(doc))
+        rows += [row_from_json(doc) for doc in docs]
         offset += len(line)
     return rows
 
@@ -150,23 +149,76 @@ def _check_same(out: str, old: dict[str, Any], record: dict[str, Any]) -> None:
         print(f"warning: package versions differ from {os.path.join(out, RUN)}", file=sys.stderr)
 
 
+_RUN_KEYS = ("task", "label", "solver", "seed", "job_wall_time")
+"""The fields a published line holds once per run; every other field is an array over epochs."""
+TIMING_DIGITS = 3
+"""Decimals (milliseconds) of the timings (``wall_time``, ``job_wall_time``) in the published
+rows; every other field is kept exactly."""
+
+
+def _timing(value: Any) -> Any:
+    return round(value, TIMING_DIGITS) if isinstance(value, float) else value
+
+
+def _runs_of(lines: Any) -> dict[tuple[Any, ...], list[dict[str, Any]]]:
+    runs: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
+    for line in lines:
+        doc = json.loads(line)
+        runs.setdefault((doc["task"], doc["label"], doc["seed"]), []).append(doc)
+    return runs
+
+
+def _packed(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """One run's rows as one object: its run fields once, each other field over the epochs."""
+    rows = sorted(rows, key=lambda r: r["epoch"])
+    head = {k: _timing(rows[0][k]) for k in _RUN_KEYS if k in rows[0]}
+    keys = [k for k in dict.fromkeys(k for r in rows for k in r) if k not in _RUN_KEYS]
+    return {
+        **head,
+        **{k: [_timing(r.get(k)) if k == "wall_time" else r.get(k) for r in rows] for k in keys},
+    }
+
+
+def _unpacked(doc: dict[str, Any]) -> list[dict[str, Any]]:
+    """The rows of a published line (a run), or the line itself if it is one row (older files)."""
+    if not isinstance(doc.get("epoch"), list):
+        return [doc]
+    head = {k: doc[k] for k in _RUN_KEYS if k in doc}
+    keys = [k for k in doc if k not in _RUN_KEYS]
+    return [
+        {**{k: head[k] for k in ("task", "label", "solver", "seed") if k in head},
+         **{k: doc[k][i] for k in keys if k != "extra" or doc[k][i] is not None},
+         "job_wall_time": head.get("job_wall_time")}
+        for i in range(len(doc["epoch"]))
+    ]  # fmt: skip
+
+
 def publish(out: str) -> str:
     """Writes ``out/results.jsonl.gz`` from ``out/results.jsonl``; returns its path.
 
-    Atomically, with reproducible bytes (no file name or time in the gzip header).
+    One JSON line per run (in the order the runs were stored): its task, label, solver, seed and
+    job wall time, then each record field as an array over its epochs (about a quarter smaller
+    compressed than one line per row). Timings to the millisecond (:data:`TIMING_DIGITS`), every
+    other value exactly. Atomically, with reproducible bytes (no file name or time in the gzip
+    header).
     """
     path = os.path.join(out, PUBLISHED)
-    with open(os.path.join(out, RESULTS), "rb") as f, atomic_open(path, "wb") as raw:
+    with open(os.path.join(out, RESULTS), "rb") as f:
+        runs = _runs_of(f)
+    lines = (json.dumps(_packed(rows), separators=(",", ":")) + "\n" for rows in runs.values())
+    text = "".join(lines)
+    with atomic_open(path, "wb") as raw:
         with gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0) as z:
-            shutil.copyfileobj(f, z)
+            z.write(text.encode())
     return path
 
 
 def _unpublish(out: str) -> None:
     """``out/results.jsonl`` from ``out/results.jsonl.gz`` when only the latter is there."""
     with gzip.open(os.path.join(out, PUBLISHED), "rb") as z:
-        with atomic_open(os.path.join(out, RESULTS), "wb") as f:
-            shutil.copyfileobj(z, f)
+        docs = [row for line in z for row in _unpacked(json.loads(line))]
+    with atomic_open(os.path.join(out, RESULTS), "wb") as f:
+        f.write("".join(json.dumps(d) + "\n" for d in docs).encode())
 
 
 def record_invocation(out: str, wall_time: float) -> tuple[list[float], bool]:
