@@ -33,7 +33,7 @@ class ScoreScale:
 
     zero: float
     """The return of the W = 0 policy: the mean policy of every solver's initial search
-    distribution (``benchmarks/zero_returns.py``)."""
+    distribution (``benchmarks/score_scales.py``)."""
     one: float | None
     """The reference return: LQR, the exact optimum J*; the other tasks, the best final
     mean-policy return (seed mean of a label) in the committed runs (None: not set yet)."""
@@ -69,7 +69,7 @@ LQR_HORIZON = 50
 """Episode length of every LQR ID (its ``max_episode_steps``) and of the LQR envs' exact
 optimality methods."""
 
-_ZERO = "zero: benchmarks/zero_returns.py"
+_ZERO = "zero: benchmarks/score_scales.py"
 _RANDOM_ZERO = f"{_ZERO} (mean of 100,000 episodes, seeds 0-99999; standard error {{}})"
 _NO_ONE = "one: not set yet (the committed 0.2.0 runs)"
 _LQR = "zero: exact expected return of u = 0; one: the exact optimum J* (discount 0.9, 50 steps)"

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import ps_envs
-from benchmarks.zero_returns import zero_return
+from benchmarks.score_scales import zero_return
 from ps_solvers.evaluation import evaluate
 from ps_solvers.protocol import default_policy
 

@@ -1,0 +1,86 @@
+"""The 0 and 1 of every task's normalized score (``ps_envs.TASKS[id].scale``), computed.
+
+0: the return of the W = 0 policy, the mean policy of every solver's initial search
+distribution (the default policy of ps_solvers.protocol with parameters 0): on the LQR tasks the
+exact expected discounted return of u = 0 (the envs' expected_return); on the deterministic
+tasks that of one episode; on the others the mean undiscounted return over EPISODES episodes
+(seeds 0..EPISODES-1) with its standard error.
+
+1 on the tasks without an exact optimum: the best final mean-policy return (the seed mean of a
+label's ``mean_return`` at its last epoch) over the published rows of the directories given.
+
+    python -m benchmarks.score_scales [--episodes 100000] [DIR ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import ps_envs
+from benchmarks.leaderboard import store
+from ps_solvers.evaluation import evaluate
+from ps_solvers.protocol import default_policy
+
+EPISODES = 100_000
+
+
+def zero_return(env_id: str, episodes: int = EPISODES) -> tuple[float, float]:
+    """``(return, standard error)`` of the W = 0 policy (standard error 0: exact)."""
+    info = ps_envs.TASKS[env_id]
+    if info.exact_optimum:
+        env: Any = gym.make(env_id).unwrapped  # an LQR env: expected_return, horizon
+        policy = default_policy(env_id, env)
+        k = np.zeros((env.action_space.shape[0], env.observation_space.shape[0]))
+        assert policy.n_params == k.size
+        return float(env.expected_return(k, env.horizon, info.discount)), 0.0
+    policy = default_policy(env_id)
+    n = 1 if info.deterministic else episodes
+    out = evaluate(env_id, policy, np.zeros((n, policy.n_params)), seed=list(range(n)))
+    returns = np.asarray(out.undiscounted, dtype=np.float64)
+    return float(returns.mean()), float(returns.std(ddof=1) / np.sqrt(n)) if n > 1 else 0.0
+
+
+def best_final_mean_returns(dirs: list[str]) -> dict[str, tuple[float, str, str]]:
+    """Per task: the best seed-mean final ``mean_return`` of a label, the label and its dir."""
+    best: dict[str, tuple[float, str, str]] = {}
+    for directory in dirs:
+        path = os.path.join(directory, store.RESULTS)
+        rows = store.read_rows(
+            path if os.path.exists(path) else os.path.join(directory, store.PUBLISHED)
+        )
+        last: dict[tuple[str, str], int] = {}
+        for r in rows:
+            key = (r.task, str(r.label))
+            last[key] = max(last.get(key, 0), r.epoch)
+        finals: dict[tuple[str, str], list[float]] = {}
+        for r in rows:
+            if r.epoch == last[(r.task, str(r.label))]:
+                finals.setdefault((r.task, str(r.label)), []).append(r.record.mean_return)
+        for (task, label), values in finals.items():
+            value = float(np.mean(values))
+            if task not in best or value > best[task][0]:
+                best[task] = (value, label, directory)
+    return best
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Prints every task's W = 0 return and, given directories, the best final returns."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--episodes", type=int, default=EPISODES)
+    parser.add_argument("dirs", nargs="*", help="leaderboard directories (published rows)")
+    args = parser.parse_args(argv)
+    for env_id in ps_envs.TASKS:
+        value, se = zero_return(env_id, args.episodes)
+        print(f"{env_id}: zero {value!r} (standard error {se:.3g})")
+    for task, (value, label, directory) in best_final_mean_returns(args.dirs).items():
+        if not ps_envs.TASKS[task].exact_optimum:
+            print(f"{task}: one {value!r} ({label}, {directory})")
+
+
+if __name__ == "__main__":
+    main()
