@@ -149,7 +149,10 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     final = _rows(out)
     assert {r["seed"] for r in one + two} == {1000} and {r["seed"] for r in final} == {0}
     assert {r["label"] for r in final} == {str(r.label) for r in tune.READINGS}
-    doc = table.load_table(cfg)  # the tuned section passes the table's validation
+    # the choices go to OUT/hyperparameters.json (it passes the table's validation), and the
+    # --config table stays as it was
+    doc = table.load_table(str(out / tune.TABLE_COPY))
+    assert Path(cfg).read_text() == Path(TABLE).read_text()
     section = doc.doc["tuned"]["tasks"][LQR3]
     assert section == json.loads((out / tune.TUNING).read_text())[LQR3]
     by_label = {}
@@ -200,10 +203,12 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     (again / tune.TUNING).write_text(json.dumps(doc))
     assert _tuned(tmp_path, again, "--resume")[0] == 0
     assert json.loads((again / tune.TUNING).read_text()) == doc
-    assert table.load_table(cfg).doc["tuned"]["tasks"][LQR3]["DMD[full]"]["git_commit"] == "0" * 40
+    again_table = table.load_table(str(again / tune.TABLE_COPY))
+    assert again_table.doc["tuned"]["tasks"][LQR3]["DMD[full]"]["git_commit"] == "0" * 40
     # --keep-tuning: only the final stage, on the choices the table holds: the same final rows
     kept = tmp_path / "kept"
-    assert _tuned(tmp_path, kept, "--keep-tuning")[0] == 0
+    argv = ["--out", str(kept), "--preset", "tuned", "--tasks", "LQR3", *TINY, "--keep-tuning"]
+    assert main([*argv, "--config", str(out / tune.TABLE_COPY)]) == 0
     assert _rows(kept) == _rows(out)
     assert not any(os.path.exists(kept / stage) for stage in tune.STAGES)
 

@@ -23,6 +23,7 @@ import dataclasses
 import json
 import math
 import os
+import shlex
 from collections.abc import Sequence
 from typing import Any
 
@@ -302,6 +303,10 @@ TUNED_DESCRIPTION = (
 )
 
 
+TABLE_COPY = "hyperparameters.json"
+"""The table with the tuning's choices, in ``--out`` (the final stage's table)."""
+
+
 def final_stage(cfg: Config, table: Table) -> Experiment:
     """One entry per (task, solver, reading) with the values of the table's ``tuned`` section."""
     entries = []
@@ -366,10 +371,19 @@ class Tuned(Preset):
 
     @staticmethod
     def _write_back(ctx: Context, rows: list[Row]) -> Output:
+        """tuning.json, tuning.md and the table with the choices, all in ``--out``.
+
+        The final stage runs on that table; the ``--config`` table is not changed (the note
+        prints the ``cp`` that applies the choices to it, e.g. for ``--keep-tuning``).
+        """
         section = tuned_section(ctx.cfg, ctx.table, ctx.rows, git_commit())
         section = kept(os.path.join(ctx.cfg.out, TUNING), section)
         files = {TUNING: section, TUNING_MD: markdown(section)}
-        return Output(files, with_tuned(ctx.table, section))
+        path = os.path.join(ctx.cfg.out, TABLE_COPY)
+        table = Table(path, with_tuned(ctx.table, section).doc)
+        note = f"wrote the table with the tuning's choices to {path}; to use them elsewhere: "
+        note += f"cp {shlex.quote(path)} {shlex.quote(ctx.table.path)}"
+        return Output(files, table, note)
 
     def report(self, cfg: Config) -> ReportSpec:
         """The claims under the tuned readings (thesis table: ``--compare``'s rows)."""
