@@ -69,6 +69,8 @@ nav:
       - "Tuned run: tuning": results/tuned/tuning.md
       - CRN run: results/crn/README.md
       - "CRN run: report": results/crn/leaderboard.md
+      - ARS next to the full run: results/ars/README.md
+      - "ARS: report": results/ars/leaderboard.md
   - API reference:
       - ps_envs: api/ps_envs.md
       - ps_solvers: api/ps_solvers.md
