@@ -286,9 +286,9 @@ class _Streams:
     consume a generator identically.
 
     The numbers come from ``rng.random`` calls: the first after a new generator (the env calls
-    :meth:`forget`) draws
-    exactly what the reset needs, later ones read up to :data:`READ_AHEAD` numbers ahead, so that
-    a continuing stream (autoreset, noise) costs one call per many episodes. The numbers each
+    :meth:`forget`) draws exactly what the reset needs, later ones read up to
+    :data:`READ_AHEAD` numbers ahead, so that a continuing stream (autoreset, noise) costs one
+    call per many episodes. The numbers each
     reset and step gets are those of one ``rng.random(k)`` call per reserve (a generator's
     doubles come in the same sequence whatever the calls' sizes); only the generator's state in
     between is ahead.
@@ -303,8 +303,7 @@ class _Streams:
         self._rows = list(self.buf)  # row views: each generator writes its row in place
         self._heads = [r[: self.row] for r in self._rows]  # what a reset of a new one takes
         self.pos = np.zeros(n, dtype=np.int64)  # next unreserved number of each row
-        self.end = np.zeros(n, dtype=np.int64)  # numbers held in each row (from pos: unused)
-        self.fresh = np.ones(n, dtype=bool)  # no number drawn since the generator was set
+        self.end = np.zeros(n, dtype=np.int64)  # numbers held in each row (0: a new generator)
         self.block = np.zeros(n, dtype=np.int64)  # where each env's noise block starts
         self.cursor = np.zeros(n, dtype=np.int64)  # each env's next step in its noise block
         self._flat = self.buf.reshape(-1)  # a view: the rows' numbers by flat index
@@ -315,20 +314,19 @@ class _Streams:
     def forget(self, envs: list[int]) -> None:
         """Drops the numbers read ahead for ``envs``: their generators were replaced."""
         self.pos[envs] = self.end[envs] = 0
-        self.fresh[envs] = True
 
     def _reserve(self, rngs: Sequence[np.random.Generator], envs: np.ndarray, size: int) -> None:
         """Makes ``size`` numbers available from ``pos`` in the rows of ``envs``."""
         short = envs[self.pos[envs] + size > self.end[envs]]
         if not len(short):
             return
-        fresh = self.fresh[short]
+        fresh = self.end[short] == 0
         new = short[fresh]  # new generators (e.g. a seeded reset): exactly ``size`` numbers
         if len(new):
             heads = self._heads if size == self.row else [r[:size] for r in self._rows]
             for i in new.tolist():
                 rngs[i].random(out=heads[i])
-            self.pos[new], self.end[new], self.fresh[new] = 0, size, False
+            self.pos[new], self.end[new] = 0, size
         for i in short[~fresh].tolist():  # continuing streams: keep the rest, read ahead
             row = self._rows[i]
             p, e = int(self.pos[i]), int(self.end[i])
@@ -377,7 +375,7 @@ class _Streams:
             at = self._base + self.block + c * self.m
         else:  # a frozen env's cursor may sit at its block's end: it reads its last numbers
             at = self._base + self.block + np.minimum(c, NOISE_BLOCK - 1) * self.m
-        u = self._flat.take(at[:, None] if self.m == 1 else at[:, None] + self._cols)
+        u = self._flat.take(at[:, None] + self._cols)
         c += 1 if running is None else running
         return self.task.step_noise(u)
 
