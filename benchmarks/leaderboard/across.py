@@ -144,9 +144,14 @@ def _estimate(
     return Estimate(float(statistic(x)), lo, hi)
 
 
-def summarize(rows: Sequence[Row]) -> Summary | None:
-    """The across-tasks verdict of the rows' final scores (None: no task has a full scale)."""
-    found = curves(rows)
+def summarize(
+    rows: Sequence[Row], found: dict[tuple[str, Label], Curves] | None = None
+) -> Summary | None:
+    """The across-tasks verdict of the rows' final scores (None: no task has a full scale).
+
+    ``found``: the rows' :func:`curves`, if the caller has them already.
+    """
+    found = curves(rows) if found is None else found
     all_tasks = list(dict.fromkeys(r.task for r in rows))
     tasks = tuple(t for t in all_tasks if scale_of(t) is not None)
     if not tasks:

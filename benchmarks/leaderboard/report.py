@@ -231,9 +231,10 @@ def write_report(
     tables = {t: task_table(st, t) for t in tasks if any(k[0] == t for k in st)}
     shown = plot_all(out, st, list(tables))
     figures = {t: (shown[t], plot_diagnostics(out, st, t)) for t in tables}
-    summary = summarize(rows)
+    found = curves(rows)
+    summary = summarize(rows, found)
     report_across.plot(out, summary)
-    reach = {k: tuple(episodes_to(c, x) for x in LEVELS) for k, c in curves(rows).items()}
+    reach = {k: tuple(episodes_to(c, x) for x in LEVELS) for k, c in found.items()}
     path = os.path.join(out, REPORT)
     with open(path, "w") as f:
         later = report_across.section(summary, list(tables))

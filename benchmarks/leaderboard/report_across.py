@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import matplotlib
 import numpy as np
@@ -83,6 +84,14 @@ def section(summary: Summary | None, tasks: list[str]) -> list[str]:
     return lines
 
 
+def _bars(ax: Any, y: np.ndarray, estimates: list[Estimate | None], colors: list[str]) -> None:
+    """One row per label: its 95% interval as a bar, its estimate as a tick (None: no row)."""
+    for yi, e, c in zip(y, estimates, colors, strict=True):
+        if e is not None:
+            ax.plot([e.lo, e.hi], [yi, yi], color=c, lw=6, alpha=0.5, solid_capstyle="butt")
+            ax.plot([e.value], [yi], "|", color="black", markersize=12)
+
+
 def plot(out: str, summary: Summary | None) -> None:
     """Writes ``aggregate.png`` (nothing without a summary)."""
     if summary is None or not summary.labels:
@@ -91,12 +100,9 @@ def plot(out: str, summary: Summary | None) -> None:
     styles = line_styles(labels)
     fig, axes = plt.subplots(1, 5, figsize=(18, 0.45 * len(labels) + 2), squeeze=False)
     y = np.arange(len(labels))[::-1]
+    colors = [styles[label]["color"] for label in labels]
     for ax, name in zip(axes[0][:3], ("iqm", "median", "mean"), strict=True):
-        for yi, s in zip(y, summary.labels, strict=True):
-            e = getattr(s, name)
-            c = styles[str(s.label)]["color"]
-            ax.plot([e.lo, e.hi], [yi, yi], color=c, lw=6, alpha=0.5, solid_capstyle="butt")
-            ax.plot([e.value], [yi], "|", color="black", markersize=12)
+        _bars(ax, y, [getattr(s, name) for s in summary.labels], colors)
         ax.set_yticks(y, labels if name == "iqm" else [])
         ax.set_title(name.upper() if name == "iqm" else name)
         ax.set_xlabel("normalized score")
@@ -112,11 +118,7 @@ def plot(out: str, summary: Summary | None) -> None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="lower left")
     ax = axes[0][4]
-    for yi, s in zip(y, summary.labels, strict=True):
-        if s.improvement is not None:
-            e, c = s.improvement, styles[str(s.label)]["color"]
-            ax.plot([e.lo, e.hi], [yi, yi], color=c, lw=6, alpha=0.5, solid_capstyle="butt")
-            ax.plot([e.value], [yi], "|", color="black", markersize=12)
+    _bars(ax, y, [s.improvement for s in summary.labels], colors)
     ax.axvline(0.5, color="grey", lw=1, linestyle="--")
     ax.set_yticks(y, labels)
     ax.set_xlim(0, 1)
