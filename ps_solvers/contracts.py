@@ -49,6 +49,18 @@ def _missing(obj: Any, names: tuple[str, ...], data: tuple[str, ...]) -> list[st
     return gone
 
 
+def _refuse(
+    obj: Any, kind: str, gone: list[str], required: tuple[str, ...], optional: tuple[str, ...]
+) -> None:
+    """Raises the one TypeError of a contract check, if anything is ``gone``."""
+    if gone:
+        raise TypeError(
+            f"{type(obj).__name__} object is not a {kind}: it lacks {', '.join(gone)}; "
+            f"a {kind} needs {', '.join(required)} (optional: {', '.join(optional)}; "
+            "docs/extending.md)"
+        )
+
+
 def check_solver(solver: Any) -> None:
     """Raises one TypeError naming what ``solver`` lacks of the required solver contract.
 
@@ -59,12 +71,7 @@ def check_solver(solver: Any) -> None:
     gone = _missing(solver, SOLVER_REQUIRED, ("name",))
     if not gone and (not isinstance(solver.name, str) or not solver.name):
         gone = [f"name (a non-empty str, got {solver.name!r})"]
-    if gone:
-        raise TypeError(
-            f"{type(solver).__name__} object is not a solver: it lacks {', '.join(gone)}; "
-            f"a solver needs {', '.join(SOLVER_REQUIRED)} (optional: "
-            f"{', '.join(SOLVER_OPTIONAL)}; docs/extending.md)"
-        )
+    _refuse(solver, "solver", gone, SOLVER_REQUIRED, SOLVER_OPTIONAL)
 
 
 def check_policy(policy: Any) -> None:
@@ -79,12 +86,7 @@ def check_policy(policy: Any) -> None:
         n = policy.n_params
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
             gone = [f"n_params (a positive int, got {n!r})"]
-    if gone:
-        raise TypeError(
-            f"{type(policy).__name__} object is not a policy: it lacks {', '.join(gone)}; "
-            f"a policy needs {', '.join(POLICY_REQUIRED)} (optional: "
-            f"{', '.join(POLICY_OPTIONAL)}; docs/extending.md)"
-        )
+    _refuse(policy, "policy", gone, POLICY_REQUIRED, POLICY_OPTIONAL)
 
 
 def hyperparameters_of(solver: Any) -> dict[str, Any]:
