@@ -23,6 +23,7 @@ import numpy as np
 
 import ps_envs
 from benchmarks.leaderboard import store
+from benchmarks.leaderboard.stats import final_stats
 from ps_solvers.evaluation import evaluate
 from ps_solvers.protocol import default_policy
 
@@ -46,25 +47,19 @@ def zero_return(env_id: str, episodes: int = EPISODES) -> tuple[float, float]:
 
 
 def best_final_mean_returns(dirs: list[str]) -> dict[str, tuple[float, str, str]]:
-    """Per task: the best seed-mean final ``mean_return`` of a label, the label and its dir."""
+    """Per task: the best seed-mean final ``mean_return`` of a label, the label and its dir.
+
+    The tables' "mean-policy return" column (:func:`benchmarks.leaderboard.stats.final_stats`).
+    """
     best: dict[str, tuple[float, str, str]] = {}
     for directory in dirs:
         path = os.path.join(directory, store.RESULTS)
-        rows = store.read_rows(
-            path if os.path.exists(path) else os.path.join(directory, store.PUBLISHED)
-        )
-        last: dict[tuple[str, str], int] = {}
-        for r in rows:
-            key = (r.task, str(r.label))
-            last[key] = max(last.get(key, 0), r.epoch)
-        finals: dict[tuple[str, str], list[float]] = {}
-        for r in rows:
-            if r.epoch == last[(r.task, str(r.label))]:
-                finals.setdefault((r.task, str(r.label)), []).append(r.record.mean_return)
-        for (task, label), values in finals.items():
-            value = float(np.mean(values))
+        if not os.path.exists(path):
+            path = os.path.join(directory, store.PUBLISHED)
+        for (task, label), st in final_stats(store.read_rows(path)).items():
+            value = float(np.mean(st.mean_return))
             if task not in best or value > best[task][0]:
-                best[task] = (value, label, directory)
+                best[task] = (value, str(label), directory)
     return best
 
 
