@@ -46,12 +46,13 @@ def zero_return(env_id: str, episodes: int = EPISODES) -> tuple[float, float]:
     return float(returns.mean()), float(returns.std(ddof=1) / np.sqrt(n)) if n > 1 else 0.0
 
 
-def best_final_mean_returns(dirs: list[str]) -> dict[str, tuple[float, str, str]]:
-    """Per task: the best seed-mean final ``mean_return`` of a label, the label and its dir.
+def best_final_mean_returns(dirs: list[str]) -> dict[str, tuple[float, list[tuple[str, str]]]]:
+    """Per task: the best seed-mean final ``mean_return`` of a label and who reached it.
 
-    The tables' "mean-policy return" column (:func:`benchmarks.leaderboard.stats.final_stats`).
+    The tables' "mean-policy return" column (:func:`benchmarks.leaderboard.stats.final_stats`);
+    every ``(label, directory)`` with exactly the best value, in the order of ``dirs``.
     """
-    best: dict[str, tuple[float, str, str]] = {}
+    best: dict[str, tuple[float, list[tuple[str, str]]]] = {}
     for directory in dirs:
         path = os.path.join(directory, store.RESULTS)
         if not os.path.exists(path):
@@ -59,8 +60,15 @@ def best_final_mean_returns(dirs: list[str]) -> dict[str, tuple[float, str, str]
         for (task, label), st in final_stats(store.read_rows(path)).items():
             value = float(np.mean(st.mean_return))
             if task not in best or value > best[task][0]:
-                best[task] = (value, str(label), directory)
+                best[task] = (value, [])
+            if value == best[task][0]:
+                best[task][1].append((str(label), directory))
     return best
+
+
+def reached_by(who: list[tuple[str, str]]) -> str:
+    """``"A in d1, B in d2"``: the labels that reached a reference return, and their runs."""
+    return ", ".join(f"{label} in {directory}" for label, directory in who)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -72,9 +80,9 @@ def main(argv: list[str] | None = None) -> None:
     for env_id in ps_envs.TASKS:
         value, se = zero_return(env_id, args.episodes)
         print(f"{env_id}: zero {value!r} (standard error {se:.3g})")
-    for task, (value, label, directory) in best_final_mean_returns(args.dirs).items():
+    for task, (value, who) in best_final_mean_returns(args.dirs).items():
         if not ps_envs.TASKS[task].exact_optimum:
-            print(f"{task}: one {value!r} ({label}, {directory})")
+            print(f"{task}: one {value!r} ({reached_by(who)})")
 
 
 if __name__ == "__main__":

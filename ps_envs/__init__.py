@@ -36,7 +36,9 @@ class ScoreScale:
     distribution (``benchmarks/score_scales.py``)."""
     one: float | None
     """The reference return: LQR, the exact optimum J*; the other tasks, the best final
-    mean-policy return (seed mean of a label) in the committed runs (None: not set yet)."""
+    mean-policy return (a label's seed mean of ``mean_return`` at its last epoch) over the
+    committed 0.2.0 runs, ``docs/results`` (full preset) and its ``crn`` and ``ars`` directories
+    (None: not set)."""
     source: str
     """Where the two numbers come from."""
 
@@ -70,34 +72,49 @@ LQR_HORIZON = 50
 optimality methods."""
 
 _ZERO = "zero: benchmarks/score_scales.py"
-_RANDOM_ZERO = f"{_ZERO} (mean of 100,000 episodes, seeds 0-99999; standard error {{}})"
-_NO_ONE = "one: not set yet (the committed 0.2.0 runs)"
+_ONE = "one: the best final mean-policy return of the committed 0.2.0 runs"
 _LQR = "zero: exact expected return of u = 0; one: the exact optimum J* (discount 0.9, 50 steps)"
 _LQR_RETURNS = {3: (-32.829925418158446, -4.867091623918826), 5: (-38.79900276691452,
     -6.764458220019842), 7: (-44.76808011567059, -8.661824816120857)}  # fmt: skip
+
+
+def _measured(zero: float, zero_se: float | None, one: float, reached: str) -> ScoreScale:
+    """The scale of a task without an exact optimum (``zero_se`` None: one episode, exact)."""
+    episodes = (
+        "one episode"
+        if zero_se is None
+        else f"mean of 100,000 episodes, seeds 0-99999; standard error {zero_se}"
+    )
+    return ScoreScale(zero, one, f"{_ZERO} ({episodes}); {_ONE}: {reached}")
+
 
 TASKS: dict[str, TaskInfo] = {
     t.id: t
     for t in (
         TaskInfo(
             "ps_envs/Pendulum-v0", 200, 1.0, "pendulum swing-up, random start",
-            scale=ScoreScale(-1218.0518310090054, None, f"{_RANDOM_ZERO.format(1.13)}; {_NO_ONE}"),
+            scale=_measured(-1218.0518310090054, 1.13, -189.8670514750258,
+                "PGPE+CRN in docs/results/crn"),
         ),
         TaskInfo(
             "ps_envs/PendulumFixed-v0", 200, 1.0, "pendulum swing-up, hanging start", True,
-            scale=ScoreScale(-1973.9208802178748, None, f"{_ZERO} (one episode); {_NO_ONE}"),
+            scale=_measured(-1973.9208802178748, None, -312.62511160276483,
+                "CMA-ES in docs/results, CMA-ES+CRN in docs/results/crn"),
         ),
         TaskInfo(
             "ps_envs/CartPole-v0", 300, 0.95, "three-action pole balancing (pole only)",
-            scale=ScoreScale(-1.0, None, f"{_RANDOM_ZERO.format(0)}; {_NO_ONE}"),
+            scale=_measured(-1.0, 0, 0.0,
+                "CMA-ES+CRN in docs/results/crn, ARS in docs/results/ars"),
         ),
         TaskInfo(
             "ps_envs/ShipSteering-v0", 400, 0.99, "ship through a gate (small field)", True,
-            scale=ScoreScale(-183.0, None, f"{_ZERO} (one episode); {_NO_ONE}"),
+            scale=_measured(-183.0, None, -88.0,
+                "CMA-ES in docs/results, CMA-ES+CRN in docs/results/crn, ARS in docs/results/ars"),
         ),
         TaskInfo(
             "ps_envs/Segway-v0", 300, 0.97, "segway balancing", True,
-            scale=ScoreScale(-10184.659011742158, None, f"{_ZERO} (one episode); {_NO_ONE}"),
+            scale=_measured(-10184.659011742158, None, -276.2646842439945,
+                "CMA-ES in docs/results, CMA-ES+CRN in docs/results/crn"),
         ),
         *(
             TaskInfo(

@@ -90,3 +90,26 @@ def test_labels_missing_a_task_are_left_out_and_named():
     summary = across.summarize(rows + other)
     assert [str(s.label) for s in summary.labels] == ["CMA-ES"]
     assert [(str(lab), why) for lab, why in summary.left_out] == [("DMD", "no rows on LQR3")]
+
+
+def test_a_solver_run_in_one_reading_per_task_is_joined_and_crn_cma_es_is_the_reference():
+    """The CRN preset's labels: DMD[rank]+CRN on LQR3, DMD[full]+CRN on LQR5."""
+    s5 = ps_envs.TASKS["ps_envs/LQR5-v0"].scale
+    rows = _rows({"CMA-ES+CRN": [0.5, 0.7], "DMD[rank]+CRN": [0.2, 0.4]})
+    lqr5 = [
+        {"task": "ps_envs/LQR5-v0", "label": lab, "seed": s, "epoch": 1, "episodes": 200,
+         "expected_return": s5.zero + x * (s5.one - s5.zero)}
+        for lab, xs in (("CMA-ES+CRN", [0.9, 0.1]), ("DMD[full]+CRN", [0.6, 1.0]))
+        for s, x in enumerate(xs)
+    ]  # fmt: skip
+    summary = across.summarize(rows + as_rows(lqr5))
+    by = {str(s.label): s for s in summary.labels}
+    assert sorted(by) == ["CMA-ES+CRN", "DMD[per-task]+CRN"] and summary.left_out == ()
+    assert str(summary.reference) == "CMA-ES+CRN"
+    assert [(str(j), [(t, str(p)) for t, p in parts]) for j, parts in summary.joined] == [
+        ("DMD[per-task]+CRN", [(LQR3, "DMD[rank]+CRN"), ("ps_envs/LQR5-v0", "DMD[full]+CRN")])
+    ]
+    dmd = by["DMD[per-task]+CRN"]
+    assert dmd.mean.value == pytest.approx(np.mean([0.3, 0.8]), rel=1e-9)
+    # P(DMD > CMA-ES): LQR3 0.2, 0.4 vs 0.5, 0.7 -> 0; LQR5 0.6, 1.0 vs 0.9, 0.1 -> 3/4
+    assert dmd.improvement.value == pytest.approx((0 + 0.75) / 2, rel=1e-12)

@@ -1,11 +1,13 @@
 """The fixed 0 and 1 of the normalized scores (ps_envs.TASKS[...].scale), recomputed."""
 
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import ps_envs
-from benchmarks.score_scales import zero_return
+from benchmarks.score_scales import best_final_mean_returns, reached_by, zero_return
 from ps_solvers.evaluation import evaluate
 from ps_solvers.protocol import default_policy
 
@@ -43,3 +45,20 @@ def test_random_start_zero_agrees_with_other_episodes(env_id):
     se = returns.std(ddof=1) / np.sqrt(len(returns))
     zero = ps_envs.TASKS[env_id].scale.zero
     assert abs(returns.mean() - zero) <= 4 * se + 1e-12
+
+
+ROOT = Path(__file__).resolve().parents[1]
+COMMITTED = ["docs/results", "docs/results/crn", "docs/results/ars"]
+"""The committed 0.2.0 runs the reference returns are taken from (their published rows)."""
+
+
+def test_reference_returns_are_the_best_final_mean_policy_returns_of_the_committed_runs():
+    """One: the best seed-mean final mean_return of any label in those runs, each label named."""
+    best = best_final_mean_returns([str(ROOT / d) for d in COMMITTED])
+    for env_id, info in ps_envs.TASKS.items():
+        if info.exact_optimum:
+            continue
+        value, who = best[env_id]
+        assert info.scale.one == value, env_id
+        named = [(label, str(Path(d).relative_to(ROOT))) for label, d in who]
+        assert info.scale.source.endswith(reached_by(named)), env_id

@@ -19,10 +19,14 @@ import numpy as np
 
 import ps_envs
 from benchmarks.leaderboard import aggregate
-from benchmarks.leaderboard.model import Label, Row, has_exact_optimum
+from benchmarks.leaderboard.model import CRN_SUFFIX, Label, Row, has_exact_optimum
 
 REFERENCE = "CMA-ES"
-"""The label every other is compared with (probability of improvement)."""
+"""The solver every other label is compared with (probability of improvement): the label
+``CMA-ES``, else ``CMA-ES+CRN`` (a run that trains every label under CRN)."""
+PER_TASK = "per-task"
+"""The reading of a label that joins one solver's readings chosen task by task (the CRN
+preset's one reading per task and solver): ``DMD[per-task]+CRN``."""
 LEVELS = (0.5, 0.9)
 """The normalized scores whose first lasting reach the tables give in training episodes."""
 TAUS = np.linspace(-0.5, 1.5, 81)
@@ -135,6 +139,10 @@ class Summary:
     labels: tuple[LabelSummary, ...]
     """Best IQM first."""
     seeds: int
+    reference: Label | None = None
+    """The label of :data:`REFERENCE` that P(X > reference) compares with (None: not run)."""
+    joined: tuple[tuple[Label, tuple[tuple[str, Label], ...]], ...] = ()
+    """The ``[per-task]`` labels and their (task, label) parts."""
 
 
 def _estimate(
@@ -157,25 +165,32 @@ def summarize(
     if not tasks:
         return None
     labels = list(dict.fromkeys(r.label for r in rows))
+    cells = {label: [found.get((t, label)) for t in tasks] for label in labels}
+    joined = _join_per_task(tasks, labels, cells)
+    for label, parts in joined:
+        cells[label] = [found[part] for part in parts]
+    joined_parts = {part[1] for _, parts in joined for part in parts}
     matrices, left_out = {}, []
-    for label in labels:
-        cells = [found.get((t, label)) for t in tasks]
-        if any(c is None for c in cells):
-            missing = [t for t, c in zip(tasks, cells, strict=True) if c is None]
+    for label in [*(lab for lab in labels if lab not in joined_parts), *(j for j, _ in joined)]:
+        found_cells = cells[label]
+        if any(c is None for c in found_cells):
+            missing = [t for t, c in zip(tasks, found_cells, strict=True) if c is None]
             left_out.append((label, f"no rows on {', '.join(map(ps_envs.short_name, missing))}"))
             continue
-        seeds = {c.seeds for c in cells if c is not None}
+        seeds = {c.seeds for c in found_cells if c is not None}
         if len(seeds) != 1:
             left_out.append((label, "other seeds on some tasks"))
             continue
-        matrices[label] = np.column_stack([c.scores[:, -1] for c in cells if c is not None])
+        matrices[label] = np.column_stack([c.scores[:, -1] for c in found_cells if c is not None])
     rng = np.random.default_rng(SEED)
-    reference = next((m for lab, m in matrices.items() if str(lab) == REFERENCE), None)
+    names = (REFERENCE, REFERENCE + CRN_SUFFIX)
+    ref_label = next((lab for name in names for lab in matrices if str(lab) == name), None)
+    reference = None if ref_label is None else matrices[ref_label]
     out = []
     for label, m in matrices.items():
         lo, hi = aggregate.score_distribution_band(m, TAUS, rng)
         improvement = None
-        if reference is not None and str(label) != REFERENCE:
+        if reference is not None and label != ref_label:
             p_lo, p_hi = aggregate.probability_of_improvement_interval(m, reference, rng)
             improvement = Estimate(aggregate.probability_of_improvement(m, reference), p_lo, p_hi)
         out.append(
@@ -193,4 +208,26 @@ def summarize(
     out.sort(key=lambda s: -s.iqm.value)
     no_scale = tuple(t for t in all_tasks if t not in tasks)
     n = len(next(iter(matrices.values()))) if matrices else 0
-    return Summary(tasks, no_scale, tuple(left_out), tuple(out), n)
+    return Summary(tasks, no_scale, tuple(left_out), tuple(out), n, ref_label, tuple(joined))
+
+
+def _join_per_task(
+    tasks: tuple[str, ...], labels: list[Label], cells: dict[Label, list[Curves | None]]
+) -> list[tuple[Label, tuple[tuple[str, Label], ...]]]:
+    """The ``[per-task]`` labels: a solver run in one reading per task, the reading varying.
+
+    Joined: the labels that differ only in their reading, each missing some task, together
+    holding exactly one label on every task (so the run chose the reading per task, as the CRN
+    preset does).
+    """
+    groups: dict[Label, list[Label]] = {}
+    for label in labels:
+        if label.reading is not None and any(c is None for c in cells[label]):
+            groups.setdefault(dataclasses.replace(label, reading=None), []).append(label)
+    out = []
+    for key, members in groups.items():
+        per_task = [[m for m in members if cells[m][i] is not None] for i in range(len(tasks))]
+        if len(members) > 1 and all(len(found) == 1 for found in per_task):
+            joined = dataclasses.replace(key, reading=PER_TASK)
+            out.append((joined, tuple((t, f[0]) for t, f in zip(tasks, per_task, strict=True))))
+    return out

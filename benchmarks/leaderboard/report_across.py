@@ -10,7 +10,7 @@ import numpy as np
 
 import ps_envs
 from benchmarks.leaderboard import aggregate
-from benchmarks.leaderboard.across import REFERENCE, SEED, TAUS, Estimate, Summary
+from benchmarks.leaderboard.across import SEED, TAUS, Estimate, Summary
 from benchmarks.leaderboard.plots import line_styles
 from benchmarks.leaderboard.text import num
 
@@ -41,19 +41,20 @@ def section(summary: Summary | None, tasks: list[str]) -> list[str]:
     if summary is None:
         return [*lines, "No task of this run has a full score scale (`ps_envs.TASKS`).", ""]
     names = ", ".join(ps_envs.short_name(t) for t in summary.tasks)
+    ref = "CMA-ES" if summary.reference is None else str(summary.reference)
     lines += [
         f"Normalized final scores over {summary.seeds} seeds x {len(summary.tasks)} tasks "
         f"({names}): per run, (J - zero) / (one - zero), J the final mean-policy return (LQR: "
         "the exact expected discounted return of the mean policy), zero the return of the "
         "W = 0 policy (every solver's initial mean policy), one the task's fixed reference "
         "return. IQM: the 25%-trimmed mean of all runs and tasks; median and mean: of the "
-        "per-task mean scores; P(X > CMA-ES): the probability that a run of X scores above a "
-        "run of CMA-ES on a task, averaged over tasks (0.5: alike). Intervals: 95% stratified "
+        f"per-task mean scores; P(X > {ref}): the probability that a run of X scores above a "
+        f"run of {ref} on a task, averaged over tasks (0.5: alike). Intervals: 95% stratified "
         f"bootstrap percentile intervals (runs resampled within each task; {aggregate.REPS} "
         "resamples, 2000 for P; rliable's estimators, `benchmarks/leaderboard/aggregate.py`), "
         f"bootstrap seed {SEED}. Best IQM first.",
         "",
-        f"| label | IQM (95% CI) | median (95% CI) | mean (95% CI) | P(X > {REFERENCE}) (95% CI) |",
+        f"| label | IQM (95% CI) | median (95% CI) | mean (95% CI) | P(X > {ref}) (95% CI) |",
         "|---|---|---|---|---|",
     ]
     for s in summary.labels:
@@ -62,12 +63,18 @@ def section(summary: Summary | None, tasks: list[str]) -> list[str]:
             f"{_est(s.improvement)} |"
         )
     lines.append("")
+    for label, parts in summary.joined:
+        by_label: dict[str, list[str]] = {}
+        for task, part in parts:
+            by_label.setdefault(str(part), []).append(ps_envs.short_name(task))
+        shown = "; ".join(f"{lab} on {', '.join(t)}" for lab, t in by_label.items())
+        lines.append(f"- {label} joins the readings the run chose task by task: {shown}.")
     for label, why in summary.left_out:
         lines.append(f"- {label} is left out: {why}.")
     if summary.no_scale:
         shown = ", ".join(ps_envs.short_name(t) for t in summary.no_scale)
         lines.append(f"- Left out for want of a reference return: {shown}.")
-    if summary.left_out or summary.no_scale:
+    if summary.joined or summary.left_out or summary.no_scale:
         lines.append("")
     lines += ["Score scales (fixed in `ps_envs.TASKS`, the same in every run):", ""]
     lines += [*_scales(tuple(tasks)), ""]
@@ -78,7 +85,7 @@ def section(summary: Summary | None, tasks: list[str]) -> list[str]:
         "median and mean of the normalized final scores per label with "
         "their 95% stratified bootstrap intervals; middle, performance profiles: the fraction "
         "of all runs and tasks with a final score above tau, band its pointwise 95% interval "
-        f"(2000 resamples); right, P(X > {REFERENCE}) with its 95% interval.*",
+        f"(2000 resamples); right, P(X > {ref}) with its 95% interval.*",
         "",
     ]
     return lines
@@ -122,7 +129,7 @@ def plot(out: str, summary: Summary | None) -> None:
     ax.axvline(0.5, color="grey", lw=1, linestyle="--")
     ax.set_yticks(y, labels)
     ax.set_xlim(0, 1)
-    ax.set_title(f"P(X > {REFERENCE})")
+    ax.set_title(f"P(X > {'CMA-ES' if summary.reference is None else summary.reference})")
     ax.grid(axis="x", alpha=0.3)
     fig.tight_layout()
     fig.savefig(os.path.join(out, FIGURE), dpi=100, bbox_inches="tight")

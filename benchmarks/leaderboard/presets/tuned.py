@@ -12,9 +12,11 @@ each is resumable and runs on the local pool or Dask like any preset):
    ``--seeds`` seeds and ``--epochs`` epochs, with the usual report.
 
 Between 2 and 3, every grid point's score and the choice per (task, label) go to
-``OUT/tuning.json`` (and ``OUT/tuning.md``) and to the ``tuned`` section of the hyperparameter
-table (with the grids, seeds, epochs, criterion and git commit); stage 3 reads its values from
-that section.
+``OUT/tuning.json`` (and ``OUT/tuning.md``) and to the ``tuned`` section of a copy of the
+hyperparameter table, ``OUT/hyperparameters.json`` (with the grids, seeds, epochs, criterion and
+git commit); stage 3 reads its values from that copy. The ``--config`` table is not changed
+(the printed ``cp`` applies the choices to it); ``--keep-tuning`` runs stage 3 alone on the
+``--config`` table's ``tuned`` section.
 """
 
 from __future__ import annotations
