@@ -37,8 +37,8 @@ class ScoreScale:
     one: float | None
     """The reference return: LQR, the exact optimum J*; the other tasks, the best final
     mean-policy return (a label's seed mean of ``mean_return`` at its last epoch) over the
-    committed 0.2.0 runs, ``docs/results`` (full preset) and its ``crn`` and ``ars`` directories
-    (None: not set)."""
+    committed 0.2.0 runs, ``docs/results`` (full preset) and its ``tuned``, ``crn`` and ``ars``
+    directories (None: not set)."""
     source: str
     """Where the two numbers come from."""
 
@@ -99,22 +99,26 @@ TASKS: dict[str, TaskInfo] = {
         TaskInfo(
             "ps_envs/PendulumFixed-v0", 200, 1.0, "pendulum swing-up, hanging start", True,
             scale=_measured(-1973.9208802178748, None, -312.62511160276483,
-                "CMA-ES in docs/results, CMA-ES+CRN in docs/results/crn"),
+                "CMA-ES in docs/results, CMA-ES in docs/results/tuned, "
+                "CMA-ES+CRN in docs/results/crn"),
         ),
         TaskInfo(
             "ps_envs/CartPole-v0", 300, 0.95, "three-action pole balancing (pole only)",
             scale=_measured(-1.0, 0, 0.0,
-                "CMA-ES+CRN in docs/results/crn, ARS in docs/results/ars"),
+                "REPS[diagonal] in docs/results/tuned, CMA-ES+CRN in docs/results/crn, "
+                "ARS in docs/results/ars"),
         ),
         TaskInfo(
             "ps_envs/ShipSteering-v0", 400, 0.99, "ship through a gate (small field)", True,
             scale=_measured(-183.0, None, -88.0,
-                "CMA-ES in docs/results, CMA-ES+CRN in docs/results/crn, ARS in docs/results/ars"),
+                "CMA-ES in docs/results, CMA-ES in docs/results/tuned, "
+                "CMA-ES+CRN in docs/results/crn, ARS in docs/results/ars"),
         ),
         TaskInfo(
             "ps_envs/Segway-v0", 300, 0.97, "segway balancing", True,
             scale=_measured(-10184.659011742158, None, -276.2646842439945,
-                "CMA-ES in docs/results, CMA-ES+CRN in docs/results/crn"),
+                "CMA-ES in docs/results, CMA-ES in docs/results/tuned, "
+                "CMA-ES+CRN in docs/results/crn"),
         ),
         *(
             TaskInfo(

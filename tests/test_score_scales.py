@@ -48,7 +48,7 @@ def test_random_start_zero_agrees_with_other_episodes(env_id):
 
 
 ROOT = Path(__file__).resolve().parents[1]
-COMMITTED = ["docs/results", "docs/results/crn", "docs/results/ars"]
+COMMITTED = ["docs/results", "docs/results/tuned", "docs/results/crn", "docs/results/ars"]
 """The committed 0.2.0 runs the reference returns are taken from (their published rows)."""
 
 
