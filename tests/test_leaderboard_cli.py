@@ -22,6 +22,31 @@ def test_a_rerun_keeps_each_invocations_wall_time_and_shows_the_total(tmp_path):
     header = (out / "leaderboard.md").read_text().splitlines()[3]
     assert f"this invocation {times[1]:.1f} s" in header
     assert f"the run's total {sum(times):.1f} s over 2 invocations" in header
+    assert json.loads((out / store.RUN).read_text())["earlier_invocations_unrecorded"] is False
+
+
+def _killed(out, keep_invocations):
+    """run.json as an invocation killed after storing runs leaves it: its time never added."""
+    doc = json.loads((out / store.RUN).read_text())
+    doc["invocations"] = doc["invocations"][:keep_invocations]
+    if keep_invocations == 0:
+        del doc["finished_runs"]  # as prepare_dir writes it when a run starts
+    else:
+        doc["finished_runs"] = 0  # the recorded invocation had finished nothing
+    (out / store.RUN).write_text(json.dumps(doc))
+
+
+def test_an_invocation_killed_after_storing_runs_is_reported_missing(tmp_path):
+    for keep in (0, 1):
+        out = tmp_path / f"run{keep}"
+        assert main(["--out", str(out), *TINY]) == 0
+        _killed(out, keep)
+        assert main(["--out", str(out), *TINY, "--resume"]) == 0
+        doc = json.loads((out / store.RUN).read_text())
+        assert doc["earlier_invocations_unrecorded"] is True and doc["finished_runs"] == 1
+        assert len(doc["invocations"]) == keep + 1
+        header = (out / "leaderboard.md").read_text().splitlines()[3]
+        assert "(earlier ones were not recorded)" in header
 
 
 def test_a_customised_run_says_so_in_its_title(tmp_path):

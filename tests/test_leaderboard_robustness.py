@@ -165,6 +165,22 @@ def test_a_signal_stops_every_process_and_resume_completes(
     assert 0 < len(_rows(out)) < RUNS * EPOCHS  # interrupted mid-run, no torn line
     assert main([*command[3:], "--jobs", "1"]) == 0  # the printed command (in this process)
     assert _rows(out) == reference[1]
+    doc = json.loads((out / store.RUN).read_text())  # the stopped invocation's time is kept
+    assert len(doc["invocations"]) == 2 and doc["earlier_invocations_unrecorded"] is False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")
+def test_a_run_killed_outright_resumes_and_its_record_says_an_invocation_is_missing(
+    reference, tmp_path
+):
+    proc, out, err, argv = _start_mid_run(tmp_path)
+    os.killpg(proc.pid, signal.SIGKILL)  # no handler runs: its wall time is lost
+    proc.wait(timeout=10)
+    assert _wait(lambda: not _session(proc.pid), 10), _session(proc.pid)
+    assert main([*argv, "--resume", "--jobs", "1"]) == 0
+    assert _rows(out) == reference[1]
+    doc = json.loads((out / store.RUN).read_text())
+    assert len(doc["invocations"]) == 1 and doc["earlier_invocations_unrecorded"] is True
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")

@@ -39,6 +39,7 @@ class _Results:
         self.path = os.path.join(out, store.RESULTS)
         self.runs = set(experiment.runs())
         self.finished = finished(rows, experiment.epochs) & self.runs
+        self.finished_at_start = len(self.finished)
         self._have = {_key(r) for r in rows}
 
     def add(self, rows: list[Row]) -> int:
@@ -116,6 +117,15 @@ class _Driver:
         out = os.path.join(self.cfg.out, stage.subdir) if stage.subdir else self.cfg.out
         return exp, _Results(out, exp, store.prepare_dir(out, exp, self.cfg.resume))
 
+    def _record(self, start: float) -> tuple[list[float], bool]:
+        """This invocation's wall time into ``--out``'s run.json (the last stage's results)."""
+        return store.record_invocation(
+            self.cfg.out,
+            time.perf_counter() - start,
+            self.results.finished_at_start,
+            len(self.results.finished),
+        )
+
     def run(self, stop: StopOnSignals) -> str:
         """Every stage, then the report; returns the path of leaderboard.md."""
         start = time.perf_counter()
@@ -125,12 +135,17 @@ class _Driver:
                 self.experiment, self.results = self._open(stage)
             if len(self.stages) > 1:
                 print(f"{stage.name}: ", end="")
-            rows = _execute(self.cfg, self.experiment, self.results, stop)
+            try:
+                rows = _execute(self.cfg, self.experiment, self.results, stop)
+            except Interrupted:
+                if stage is self.stages[-1]:  # --out's own runs: keep this invocation's time
+                    self._record(start)
+                raise
             self.ctx.rows += rows
             if stage.after is not None:
                 self._write(stage.after(self.ctx, rows))
         reference = None if self.cfg.compare is None else _reference(self.cfg.compare)
-        times = store.record_invocation(self.cfg.out, time.perf_counter() - start)
+        times = self._record(start)
         store.publish(self.cfg.out)
         return write_report(
             self.cfg.out,

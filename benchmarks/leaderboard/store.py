@@ -221,19 +221,37 @@ def _unpublish(out: str) -> None:
         f.write("".join(json.dumps(d) + "\n" for d in docs).encode())
 
 
-def record_invocation(out: str, wall_time: float) -> tuple[list[float], bool]:
+def record_invocation(
+    out: str, wall_time: float, finished_at_start: int, finished: int
+) -> tuple[list[float], bool]:
     """Appends this invocation's wall time to ``out/run.json``.
 
+    ``finished_at_start`` and ``finished``: the runs finished in ``out`` when this invocation
+    opened it and now. ``run.json`` keeps the latter (``finished_runs``); more runs at the start
+    than the last recorded invocation left means an invocation in between stored runs and was
+    never recorded (killed before its end, e.g. by SIGKILL).
+
     Returns:
-        Every recorded invocation's wall time (this one last), and whether invocations before
-        the record began are missing from it (a ``run.json`` written before it was kept).
+        Every recorded invocation's wall time (this one last), and whether invocations are
+        missing from the record (a ``run.json`` written before it was kept, or one killed).
     """
     path = os.path.join(out, RUN)
     with open(path) as f:
         doc = json.load(f)
     missing = doc.get("earlier_invocations_unrecorded", "invocations" not in doc)
+    left = doc.get("finished_runs", None if doc.get("invocations") else 0)
+    if left is not None and finished_at_start > left:
+        missing = True
     times = [*doc.get("invocations", []), round(wall_time, 3)]
-    write_json(path, {**doc, "invocations": times, "earlier_invocations_unrecorded": missing})
+    write_json(
+        path,
+        {
+            **doc,
+            "invocations": times,
+            "earlier_invocations_unrecorded": missing,
+            "finished_runs": finished,
+        },
+    )
     return times, missing
 
 
