@@ -15,7 +15,6 @@ label's ``mean_return`` at its last epoch) over the published rows of the direct
 from __future__ import annotations
 
 import argparse
-import os
 from typing import Any
 
 import gymnasium as gym
@@ -54,10 +53,7 @@ def best_final_mean_returns(dirs: list[str]) -> dict[str, tuple[float, list[tupl
     """
     best: dict[str, tuple[float, list[tuple[str, str]]]] = {}
     for directory in dirs:
-        path = os.path.join(directory, store.RESULTS)
-        if not os.path.exists(path):
-            path = os.path.join(directory, store.PUBLISHED)
-        for (task, label), st in final_stats(store.read_rows(path)).items():
+        for (task, label), st in final_stats(store.read_rows(store.rows_path(directory))).items():
             value = float(np.mean(st.mean_return))
             if task not in best or value > best[task][0]:
                 best[task] = (value, [])

@@ -137,3 +137,13 @@ def test_extra_diagnostics_survive_publishing(tmp_path):
     assert main([*argv, "--resume"]) == 0  # from the published rows only
     rows = store.read_rows(str(out / store.RESULTS))
     assert rows and all(set(r.record.extra) == {"sigma_r"} for r in rows)
+
+
+def test_a_compare_directory_without_rows_exits_2_naming_both_files(tmp_path, capsys):
+    missing = tmp_path / "none"
+    assert main(["--out", str(tmp_path / "x"), *TINY, "--compare", str(missing)]) == 2
+    assert capsys.readouterr().err == (
+        f"error: --compare {missing}: no results.jsonl or results.jsonl.gz there "
+        "(a leaderboard --out)\n"
+    )
+    assert not (tmp_path / "x").exists()

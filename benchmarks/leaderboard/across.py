@@ -144,6 +144,11 @@ class Summary:
     joined: tuple[tuple[Label, tuple[tuple[str, Label], ...]], ...] = ()
     """The ``[per-task]`` labels and their (task, label) parts."""
 
+    @property
+    def reference_name(self) -> str:
+        """The reference label as the report names it (:data:`REFERENCE` when not run)."""
+        return REFERENCE if self.reference is None else str(self.reference)
+
 
 def _estimate(
     x: np.ndarray, statistic: Callable[[np.ndarray], np.ndarray], rng: np.random.Generator

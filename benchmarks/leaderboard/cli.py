@@ -68,19 +68,15 @@ class _Results:
 
 
 def _compare_path(directory: str) -> str:
-    """``DIR/results.jsonl``, else ``DIR/results.jsonl.gz`` (a published directory).
+    """The rows file of ``--compare DIR`` (:func:`.store.rows_path`).
 
     Raises:
-        ValueError: neither exists (checked before any run).
+        ValueError: there is none (checked before any run).
     """
-    for name in (store.RESULTS, store.PUBLISHED):
-        path = os.path.join(directory, name)
-        if os.path.isfile(path):
-            return path
-    raise ValueError(
-        f"--compare {directory}: no {store.RESULTS} or {store.PUBLISHED} there "
-        "(a leaderboard --out)"
-    )
+    try:
+        return store.rows_path(directory)
+    except ValueError as err:
+        raise ValueError(f"--compare {err}") from None
 
 
 class _Driver:

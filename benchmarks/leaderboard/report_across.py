@@ -41,7 +41,7 @@ def section(summary: Summary | None, tasks: list[str]) -> list[str]:
     if summary is None:
         return [*lines, "No task of this run has a full score scale (`ps_envs.TASKS`).", ""]
     names = ", ".join(ps_envs.short_name(t) for t in summary.tasks)
-    ref = "CMA-ES" if summary.reference is None else str(summary.reference)
+    ref = summary.reference_name
     lines += [
         f"Normalized final scores over {summary.seeds} seeds x {len(summary.tasks)} tasks "
         f"({names}): per run, (J - zero) / (one - zero), J the final mean-policy return (LQR: "
@@ -129,7 +129,7 @@ def plot(out: str, summary: Summary | None) -> None:
     ax.axvline(0.5, color="grey", lw=1, linestyle="--")
     ax.set_yticks(y, labels)
     ax.set_xlim(0, 1)
-    ax.set_title(f"P(X > {'CMA-ES' if summary.reference is None else summary.reference})")
+    ax.set_title(f"P(X > {summary.reference_name})")
     ax.grid(axis="x", alpha=0.3)
     fig.tight_layout()
     fig.savefig(os.path.join(out, FIGURE), dpi=100, bbox_inches="tight")

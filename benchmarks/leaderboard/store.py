@@ -129,6 +129,19 @@ def read_rows(path: str, repair: bool = False) -> list[Row]:
     return rows
 
 
+def rows_path(directory: str) -> str:
+    """``DIR/results.jsonl``, else ``DIR/results.jsonl.gz`` (a published directory).
+
+    Raises:
+        ValueError: neither exists.
+    """
+    for name in (RESULTS, PUBLISHED):
+        path = os.path.join(directory, name)
+        if os.path.isfile(path):
+            return path
+    raise ValueError(f"{directory}: no {RESULTS} or {PUBLISHED} there (a leaderboard --out)")
+
+
 def append_rows(path: str, rows: list[Row]) -> None:
     """Appends rows in one write, then flushes and fsyncs."""
     with open(path, "a") as f:
