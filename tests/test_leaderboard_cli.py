@@ -147,3 +147,16 @@ def test_a_compare_directory_without_rows_exits_2_naming_both_files(tmp_path, ca
         "(a leaderboard --out)\n"
     )
     assert not (tmp_path / "x").exists()
+
+
+def test_first_seed_moves_the_final_seed_set_and_says_so(tmp_path, capsys):
+    out = tmp_path / "run"
+    argv = ["--out", str(out), *TINY, "--seeds", "2", "--first-seed", "5"]
+    assert main(argv) == 0
+    doc = json.loads((out / store.RUN).read_text())
+    assert doc["experiment"]["seeds"] == [5, 6]
+    rows = [json.loads(line) for line in (out / "results.jsonl").read_text().splitlines()]
+    assert sorted({r["seed"] for r in rows}) == [5, 6]
+    assert "--first-seed" in (out / "leaderboard.md").read_text().splitlines()[0]
+    assert main(["--out", str(tmp_path / "neg"), *TINY, "--first-seed", "-1"]) == 2
+    assert "--first-seed must be >= 0, got -1" in capsys.readouterr().err

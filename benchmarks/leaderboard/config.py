@@ -55,7 +55,9 @@ class Config:
     """A hyperparameter of the --solver plug-ins (repeatable; their params must be a dataclass;
     the value a Python literal); it appears in their label, e.g. ARS[alpha=0.02]."""
     seeds: FromPreset = None
-    """Number of seeds per (task, label), seeds 0..N-1 (tuned: of the final stage)."""
+    """Number of seeds per (task, label), seeds FIRST..FIRST+N-1 (tuned: of the final stage)."""
+    first_seed: int = 0
+    """The first seed of the final stage (e.g. 100 for the confirmation seed set 100..124)."""
     epochs: FromPreset = None
     """Epochs per run (tuned: of the final stage)."""
     tune_seeds: int = 5

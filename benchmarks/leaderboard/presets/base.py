@@ -101,6 +101,7 @@ class Preset(abc.ABC):
                 ("--tasks", bool(cfg.tasks)),
                 ("--solvers", bool(cfg.solvers)),
                 ("--seeds", cfg.seeds is not None),
+                ("--first-seed", cfg.first_seed != 0),
                 ("--epochs", cfg.epochs is not None),
                 ("--episodes", cfg.episodes != EPISODES_PER_ITERATION),
                 ("--eval-episodes", cfg.eval_episodes != EPISODES_PER_ITERATION),
@@ -156,12 +157,15 @@ def experiment(
 
 
 def final_budget(cfg: Config, seeds: int, epochs: int) -> tuple[tuple[int, ...], int]:
-    """Seeds 0..N-1 and epochs: the preset's defaults unless ``--seeds`` / ``--epochs``.
+    """Seeds F..F+N-1 and epochs: the preset's defaults unless ``--seeds`` / ``--first-seed`` /
+    ``--epochs``.
 
     Raises:
-        ValueError: either below 1.
+        ValueError: either budget below 1, or a negative first seed.
     """
     n = seeds if cfg.seeds is None else cfg.seeds
     epochs = epochs if cfg.epochs is None else cfg.epochs
     check_budgets(seeds=n, epochs=epochs)
-    return tuple(range(n)), epochs
+    if cfg.first_seed < 0:
+        raise ValueError(f"--first-seed must be >= 0, got {cfg.first_seed}")
+    return tuple(range(cfg.first_seed, cfg.first_seed + n)), epochs
