@@ -157,8 +157,7 @@ def experiment(
 
 
 def final_budget(cfg: Config, seeds: int, epochs: int) -> tuple[tuple[int, ...], int]:
-    """Seeds F..F+N-1 and epochs: the preset's defaults unless ``--seeds`` / ``--first-seed`` /
-    ``--epochs``.
+    """Seeds F..F+N-1 and epochs (the preset's unless ``--seeds``, ``--first-seed``, ``--epochs``).
 
     Raises:
         ValueError: either budget below 1, or a negative first seed.
