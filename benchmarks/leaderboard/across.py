@@ -1,12 +1,13 @@
 """One verdict across tasks: normalized scores, their aggregates and the sample efficiency.
 
 A row's normalized score is ``(J - zero) / (one - zero)`` with the task's fixed
-:class:`ps_envs.ScoreScale` (0: the W = 0 policy, 1: the reference return) and ``J`` the
-mean-policy return of the row: on the LQR tasks its exact expected discounted return
-(``expected_return``; where that is None, e.g. a bound acts, the sampled ``mean_discounted``),
-elsewhere the undiscounted ``mean_return``. Non-finite returns score ``-inf``. The aggregates
-(:mod:`.aggregate`) take per label the ``(seeds, tasks)`` matrix of final scores over the tasks
-that have a full scale, for the labels with the same seeds on every one of them.
+:class:`ps_envs.ScoreScale` (0: the W = 0 policy, 1: the task's external reference) and ``J``
+the discounted mean-policy return of the row, the return the solvers train on: on the LQR tasks
+its exact expected discounted return (``expected_return``; where that is None, e.g. a bound
+acts, the sampled ``mean_discounted``), elsewhere ``mean_discounted``. Non-finite returns score
+``-inf``. The aggregates (:mod:`.aggregate`) take per label the ``(seeds, tasks)`` matrix of
+final scores over the tasks that have a full scale, for the labels with the same seeds on every
+one of them.
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ REFERENCE = "CMA-ES"
 PER_TASK = "per-task"
 """The reading of a label that joins one solver's readings chosen task by task (the CRN
 preset's one reading per task and solver): ``DMD[per-task]+CRN``."""
+DMD, ACCELERATED = "DMD", ("ADMD-1", "ADMD-2")
+"""The source's question, "does acceleration help?": P(ADMD-v > DMD) across tasks."""
 LEVELS = (0.5, 0.9)
 """The normalized scores whose first lasting reach the tables give in training episodes."""
 TAUS = np.linspace(-0.5, 1.5, 81)
@@ -48,10 +51,8 @@ def normalized(row: Row) -> float | None:
     if scale is None:
         return None
     rec = row.record
-    if has_exact_optimum(row.task):
-        j = rec.mean_discounted if rec.expected_return is None else rec.expected_return
-    else:
-        j = rec.mean_return
+    exact = has_exact_optimum(row.task) and rec.expected_return is not None
+    j = rec.expected_return if exact else rec.mean_discounted
     assert scale.one is not None
     x = (j - scale.zero) / (scale.one - scale.zero)
     return x if math.isfinite(x) else -math.inf
@@ -143,6 +144,9 @@ class Summary:
     """The label of :data:`REFERENCE` that P(X > reference) compares with (None: not run)."""
     joined: tuple[tuple[Label, tuple[tuple[str, Label], ...]], ...] = ()
     """The ``[per-task]`` labels and their (task, label) parts."""
+    acceleration: tuple[tuple[Label, Label, Estimate], ...] = ()
+    """P(ADMD-v > DMD) across tasks: (the ADMD label, its DMD twin, the estimate), for every
+    ADMD label whose twin (the same label with the solver DMD) is aggregated too."""
 
     @property
     def reference_name(self) -> str:
@@ -213,7 +217,18 @@ def summarize(
     out.sort(key=lambda s: -s.iqm.value)
     no_scale = tuple(t for t in all_tasks if t not in tasks)
     n = len(next(iter(matrices.values()))) if matrices else 0
-    return Summary(tasks, no_scale, tuple(left_out), tuple(out), n, ref_label, tuple(joined))
+    acceleration = []
+    for label, m in matrices.items():
+        twin = dataclasses.replace(label, solver=DMD)
+        if label.solver in ACCELERATED and twin in matrices:
+            p = aggregate.probability_of_improvement(m, matrices[twin])
+            p_lo, p_hi = aggregate.probability_of_improvement_interval(m, matrices[twin], rng)
+            acceleration.append((label, twin, Estimate(p, p_lo, p_hi)))
+    acceleration.sort(key=lambda a: str(a[0]))
+    return Summary(
+        tasks, no_scale, tuple(left_out), tuple(out), n, ref_label, tuple(joined),
+        tuple(acceleration),
+    )  # fmt: skip
 
 
 def _join_per_task(

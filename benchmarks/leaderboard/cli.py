@@ -67,8 +67,8 @@ class _Results:
         return f"kept in {self.path}"
 
 
-def _compare_path(directory: str) -> str:
-    """The rows file of ``--compare DIR`` (:func:`.store.rows_path`).
+def _compare_path(directory: str, option: str = "--compare") -> str:
+    """The rows file of ``--compare DIR`` or ``--confirm DIR`` (:func:`.store.rows_path`).
 
     Raises:
         ValueError: there is none (checked before any run).
@@ -76,7 +76,7 @@ def _compare_path(directory: str) -> str:
     try:
         return store.rows_path(directory)
     except ValueError as err:
-        raise ValueError(f"--compare {err}") from None
+        raise ValueError(f"{option} {err}") from None
 
 
 class _Driver:
@@ -141,6 +141,9 @@ class _Driver:
             if stage.after is not None:
                 self._write(stage.after(self.ctx, rows))
         reference = None if self.cfg.compare is None else _reference(self.cfg.compare)
+        confirm = None
+        if self.cfg.confirm is not None:
+            confirm = store.read_rows(_compare_path(self.cfg.confirm, "--confirm"))
         times = self._record(start)
         store.publish(self.cfg.out)
         return write_report(
@@ -151,6 +154,7 @@ class _Driver:
             self.preset.report(self.cfg),
             reference,
             self.preset.title(self.cfg),
+            confirm,
         )
 
     def _write(self, output: Output) -> None:
@@ -214,6 +218,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         table = load_table(cfg.config)
         if cfg.compare is not None:
             _compare_path(cfg.compare)
+        if cfg.confirm is not None:
+            _compare_path(cfg.confirm, "--confirm")
         added = plugins.load(cfg.solver, cfg.set_)
         planning, only_plugins = plugins.selected(cfg, added)
         preset = registry.choose(planning)

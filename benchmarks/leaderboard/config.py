@@ -94,6 +94,10 @@ class Config:
     """A leaderboard directory whose rows the report compares with (not part of the numbers):
     for the tuned preset, the full preset's (the claims' thesis-table reading); for the crn
     preset, the tuned preset's (each label with and without CRN)."""
+    confirm: Annotated[str | None, _shown("none", "DIR")] = None
+    """A leaderboard directory of the same runs on another seed set (e.g. ``--first-seed
+    100``): the claims are tested on both, and a verdict is confirmed where both agree (not
+    part of the numbers)."""
     config: str = TABLE
     """The hyperparameter table (JSON)."""
     quiet: bool = False

@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Sequence
 
-from benchmarks.leaderboard.claims import CLAIMS, Claim, evaluate_claims
+from benchmarks.leaderboard.claims import Claim, Line, evaluate_claims, untested
 from benchmarks.leaderboard.model import Label, Row, task_title
 
 
@@ -96,23 +96,19 @@ def relabel(rows: Sequence[Row], reading: Reading) -> list[Row]:
     return out
 
 
-def _untested(verdict: str, evidence: str) -> list[Claim]:
-    return [Claim(i, s, rule, verdict, evidence) for i, (s, rule) in enumerate(CLAIMS, 1)]
-
-
 def evaluate(reading: Reading, rows: Sequence[Row] | None) -> list[Claim]:
     """The five claims under ``reading``; ``rows`` None: no results given (none tested)."""
     if rows is None:
-        return _untested(NO_REFERENCE, "pass `--compare DIR` with the full preset's directory")
+        return untested(NO_REFERENCE, "pass `--compare DIR` with the full preset's directory")
     try:
         kept = relabel(rows, reading)
     except ValueError as err:
-        return _untested(AMBIGUOUS, str(err))
+        return untested(AMBIGUOUS, str(err))
     found = evaluate_claims(kept)
     why = f"the {reading.name} reading tests claims {', '.join(map(str, reading.tested))} only"
     return [
         c
         if c.number in reading.tested
-        else Claim(c.number, c.statement, c.rule, reading.untested, why)
+        else Claim(c.number, c.statement, (Line("source", "", "", reading.untested, why),))
         for c in found
     ]

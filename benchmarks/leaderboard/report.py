@@ -6,6 +6,8 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from benchmarks.leaderboard import report_across
 from benchmarks.leaderboard.across import LEVELS, curves, episodes_to, summarize
 from benchmarks.leaderboard.model import Entry, Experiment, Label, Row, task_title
@@ -27,6 +29,9 @@ from ps_solvers.registry import default_hyperparameters
 REPORT = "leaderboard.md"
 Reach = dict[tuple[str, Label], tuple[int | None, ...]]
 """(task, label) -> training episodes to each of :data:`.across.LEVELS` (None: not reached)."""
+Scores = dict[tuple[str, Label], float]
+"""(task, label) -> mean over seeds of the final normalized score."""
+LOHI = ("mean", "lo", "hi")
 
 
 def _seeds(table: list[dict]) -> str:
@@ -79,29 +84,48 @@ def _episodes(n: int | None) -> str:
     return "-" if n is None else f"{n:,}"
 
 
-def _task_md(task: str, table: list[dict], entries: dict[Label, Entry], reach: Reach) -> list[str]:
+def _hyper(entry: Entry) -> str:
+    if entry.source is None:
+        default = default_hyperparameters(entry.solver)
+        shown = {k: v for k, v in entry.hp.items() if k not in default or v != default[k]}
+        return ", ".join(f"{k}={v}" for k, v in shown.items()) or "defaults"
+    hyper = ", ".join(f"{k}={v}" for k, v in entry.hp.items()) or "its own"  # a plug-in
+    return hyper + f" (`--solver {entry.source}`)"
+
+
+def _task_md(
+    task: str, table: list[dict], entries: dict[Label, Entry], reach: Reach, scores: Scores
+) -> list[str]:
     lqr = table[0]["lqr"]
-    head = "| rank | solver |" + " final gap (95% CI) |" * lqr + " final return (95% CI) |"
-    head += " AUC log10 gap |" if lqr else " AUC |"
     levels = " / ".join(f"{x:g}" for x in LEVELS)
-    head += f" episodes to {levels} | mean-policy return | hyperparameters |"
+    if lqr:
+        head = (
+            "| rank | solver | final gap, geometric mean (95% CI) | final gap, mean | score | "
+            f"AUC log10 gap | episodes to {levels} | sampled-policy return, median | "
+            "hyperparameters |"
+        )
+    else:
+        head = (
+            "| rank | solver | mean-policy return, discounted (95% CI) | score | mean-policy "
+            f"return | sampled-policy return (95% CI) | AUC | episodes to {levels} | "
+            "hyperparameters |"
+        )
     lines = [f"## {task}", "", head, "|---" * (head.count("|") - 1) + "|"]
     for i, r in enumerate(table, 1):
-        entry = entries[r["label"]]
-        if entry.source is None:
-            default = default_hyperparameters(entry.solver)
-            shown = {k: v for k, v in entry.hp.items() if k not in default or v != default[k]}
-            hyper = ", ".join(f"{k}={v}" for k, v in shown.items()) or "defaults"
-        else:  # a plug-in: its recorded params and where it comes from
-            hyper = ", ".join(f"{k}={v}" for k, v in entry.hp.items()) or "its own"
-            hyper += f" (`--solver {entry.source}`)"
-        gap = f" {num(r['gap_mean'], r['gap_lo'], r['gap_hi'])} |" if lqr else ""
         found = reach.get((task, r["label"]))
         to = "n/a" if found is None else " / ".join(_episodes(n) for n in found)
-        lines.append(
-            f"| {i} | {r['label']} |{gap} {num(r['final_mean'], r['final_lo'], r['final_hi'])} | "
-            f"{num(r['auc'])} | {to} | {num(r['mean_return'])} | {hyper} |"
-        )
+        score = scores.get((task, r["label"]))
+        shown = "n/a" if score is None else f"{score:.3g}"
+        if lqr:
+            geo = [None if x is None else 10.0**x for x in (r[f"log_gap_{k}"] for k in LOHI)]
+            cells = [num(*geo), num(r["gap_mean"]), shown, num(r["auc"]), to]
+            cells.append(num(r["final_median"]))
+        else:
+            cells = [num(r["policy_mean"], r["policy_lo"], r["policy_hi"]), shown]
+            cells += [num(r["mean_return"]), num(r["final_mean"], r["final_lo"], r["final_hi"])]
+            cells += [num(r["auc"]), to]
+        row = " | ".join([str(i), str(r["label"]), *cells, _hyper(entries[r["label"]])])
+        lines.append(f"| {row} |")
     return [*lines, "", f"![{task} learning curves]({png_name(task)})", ""]
 
 
@@ -129,36 +153,43 @@ def _header(exp: Experiment, meta: dict[str, Any]) -> list[str]:
         f"invocations): {meta['compute']:.1f} s",
         f"- packages: {packages}; git commit: {meta['commit']}",
         "",
-        "Ranked by the final return: the mean over seeds of the undiscounted `eval_return`",
-        "(policies sampled from the search distribution) at the last epoch. LQR tasks are ranked",
-        "by the final gap instead: the mean over seeds of the exact optimality gap",
-        "(J* - J) / |J*| of the mean policy at the last epoch (lower is better; one unstable",
-        "sample can dominate a sampled LQR return). Intervals: 95% bootstrap percentile",
-        f"intervals of the mean over seeds (scipy.stats.bootstrap, {RESAMPLES} resamples,",
-        f"seed {BOOTSTRAP_SEED}); unlike Student-t intervals they stay within the data's range.",
+        "Ranked by the final mean policy, the policy a user would deploy: the mean over seeds of",
+        "its discounted return (`mean_discounted`, the protocol's discount: what the solvers",
+        "train on) at the last epoch. LQR tasks are ranked by its exact optimality gap",
+        "(J* - J) / |J*| instead, as the geometric mean over seeds (the mean of log10 gap: one",
+        "diverged run cannot decide the rank; lower is better); the arithmetic mean gap is a",
+        "column. Score = the mean final normalized score (see Across tasks). Mean-policy return",
+        "= its undiscounted return (`mean_return`). Sampled-policy return = `eval_return`,",
+        "policies sampled from the search distribution (on LQR its median: one unstable sample",
+        "can dominate a sampled LQR return). Intervals: 95% bootstrap percentile intervals of",
+        f"the mean over seeds (scipy.stats.bootstrap, {RESAMPLES} resamples, seed",
+        f"{BOOTSTRAP_SEED}); unlike Student-t intervals they stay within the data's range.",
         "AUC = mean eval_return over epochs; LQR: mean log10 gap over epochs and seeds (lower",
         "is better). Episodes to 0.5 / 0.9 = the training episodes at the first epoch from",
-        "which the seed-mean normalized score (see Across tasks) stays at or above 0.5 / 0.9",
-        "to the last epoch; '-' if it does not; n/a where the task has no reference return.",
-        "Mean-policy return = final mean_return.",
+        "which the seed-mean normalized score stays at or above 0.5 / 0.9 to the last epoch;",
+        "'-' if it does not; n/a where the task has no reference return.",
         "",
     ]
 
 
 def sections(
-    spec: ReportSpec, rows: Sequence[Row], reference: Sequence[Row] | None, tasks: list[str]
+    spec: ReportSpec,
+    rows: Sequence[Row],
+    reference: Sequence[Row] | None,
+    tasks: list[str],
+    confirm: Sequence[Row] | None = None,
 ) -> list[str]:
     """The sections after the task tables, as ``spec`` says.
 
     The CRN comparison (``reference``: the rows trained without CRN), then the claims under its
     readings (``reference``: the thesis table's rows, unless the CRN comparison took it) or on
-    the plain labels.
+    the plain labels; ``confirm``: the same runs on the confirmation seeds.
     """
     lines = crn_section(rows, reference, tasks) if spec.crn_comparison else []
     if spec.readings is None:
-        return [*lines, *plain_section(rows)]
+        return [*lines, *plain_section(rows, confirm)]
     thesis = None if spec.crn_comparison else reference
-    return [*lines, *readings_section(spec.readings, rows, thesis, spec.note)]
+    return [*lines, *readings_section(spec.readings, rows, thesis, spec.note, confirm)]
 
 
 def markdown(
@@ -168,6 +199,7 @@ def markdown(
     meta: dict[str, Any],
     figures: dict[str, tuple[str, bool]],
     reach: Reach | None = None,
+    scores: Scores | None = None,
 ) -> str:
     """The text of ``leaderboard.md``.
 
@@ -175,11 +207,12 @@ def markdown(
     drawn); ``reach``: (task, label) -> training episodes to each of :data:`.across.LEVELS`.
     """
     reach = {} if reach is None else reach
+    scores = {} if scores is None else scores
     lines = _header(exp, meta)
     for task, table in tables.items():
         entries = {e.label: e for e in exp.entries if e.task == task}
         shown, diagnostics = figures[task]
-        lines += _task_md(task, table, entries, reach)
+        lines += _task_md(task, table, entries, reach, scores)
         lines += [_curve_caption(task, table, shown), ""]
         lines += _diagnostics_md(task, table, diagnostics, exp.episodes)
     lines += later
@@ -201,6 +234,7 @@ def write_report(
     spec: ReportSpec | None = None,
     reference: Sequence[Row] | None = None,
     title: str | None = None,
+    confirm: Sequence[Row] | None = None,
 ) -> str:
     """Writes ``leaderboard.md``, the PNGs per task and ``overview.png``; returns the md path.
 
@@ -217,6 +251,8 @@ def write_report(
             ``spec`` says: the thesis-table reading of the claims (tuned preset: the full
             preset's rows), or the comparison with and without CRN (the tuned preset's rows).
         title: What the header names (default: ``preset `NAME```).
+        confirm: The rows of the same runs on the confirmation seeds (``--confirm``): the
+            claims are tested on both.
     """
     st = final_stats(rows)
     tasks = list(dict.fromkeys(e.task for e in exp.entries))
@@ -235,9 +271,10 @@ def write_report(
     summary = summarize(rows, found)
     report_across.plot(out, summary)
     reach = {k: tuple(episodes_to(c, x) for x in LEVELS) for k, c in found.items()}
+    scores = {k: float(np.mean(c.scores[:, -1])) for k, c in found.items()}
     path = os.path.join(out, REPORT)
     with open(path, "w") as f:
         later = report_across.section(summary, list(tables))
-        later += sections(spec or ReportSpec(), rows, reference, tasks)
-        f.write(markdown(exp, tables, later, meta, figures, reach))
+        later += sections(spec or ReportSpec(), rows, reference, tasks, confirm)
+        f.write(markdown(exp, tables, later, meta, figures, reach, scores))
     return path

@@ -35,6 +35,23 @@ def _scales(tasks: tuple[str, ...]) -> list[str]:
     return lines
 
 
+def acceleration(summary: Summary) -> list[str]:
+    """The answer to "does acceleration help?": P(ADMD-v > DMD) across tasks, per reading."""
+    if not summary.acceleration:
+        return []
+    lines = [
+        "**Does acceleration help?** The probability that a run of the accelerated solver "
+        "scores above a run of DMD on a task, averaged over the tasks (0.5: alike; above 0.5: "
+        "acceleration helps), with its 95% stratified bootstrap interval:",
+        "",
+        "| accelerated | DMD | P(accelerated > DMD) (95% CI) |",
+        "|---|---|---|",
+    ]
+    for label, twin, p in summary.acceleration:
+        lines.append(f"| {label} | {twin} | {_est(p)} |")
+    return [*lines, ""]
+
+
 def section(summary: Summary | None, tasks: list[str]) -> list[str]:
     """The markdown lines of the section (a note when no task has a full scale)."""
     lines = ["## Across tasks", ""]
@@ -42,12 +59,15 @@ def section(summary: Summary | None, tasks: list[str]) -> list[str]:
         return [*lines, "No task of this run has a full score scale (`ps_envs.TASKS`).", ""]
     names = ", ".join(ps_envs.short_name(t) for t in summary.tasks)
     ref = summary.reference_name
+    lines += acceleration(summary)
     lines += [
         f"Normalized final scores over {summary.seeds} seeds x {len(summary.tasks)} tasks "
-        f"({names}): per run, (J - zero) / (one - zero), J the final mean-policy return (LQR: "
-        "the exact expected discounted return of the mean policy), zero the return of the "
-        "W = 0 policy (every solver's initial mean policy), one the task's fixed reference "
-        "return. IQM: the 25%-trimmed mean of all runs and tasks; median and mean: of the "
+        f"({names}): per run, (J - zero) / (one - zero), J the final mean policy's discounted "
+        "return (the protocol's discount, what the solvers train on; LQR: its exact expected "
+        "discounted return), zero that of the W = 0 policy (every solver's initial mean "
+        "policy), one the task's external reference (a fact about the task, computed by "
+        "`benchmarks/references.py` independently of every solver; LQR: the exact optimum J*). "
+        "IQM: the 25%-trimmed mean of all runs and tasks; median and mean: of the "
         f"per-task mean scores; P(X > {ref}): the probability that a run of X scores above a "
         f"run of {ref} on a task, averaged over tasks (0.5: alike). Intervals: 95% stratified "
         f"bootstrap percentile intervals (runs resampled within each task; {aggregate.REPS} "

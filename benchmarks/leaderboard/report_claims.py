@@ -6,67 +6,136 @@ from collections.abc import Sequence
 
 from benchmarks.leaderboard.claims import (
     ALPHA,
-    CLAIMS,
+    MARGIN,
     MIN_SEEDS,
+    TREND,
+    TREND_EFFECT,
     Claim,
-    Comparison,
+    Line,
     evaluate_claims,
 )
 from benchmarks.leaderboard.model import Row, task_title
 from benchmarks.leaderboard.readings import AMBIGUOUS, NO_REFERENCE, THESIS, Reading, evaluate
-from benchmarks.leaderboard.scoring import METRIC_EXACT
-from benchmarks.leaderboard.text import num
 
 CLAIMS_INTRO = (
-    "Final results over seeds by the ranking rule: final returns, on the LQR tasks final exact "
-    "gaps of the mean policy (lower is better; a comparison on gaps is marked (gap)). Each "
-    "comparison gives its effect size, "
-    "the difference of the means (first minus second) with its two-sided 95% Welch interval (per "
-    "comparison, not adjusted), and the Welch p-value with the rule's alternative, Holm-adjusted "
-    "over the comparisons of the claim; verdicts read the Holm-adjusted p at alpha "
-    f"{ALPHA}. A verdict needs >= {MIN_SEEDS} seeds for every label the claim compares."
+    "Each of the source's conclusions is a hypothesis in the source's own scope (its tasks and "
+    "solvers), tested on the normalized score of the final mean policy (see Across tasks; the "
+    "discounted return the solvers train on, scaled between the W = 0 policy and the task's "
+    "external reference; on the LQR tasks linear in the exact gap). Diverged runs make scores "
+    "heavy-tailed, so comparisons are Mann-Whitney rank tests (one-sided for superiority, on "
+    f"shifted scores for non-inferiority and equivalence with the margin {MARGIN}), the effect "
+    "the Hodges-Lehmann shift (median of the pairwise differences, first minus second) with its "
+    "distribution-free 95% interval, and P(first > second) over the pairs of seeds; claim 3 is "
+    "Welch's test of a trend contrast on log10 gaps (effect of interest "
+    f"{TREND_EFFECT} decades). The p-values of a line are Holm-adjusted together; alpha "
+    f"{ALPHA}. Outcomes: **HOLDS** (the test rejects its null), **DOES NOT HOLD** (the data "
+    "show the opposite: a significant deficit where better was claimed, a difference beyond the "
+    "margin where alike was), **INCONCLUSIVE** (neither; the power line gives the effect the "
+    "test could have detected with 80% power and the seeds its margin would need). A verdict "
+    f"needs >= {MIN_SEEDS} seeds for every compared label. A second line under a claim (the "
+    "project's wider scope or another reading of its words) is never the verdict."
 )
 
 
-def _measure(x: Comparison) -> str:
-    return " (gap)" if x.metric == METRIC_EXACT else ""
+def _interval(x: float, lo: float, hi: float) -> str:
+    if x != x:
+        return "-"
+    edges = f" [{lo:.3g}, {hi:.3g}]" if lo == lo and hi == hi else ""
+    return f"{x:.3g}{edges}"
 
 
-def claim_md(c: Claim, level: str = "###", rule: bool = True) -> list[str]:
-    """One claim: heading with the verdict, its rule (if ``rule``), the result, the comparisons."""
-    lines = [f"{level} {c.number}. {c.statement} **{c.verdict}**", ""]
-    lines += [f"Rule: {c.rule}.", ""] if rule else []
-    lines += [f"Result: {c.evidence}.", ""]
-    if not c.comparisons:
+def _p(x: float) -> str:
+    return "-" if x != x else f"{x:.3g}"
+
+
+def line_md(line: Line, level: str) -> list[str]:
+    """One tested line: its hypothesis, test, outcome, power and comparisons."""
+    lines = [f"{level} {line.scope}: **{line.verdict}**", ""] if level else []
+    if line.hypothesis:
+        lines += [f"- Hypothesis: {line.hypothesis}.", f"- Test: {line.test}."]
+    lines += [f"- Result: {line.evidence}."]
+    lines += [f"- Power: {line.power}.", ""] if line.power else [""]
+    if not line.comparisons:
         return lines
-    tested = any(x.p == x.p for x in c.comparisons)
-    what = "difference of means" if tested else "difference of mean final gaps"
-    head = f"| task | comparison | {what} (95% Welch CI) |" + " p | Holm p |" * tested
+    head = (
+        "| task | comparison | measure | shift (95% CI) | P(first > second) | p | Holm p | "
+        "opposite Holm p | detectable at 80% |"
+    )
     lines += [head, "|---" * (head.count("|") - 1) + "|"]
-    for x in c.comparisons:
-        p = f" {x.p:.3g} | {x.p_holm:.3g} |" if tested else ""
-        diff = num(x.diff, x.low, x.high)
-        task = task_title(x.task)
-        lines.append(f"| {task} | {x.first} - {x.second}{_measure(x)} | {diff} |{p}")
+    for x in line.comparisons:
+        task = x.task if x.measure == TREND else task_title(x.task)
+        prob = "-" if x.probability is None else f"{x.probability:.2f}"
+        lines.append(
+            f"| {task} | {x.first} - {x.second} | {x.measure} | "
+            f"{_interval(x.estimate, x.low, x.high)} | {prob} | {_p(x.p)} | {_p(x.p_holm)} | "
+            f"{_p(x.opposite_holm)} | {x.detectable:.3g} |"
+        )
     return [*lines, ""]
 
 
-def plain_section(rows: Sequence[Row]) -> list[str]:
-    """The claims on the rows' plain labels (every preset but tuned and crn)."""
+def claim_md(c: Claim, level: str = "###", confirm: Claim | None = None) -> list[str]:
+    """One claim: its verdict (and the confirmation set's), then each of its lines."""
+    head = f"{level} {c.number}. {c.statement} **{c.verdict}**"
+    if confirm is not None:
+        head += f" (confirmation seeds: **{confirm.verdict}**)"
+    lines = [head, ""]
+    for i, line in enumerate(c.lines):
+        lines += line_md(line, "" if i == 0 else f"{level}#")
+    return lines
+
+
+def _confirmed(a: Claim, b: Claim | None) -> str:
+    if b is None:
+        return "-"
+    return "confirmed" if a.verdict == b.verdict else "not confirmed"
+
+
+def summary(
+    found: dict[str, list[Claim]], confirm: dict[str, list[Claim]] | None = None
+) -> list[str]:
+    """The table claim x reading -> verdict (and the confirmation seed set's, if given)."""
+    confirm = confirm or {}
+    cols = []
+    for name in found:
+        cols.append(name)
+        if name in confirm:
+            cols += [f"{name}, confirmation seeds", f"{name}: both agree"]
+    head = "| claim | " + " | ".join(cols) + " |"
+    lines = [head, "|---" * (len(cols) + 1) + "|"]
+    for i, claim in enumerate(next(iter(found.values()))):
+        cells = []
+        for name, claims in found.items():
+            cells.append(claims[i].verdict)
+            if name in confirm:
+                other = confirm[name][i]
+                cells += [other.verdict, _confirmed(claims[i], other)]
+        lines.append(f"| {i + 1}. {claim.statement} | {' | '.join(cells)} |")
+    return lines
+
+
+def plain_section(rows: Sequence[Row], confirm: Sequence[Row] | None = None) -> list[str]:
+    """The claims on the rows' plain labels (every preset but tuned and crn).
+
+    ``confirm``: the rows of the same runs on another seed set (``--confirm``); a verdict is
+    confirmed where both agree.
+    """
+    found = evaluate_claims(rows)
+    again = None if confirm is None else evaluate_claims(confirm)
     lines = ["## Claims", "", CLAIMS_INTRO, ""]
-    for c in evaluate_claims(rows):
-        lines += claim_md(c)
+    if again is not None:
+        lines += _confirm_note() + summary({"verdict": found}, {"verdict": again}) + [""]
+    for i, c in enumerate(found):
+        lines += claim_md(c, confirm=None if again is None else again[i])
     return lines
 
 
-def summary(found: dict[str, list[Claim]]) -> list[str]:
-    """The table claim x reading -> verdict (``found``: reading name -> its five claims)."""
-    head = "| claim | " + " | ".join(found) + " |"
-    lines = [head, "|---" * (len(found) + 1) + "|"]
-    for i, (statement, _) in enumerate(CLAIMS):
-        cells = " | ".join(claims[i].verdict for claims in found.values())
-        lines.append(f"| {i + 1}. {statement} | {cells} |")
-    return lines
+def _confirm_note() -> list[str]:
+    return [
+        "The verdicts on these seeds and on the confirmation seed set (`--confirm`: the same "
+        "runs on other seeds); a verdict is confirmed only where both agree. Its comparisons "
+        "are in the confirmation directory's own report.",
+        "",
+    ]
 
 
 def readings_section(
@@ -74,23 +143,28 @@ def readings_section(
     rows: Sequence[Row],
     reference: Sequence[Row] | None,
     note: str = "",
+    confirm: Sequence[Row] | None = None,
 ) -> list[str]:
-    """The claims under each reading: summary table, the rules once, then reading by reading.
+    """The claims under each reading: summary table, then reading by reading.
 
-    :data:`THESIS` reads ``reference`` (None: not tested), every other reading ``rows``.
+    :data:`THESIS` reads ``reference`` (None: not tested), every other reading ``rows`` (and
+    ``confirm``, the same runs on the confirmation seeds, if given).
     """
     found = {r.name: evaluate(r, reference if r is THESIS else rows) for r in readings}
+    again = {}
+    if confirm is not None:
+        again = {r.name: evaluate(r, confirm) for r in readings if r is not THESIS}
     lines = ["## Claims", "", CLAIMS_INTRO, "", *([note, ""] if note else [])]
     lines += ["Readings (which result labels stand for the plain solver labels `S`):", ""]
-    lines += [*(f"- {r.name}: {r.description}." for r in readings), "", *summary(found), ""]
-    lines += ["### Rules", ""]
-    lines += [f"{i}. {s} Rule: {rule}." for i, (s, rule) in enumerate(CLAIMS, 1)] + [""]
+    lines += [*(f"- {r.name}: {r.description}." for r in readings), ""]
+    lines += (_confirm_note() if again else []) + summary(found, again) + [""]
     for r in readings:
         claims = found[r.name]
         lines += [f"### Reading: {r.name}", ""]
         if claims[0].verdict in (NO_REFERENCE, AMBIGUOUS):  # then all five alike
             lines += [f"{claims[0].verdict.capitalize()}: {claims[0].evidence}.", ""]
             continue
-        for c in claims:
-            lines += claim_md(c, "####", rule=False)
+        for i, c in enumerate(claims):
+            other = again[r.name][i] if r.name in again else None
+            lines += claim_md(c, "####", other)
     return lines

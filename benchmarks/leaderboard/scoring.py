@@ -1,10 +1,16 @@
-"""The one ranking rule: tasks with an exact optimum by the exact gap, the others by return.
+"""The ranking rules: tasks with an exact optimum by the exact gap, the others by return.
 
 On a task whose envs carry the exact optimum (the LQR tasks, :func:`.model.has_exact_optimum`)
 a result is judged by ``gap``, the exact optimality gap ``(J* - J) / |J*|`` of the mean policy
-(lower is better): one unstable sampled policy can dominate a sampled LQR return. On every other
-task by ``eval_return``, the mean return of policies sampled from the search distribution
-(higher is better). Tables, claims, tuning and the sweep all judge through this module.
+(lower is better): one unstable sampled policy can dominate a sampled LQR return.
+
+* The task tables rank by the final mean policy, the policy a user would deploy: on the other
+  tasks its discounted return ``mean_discounted`` (what the solvers train on), on exact tasks
+  its mean log10 gap (:func:`final_key`); the claims and the across-tasks section read the same
+  policy as a normalized score (:func:`.across.normalized`).
+* Tuning and ``--sweep`` choose by the sampled-policy ``eval_return`` (on exact tasks
+  ``-log10`` of the gap) over the epochs (:func:`tuning_score`): the committed tuning choices
+  were made so.
 """
 
 from __future__ import annotations
@@ -45,12 +51,12 @@ def log_gaps(gaps: np.ndarray) -> np.ndarray:
     return np.log10(np.maximum(gaps, GAP_FLOOR))
 
 
-def final_key(exact: bool, final_return: float, final_gap: float | None) -> float:
+def final_key(exact: bool, final_return: float, final_log_gap: float | None) -> float:
     """Sort key of a label on a task, best first (NaN or no gap last).
 
-    The mean final gap on exact tasks, else minus the mean final return.
+    The mean final log10 gap on exact tasks, else minus the mean final mean-policy return.
     """
-    x = (math.nan if final_gap is None else final_gap) if exact else -final_return
+    x = (math.nan if final_log_gap is None else final_log_gap) if exact else -final_return
     return x if x == x else math.inf
 
 

@@ -10,7 +10,9 @@ The ranking rule is :mod:`.scoring`'s. Over the seeds of the results:
 * epochs to 95%: first epoch whose seed-mean score curve reaches ``start + 0.95 (best - start)``,
   where ``start`` is the mean first-epoch score over all labels of the task and ``best`` the best
   label's final mean score; the score is ``eval_return``, on LQR ``-log10(gap)``; "-" if never;
-* mean-policy return: ``mean_return`` at the last epoch;
+* mean-policy return: ``mean_return`` (undiscounted) and ``mean_discounted`` (discounted with
+  the protocol's discount) at the last epoch; the discounted one ranks the tasks without an
+  exact optimum, the mean log10 final gap ranks the LQR tasks (:func:`task_table`);
 * search diagnostics (when the rows carry them): ``log_std`` and ``ess`` per epoch.
 
 Intervals of a mean over seeds are bootstrap percentile intervals (:func:`bootstrap_interval`,
@@ -57,6 +59,9 @@ class Stats:
     """eval_return, shape (seeds, epochs)."""
     mean_return: np.ndarray
     """Final mean-policy return per seed."""
+    mean_discounted: np.ndarray
+    """Final mean-policy discounted return per seed (the protocol's discount): the primary
+    reading of a task without an exact optimum."""
     gaps: np.ndarray | None
     """LQR gap, shape (seeds, epochs) (None off LQR)."""
     diagnostics: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
@@ -149,6 +154,7 @@ def final_stats(rows: Sequence[Row]) -> dict[Key, Stats]:
         out[key] = Stats(
             _column(runs, "eval_return"),
             _column(runs, "mean_return")[:, -1],
+            _column(runs, "mean_discounted")[:, -1],
             _column(runs, "gap") if has_exact_optimum(key[0]) else None,
             {name: _column(runs, name) for name in DIAGNOSTICS},
         )
@@ -217,16 +223,23 @@ def _mean_and_interval(x: np.ndarray | None, prefix: str) -> dict[str, float | N
 
 
 def _rank_key(row: dict[str, Any]) -> float:
-    return final_key(row["lqr"], row["final_mean"], row["gap_mean"])
+    return final_key(row["lqr"], row["policy_mean"], row["log_gap_mean"])
 
 
 def task_table(st: dict[Key, Stats], task: str) -> list[dict[str, Any]]:
-    """Ranked rows (best first, :func:`.scoring.final_key`) of the metrics of one task."""
+    """Ranked rows (best first, :func:`.scoring.final_key`) of the metrics of one task.
+
+    The primary reading is the final mean policy's: its discounted return (``policy_*``), on an
+    exact task its exact gap, ranked by the mean log10 gap (``log_gap_*``, the geometric mean
+    gap: one diverged run cannot decide it). The sampled-policy return (``final_*``) and the
+    mean of the raw gaps (``gap_*``) stay as columns.
+    """
     labels = {lab: s for (t, lab), s in sorted(st.items()) if t == task}
     lqr = has_exact_optimum(task)
     scores = {lab: _score(s, lqr).mean(axis=0) for lab, s in labels.items()}
     out = []
     for lab, s in labels.items():
+        final_logs = None if s.log_gaps is None else s.log_gaps[:, -1]
         out.append(
             {
                 "label": lab,
@@ -234,9 +247,159 @@ def task_table(st: dict[Key, Stats], task: str) -> list[dict[str, Any]]:
                 "seeds": len(s.final),
                 "epochs": s.curve.shape[1],
                 **_mean_and_interval(s.final, "final"),
+                "final_median": float(np.median(s.final)),
+                **_mean_and_interval(s.mean_discounted, "policy"),
                 "auc": float(-np.mean(scores[lab]) if lqr else np.mean(scores[lab])),
                 "mean_return": float(np.mean(s.mean_return)),
                 **_mean_and_interval(s.gap, "gap"),
+                **_mean_and_interval(final_logs, "log_gap"),
             }
         )
     return sorted(out, key=_rank_key)
+
+
+# ---- the claims' tests: rank tests with a margin, a Welch contrast, power -----------------------
+
+POWER = 0.8
+"""The power at which a claim's minimum detectable effect is given."""
+MW_EFFICIENCY = 3 / math.pi
+"""Asymptotic relative efficiency of the Mann-Whitney test to the t-test under normal data: the
+Mann-Whitney test needs 1 / 0.955 times the seeds for the same power."""
+FLOOR = -1e300
+"""Non-finite normalized scores (diverged runs) enter the rank tests as this, the worst score."""
+
+
+def floored(x: np.ndarray) -> np.ndarray:
+    """``x`` as float with NaN and -inf replaced by :data:`FLOOR` (ranks them last, finitely)."""
+    x = np.asarray(x, dtype=float)
+    return np.where(np.isfinite(x) | (x == np.inf), x, FLOOR)
+
+
+def shift_p(x: np.ndarray, y: np.ndarray, alternative: str, shift: float = 0.0) -> float:
+    """One-sided Mann-Whitney p-value of H1 "x + shift is stochastically greater (less) than y".
+
+    ``alternative`` is ``"greater"`` or ``"less"`` (scipy's). Under the location-shift model,
+    ``alternative="greater", shift=m`` tests H0: x - y <= -m against H1: x - y > -m (the
+    non-inferiority test with margin m); ``shift=0`` is the plain one-sided test. scipy's
+    ``mannwhitneyu`` (method "auto": exact without ties for small samples, else the normal
+    approximation with tie and continuity corrections).
+    """
+    a, b = floored(x) + shift, floored(y)
+    if len(a) < 2 or len(b) < 2:
+        return float("nan")
+    return float(stats.mannwhitneyu(a, b, alternative=alternative).pvalue)
+
+
+def equivalence_p(x: np.ndarray, y: np.ndarray, margin: float) -> float:
+    """TOST p-value of H1: -margin < x - y < margin: the larger of two one-sided shift tests."""
+    return max(shift_p(x, y, "greater", margin), shift_p(x, y, "less", -margin))
+
+
+def beyond_margin_p(x: np.ndarray, y: np.ndarray, margin: float) -> float:
+    """p-value of H1: |x - y| > margin (the opposite of equivalence), Bonferroni over the sides."""
+    return min(1.0, 2 * min(shift_p(x, y, "greater", -margin), shift_p(x, y, "less", margin)))
+
+
+def shift_estimate(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
+    """Hodges-Lehmann shift ``median(x_i - y_j)`` and its 95% distribution-free interval.
+
+    The interval (Moses) takes the k-th smallest and largest pairwise differences, k from the
+    normal approximation of the Mann-Whitney statistic: it is the set of shifts that the
+    two-sided 5% test would not reject, so it matches the claims' tests.
+    """
+    a, b = floored(x), floored(y)
+    d = np.sort((a[:, None] - b[None, :]).ravel())
+    n1, n2 = len(a), len(b)
+    est = float(np.median(d))
+    k = int(
+        math.floor(n1 * n2 / 2 - stats.norm.ppf(0.975) * math.sqrt(n1 * n2 * (n1 + n2 + 1) / 12))
+    )
+    if k < 0:
+        return est, float("nan"), float("nan")
+    return est, float(d[k]), float(d[len(d) - 1 - k])
+
+
+def superiority_probability(x: np.ndarray, y: np.ndarray) -> float:
+    """P(X > Y) + P(X = Y) / 2 over the pairs of the two samples: U / (n1 n2)."""
+    a, b = floored(x), floored(y)
+    return float(np.mean((a[:, None] > b[None, :]) + 0.5 * (a[:, None] == b[None, :])))
+
+
+def robust_sd(x: np.ndarray, y: np.ndarray) -> float:
+    """Pooled robust standard deviation of two samples: IQR / 1.349 (the normal's), pooled."""
+    s = [float(np.subtract(*np.percentile(floored(v), [75, 25]))) / 1.349 for v in (x, y)]
+    return math.sqrt((s[0] ** 2 + s[1] ** 2) / 2)
+
+
+def detectable_shift(
+    n1: int, n2: int, sd: float, family: int, two_sided_power: bool = False
+) -> float:
+    """The shift a one-sided Mann-Whitney test at level 0.05 / ``family`` detects with 80% power.
+
+    Normal shift model with standard deviation ``sd``, the Mann-Whitney test's efficiency
+    :data:`MW_EFFICIENCY` (Noether's approximation): ``(z_{1 - a} + z_{0.8}) sd sqrt(1/n1 +
+    1/n2) / sqrt(3 / pi)``, ``a`` the first (smallest) level of Holm's procedure. For an
+    equivalence test (``two_sided_power``) the smallest margin it shows with 80% power when the
+    true difference is 0: ``z_{0.9}`` in place of ``z_{0.8}``.
+    """
+    z = stats.norm.ppf(1 - 0.05 / family) + stats.norm.ppf(
+        1 - (1 - POWER) / 2 if two_sided_power else POWER
+    )
+    return float(z * sd * math.sqrt(1 / n1 + 1 / n2) / math.sqrt(MW_EFFICIENCY))
+
+
+def seeds_needed(n: int, detectable: float, effect: float) -> int | None:
+    """Seeds per label at which ``detectable`` (found at ``n`` seeds) shrinks to ``effect``.
+
+    A detectable effect scales as 1 / sqrt(seeds). None when it is 0 or not finite (nothing
+    varies, or diverged runs make the spread infinite).
+    """
+    if not (detectable > 0 and math.isfinite(detectable)):
+        return None
+    return max(2, math.ceil(n * (detectable / effect) ** 2))
+
+
+@dataclasses.dataclass(frozen=True)
+class Contrast:
+    """A Welch test of a contrast ``sum_i c_i mean(x_i)`` of independent groups."""
+
+    value: float
+    se: float
+    df: float
+
+    def p(self, alternative: str) -> float:
+        """One-sided p-value of H1: contrast > 0 (``"greater"``) or < 0 (``"less"``)."""
+        if self.se == 0:
+            hit = self.value > 0 if alternative == "greater" else self.value < 0
+            return 0.0 if hit else 1.0
+        t = self.value / self.se
+        return float(
+            stats.t.sf(t, self.df) if alternative == "greater" else stats.t.cdf(t, self.df)
+        )
+
+    def interval(self) -> tuple[float, float]:
+        """The two-sided 95% interval of the contrast."""
+        half = float(stats.t.ppf(0.975, self.df) * self.se) if self.se > 0 else 0.0
+        return self.value - half, self.value + half
+
+    def detectable(self, family: int) -> float:
+        """The contrast a one-sided test at 0.05 / ``family`` detects with 80% power."""
+        q = stats.t.ppf(1 - 0.05 / family, self.df) + stats.t.ppf(POWER, self.df)
+        return float(q * self.se)
+
+
+def welch_contrast(groups: Sequence[np.ndarray], weights: Sequence[float]) -> Contrast:
+    """The contrast ``sum_i w_i mean(g_i)`` with Welch's standard error and degrees of freedom.
+
+    ``se^2 = sum_i w_i^2 s_i^2 / n_i``; Satterthwaite: ``df = se^4 / sum_i (w_i^2 s_i^2 /
+    n_i)^2 / (n_i - 1)``. With two groups and weights (1, -1) this is Welch's t-test
+    (``scipy.stats.ttest_ind(equal_var=False)``).
+    """
+    g = [np.asarray(x, dtype=float) for x in groups]
+    value = float(sum(w * np.mean(x) for w, x in zip(weights, g, strict=True)))
+    parts = [w**2 * np.var(x, ddof=1) / len(x) for w, x in zip(weights, g, strict=True)]
+    se2 = float(sum(parts))
+    if se2 == 0:
+        return Contrast(value, 0.0, math.inf)
+    df = se2**2 / sum(p**2 / (len(x) - 1) for p, x in zip(parts, g, strict=True))
+    return Contrast(value, math.sqrt(se2), float(df))
