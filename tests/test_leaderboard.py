@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from rowkit import as_rows, read_dicts
 
-from benchmarks.leaderboard import claims, stats, store, table
+from benchmarks.leaderboard import stats, store, table
 from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.model import Label
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH
@@ -47,7 +47,7 @@ def test_tiny_run_writes_results_tables_and_plots(tmp_path):
     text = Path(out, "leaderboard.md").read_text()
     assert "## Claims" in text and "final gap" in text and "git commit" in text
     verdicts = [line.split("**")[1] for line in text.splitlines() if line.startswith("### ")]
-    assert verdicts == ["not tested (n seeds < 10)"] + ["not tested (missing results)"] * 4
+    assert verdicts == ["not tested (fewer than 10 seeds)"] + ["not tested (missing results)"] * 4
     run = json.loads(Path(out, store.RUN).read_text())
     assert run["experiment"]["iterations_per_epoch"] == ITERATIONS_PER_EPOCH  # the one home
     assert all(r["episodes"] == r["epoch"] * ITERATIONS_PER_EPOCH * 5 for r in rows)  # the runner's
@@ -268,11 +268,9 @@ def test_sweep_writes_choice_and_results(tmp_path):
     assert tasks["ps_envs/LQR5-v0"] == before["ps_envs/LQR5-v0"]  # not swept: unchanged
 
 
-# ---- claims on synthetic results -------------------------------------------------------------
+# ---- task tables on synthetic results ---------------------------------------------------------
 
 NOISE = np.array([0.3, -0.2, 0.5, -0.4, 0.1, -0.3, 0.2, -0.2, 0.4, -0.4])  # 10 seeds: tested
-ALL = [f"ps_envs/{n}-v0" for n in ("Pendulum", "PendulumFixed", "CartPole", "ShipSteering")]
-ALL += [f"ps_envs/{n}-v0" for n in ("Segway", "LQR3", "LQR5", "LQR7")]
 
 
 def _synthetic(finals, gaps):
@@ -284,57 +282,18 @@ def _synthetic(finals, gaps):
             for epoch, value in ((1, 0.0), (2, float(x))):
                 g = None if gap is None else gap + 0.01 * NOISE[seed]
                 row = {"task": task, "label": label, "seed": seed, "epoch": epoch}
-                rows.append({**row, "eval_return": value, "mean_return": value, "gap": g})
+                rows.append({**row, "eval_return": value, "mean_return": value, "gap": g,
+                             "mean_discounted": value})  # fmt: skip
     return as_rows(rows)
 
 
-def _table(admd_shift, pend_gain, gap_dmd, pgpe_shift, reps_shift):
-    finals, gaps = {}, {}
-    for task in ALL:
-        finals[(task, "DMD")] = 0.0
-        finals[(task, "ADMD-1")] = admd_shift + (pend_gain if task == "ps_envs/Pendulum-v0" else 0)
-        finals[(task, "ADMD-2")] = admd_shift
-        finals[(task, "REPS")] = finals[(task, "ADMD-1")] + reps_shift
-        finals[(task, "CMA-ES")] = 0.0
-        finals[(task, "PGPE")] = pgpe_shift
-    for task, g in zip(ALL[-3:], gap_dmd, strict=True):
-        gaps.update({(task, s): 0.5 for s in ("ADMD-1", "ADMD-2", "REPS", "CMA-ES", "PGPE")})
-        gaps[(task, "DMD")] = g
-    return _synthetic(finals, gaps)
-
-
-def test_claims_all_hold_on_a_table_built_to_satisfy_them():
-    rows = _table(admd_shift=0.0, pend_gain=10.0, gap_dmd=(1, 2, 3), pgpe_shift=-10, reps_shift=0)
-    verdicts = [c.verdict for c in claims.evaluate_claims(rows)]
-    assert verdicts == ["HOLDS"] * 5
-
-
-def test_claims_fail_on_a_table_built_to_violate_them():
-    rows = _table(admd_shift=-10.0, pend_gain=0.0, gap_dmd=(3, 2, 1), pgpe_shift=0, reps_shift=10)
-    found = claims.evaluate_claims(rows)
-    assert [c.verdict for c in found] == ["DOES NOT HOLD"] * 5
-    assert "significant" in found[0].evidence and "advantage" in found[2].evidence
-    assert all(c.comparisons for c in found)  # effect sizes shown with every verdict
-
-
-def test_claims_not_tested_without_data_and_exact_degenerate_tests():
-    rows = [r for r in _table(0, 10, (1, 2, 3), -10, 0) if r.task == "ps_envs/LQR3-v0"]
-    verdicts = [c.verdict for c in claims.evaluate_claims(rows)]
-    missing = "not tested (missing results)"
-    assert verdicts == ["HOLDS", missing, missing, missing, "HOLDS"]
-    assert [c.verdict for c in claims.evaluate_claims([])] == [missing] * 5
-    same = np.full(4, 300.0)
-    assert stats.welch_p(same, same, "two-sided") == 1.0
-    assert stats.welch_p(same, same - 1, "greater") == 0.0
-    assert stats.welch_p(same, same - 1, "less") == 1.0
-
-
 def test_task_table_metrics_on_a_hand_made_curve():
-    rows = _synthetic({(PF, "A"): 10.0, (PF, "B"): 5.0}, {})  # ranked by return
+    rows = _synthetic({(PF, "A"): 10.0, (PF, "B"): 5.0}, {})  # ranked by the mean policy
     ranked = stats.task_table(stats.final_stats(rows), PF)
     assert [str(r["label"]) for r in ranked] == ["A", "B"]
     a, b = ranked
     assert a["final_mean"] == pytest.approx(10.0)  # NOISE sums to 0
+    assert a["policy_mean"] == pytest.approx(10.0)
     assert 10 + NOISE.min() <= a["final_lo"] < 10 < a["final_hi"] <= 10 + NOISE.max()
     # the sweep's record keeps the Student-t half-width: t_{0.975,9} = 2.2622, sd of NOISE
     summary = stats.final_stats(rows)[(PF, Label("A"))].summary()

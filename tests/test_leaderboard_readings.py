@@ -34,19 +34,20 @@ def _rows(finals, gaps=None):
                 gap = None if g is None else (1.0 if epoch == 1 else float(g[seed]))
                 row = {"task": task, "label": label, "solver": label, "seed": seed}
                 row |= {"epoch": epoch, "eval_return": value, "mean_return": value, "gap": gap}
+                row["mean_discounted"] = value  # the score's return (LQR: no exact one here)
                 rows.append({**row, "job_wall_time": 1.0})
     return as_rows(rows)
 
 
-def _levels(suffix, admd=0.0, pend=0.0, gap_dmd=(1.0, 2.0, 3.0), reps=0.0, with_reps=True):
+def _levels(suffix, admd=0.0, gap_dmd=(1.0, 2.0, 3.0), reps=0.0, with_reps=True):
     """Final levels and LQR gaps of DMD, ADMD-1, ADMD-2 (and REPS) labelled ``S + suffix``.
 
-    ADMD: ``admd`` above DMD (ADMD-1 ``pend`` more on Pendulum); REPS: ``reps`` above ADMD-1;
-    final gaps: DMD ``gap_dmd`` on LQR3, 5, 7, every other label 0.5.
+    ADMD: ``admd`` above DMD; REPS: ``reps`` above ADMD-1; final gaps: DMD ``gap_dmd`` on LQR3,
+    5, 7, every other label 0.5 (no spread: the trend test decides exactly).
     """
     finals, gaps = {}, {}
     for t in TASKS:
-        a1 = admd + (pend if t == PEND else 0.0)
+        a1 = admd
         levels = {"DMD": 0.0, "ADMD-1": a1, "ADMD-2": admd} | (
             {"REPS": a1 + reps} if with_reps else {}
         )
@@ -71,16 +72,18 @@ def _merge(*parts):
 
 
 def _tuned_rows():
-    # full: every claim holds; diagonal: every claim fails (ADMD 10 below DMD, PGPE level with
-    # it, gap advantage shrinking, REPS 10 above ADMD-1); rank: 1, 2 hold, 3 fails
-    full = _levels("[full]", pend=10.0)
-    diagonal = _levels("[diagonal]", admd=-10.0, gap_dmd=(3.0, 2.0, 1.0), reps=10.0)
-    rank = _levels("[rank]", pend=10.0, gap_dmd=(3.0, 2.0, 1.0), with_reps=False)
+    # full: every claim holds (ADMD 10 above DMD and level with REPS, PGPE 10 below, the gap
+    # advantage growing); diagonal: every claim fails (ADMD 100 below DMD and below PGPE, the
+    # advantage shrinking, REPS 1000 above ADMD-1); rank: 1, 2 hold, 3 fails
+    full = _levels("[full]", admd=10.0)
+    diagonal = _levels("[diagonal]", admd=-100.0, gap_dmd=(3.0, 2.0, 1.0), reps=1000.0)
+    rank = _levels("[rank]", admd=10.0, gap_dmd=(3.0, 2.0, 1.0), with_reps=False)
     return _merge(full, diagonal, rank, _shared())
 
 
 def _thesis_rows():
-    # plain labels: all hold but claim 2 (no Pendulum gain); an ablation label must be ignored
+    # plain labels: ADMD level with DMD (claims 1, 2 inconclusive), the rest hold; an ablation
+    # label must be ignored
     finals, gaps = _levels("")
     finals[(PEND, "ADMD-1[init_cov=0.5]")] = NOISE - 100.0
     return _merge((finals, gaps), _shared())
@@ -92,32 +95,30 @@ def _summary(lines):
     return {int(r[2]): [c.strip() for c in r.strip("|").split("|")[1:]] for r in rows}
 
 
-HOLDS, FAILS = "HOLDS", "DOES NOT HOLD"
+HOLDS, FAILS, INC = "HOLDS", "DOES NOT HOLD", "INCONCLUSIVE"
 
 
 def test_summary_table_gives_each_claim_under_each_reading():
     lines = report_claims.readings_section(readings.TUNED, _tuned_rows(), _thesis_rows())
-    head = lines.index("### Rules") - 8  # head, |---|, 5 claims, blank line
-    assert lines[head] == "| claim | thesis table | tuned full | tuned diagonal | tuned rank |"
+    head = [line for line in lines if line.startswith("| claim |")]
+    assert head == ["| claim | thesis table | tuned full | tuned diagonal | tuned rank |"]
     assert _summary(lines) == {
-        1: [HOLDS, HOLDS, FAILS, HOLDS],
-        2: [FAILS, HOLDS, FAILS, HOLDS],
+        1: [INC, HOLDS, FAILS, HOLDS],
+        2: [INC, HOLDS, FAILS, HOLDS],
         3: [HOLDS, HOLDS, FAILS, FAILS],
         4: [HOLDS, HOLDS, FAILS, NOT_RANK],
         5: [HOLDS, HOLDS, FAILS, NOT_RANK],
     }
-    # the rules once, then each reading's claims under its name
+    # each reading's claims under its name, each tested claim with its hypothesis
     text = "\n".join(lines)
-    assert text.count("Rule:") == 5 and text.index("### Rules") < text.index("### Reading:")
     names = [line.removeprefix("### Reading: ") for line in lines if line.startswith("### Read")]
     assert names == ["thesis table", "tuned full", "tuned diagonal", "tuned rank"]
+    assert text.count("- Hypothesis: ") == 3 * (5 + 3) + 4  # 3 second lines; rank: claims 1-3
     rank = text.split("### Reading: tuned rank")[1]
-    assert (
-        f"#### 4. PGPE is worse than the others on the pendulums and ship steering. **{NOT_RANK}**"
-        in rank
-    )
-    # rank claim 3: advantage DMD - best ADMD gap = 3 - 0.5, 2 - 0.5, 1 - 0.5 (not increasing)
-    assert "Result: advantage LQR3 2.5, LQR5 1.5, LQR7 0.5." in rank
+    statement = "PGPE is worse than REPS and ADMD on the pendulums and ship steering."
+    assert f"#### 4. {statement} **{NOT_RANK}**" in rank
+    # rank claim 3: advantage log10(DMD gap / 0.5) = 0.778, 0.602, 0.301 decades: shrinking
+    assert "shrinkage in 2" in rank and "LQR3 +0.778, LQR5 +0.602, LQR7 +0.301" in rank
 
 
 def test_thesis_table_reading_needs_the_reference_rows():
@@ -276,7 +277,7 @@ def test_reports_of_the_tuned_and_crn_presets(tmp_path):
     ).read_text()
     claims = text.split("## Claims")[1]
     assert "| claim | thesis table | tuned full | tuned diagonal | tuned rank |" in claims
-    assert claims.index("| 5. ") < claims.index("### Rules") < claims.index("### Reading: thesis")
+    assert claims.index("| 5. ") < claims.index("### Reading: thesis")
     assert "common random numbers" not in text
     with_, without = _crn_rows()
     for name, ref in (("c", without), ("n", None)):

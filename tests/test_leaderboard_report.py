@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from rowkit import as_rows
 
-from benchmarks.leaderboard import claims, plots, stats
+from benchmarks.leaderboard import plots, stats
 from benchmarks.leaderboard.model import Entry, Experiment, Label
 from benchmarks.leaderboard.report import write_report
 from ps_solvers.registry import default_hyperparameters
@@ -23,6 +23,7 @@ def _rows(curves, gaps=None, extra=None):
         for (seed, epoch), value in np.ndenumerate(np.asarray(curve, dtype=float)):
             row = {"task": task, "label": label, "solver": label, "seed": seed}
             row |= {"epoch": epoch + 1, "eval_return": value, "mean_return": value}
+            row["mean_discounted"] = value
             row["gap"] = None if gaps is None else float(gaps[(task, label)][seed, epoch])
             for name, values in (extra or {}).get((task, label), {}).items():
                 row[name] = None if values is None else float(values[seed, epoch])
@@ -79,31 +80,29 @@ def test_lqr_ranked_by_final_gap_not_by_sampled_return():
     assert a["auc"] == pytest.approx((0 - 2) / 2) and b["auc"] == pytest.approx((0 - 1) / 2)
 
 
+def test_lqr_ranked_by_the_geometric_mean_gap_that_one_diverged_run_cannot_decide():
+    ones = np.ones((10, 1))
+    a_gaps = np.full((10, 1), 1e-3)
+    a_gaps[0] = 1e6  # one diverged seed: the arithmetic mean gap 1e5 would rank A last
+    gaps = {(LQR3, "A"): a_gaps, (LQR3, "B"): 0.1 * ones}
+    table = stats.task_table(stats.final_stats(_rows(dict.fromkeys(gaps, ones), gaps)), LQR3)
+    assert [str(r["label"]) for r in table] == ["A", "B"]
+    assert table[0]["log_gap_mean"] == pytest.approx((9 * -3 + 6) / 10)  # 10**-2.1 < 0.1
+    assert table[0]["gap_mean"] == pytest.approx((9e-3 + 1e6) / 10)  # kept as a column
+
+
+def test_tables_rank_by_the_mean_policy_not_by_the_sampled_policies():
+    rows = []
+    for label, sampled, policy in (("A", -10.0, -300.0), ("B", -100.0, -200.0)):
+        for seed in range(3):
+            rows.append({"task": PF, "label": label, "seed": seed, "epoch": 1,
+                         "eval_return": sampled, "mean_discounted": policy})  # fmt: skip
+    table = stats.task_table(stats.final_stats(as_rows(rows)), PF)
+    assert [str(r["label"]) for r in table] == ["B", "A"]
+    assert table[0]["policy_mean"] == -200.0 and table[0]["final_mean"] == -100.0
+
+
 # ---- claims ----------------------------------------------------------------------------------
-
-TASKS = [f"ps_envs/{n}-v0" for n in ("Pendulum", "PendulumFixed", "ShipSteering", "LQR3")]
-TASKS += ["ps_envs/LQR5-v0", "ps_envs/LQR7-v0"]
-SOLVERS = ("DMD", "ADMD-1", "ADMD-2", "REPS", "PGPE")
-SHIFT = -0.35  # ADMD minus the others: one-sided Welch p about 0.017 on NOISE
-
-
-def _claim_rows(noise, admd=0.0):
-    """Final returns: ADMD ``admd`` above the others; on LQR, final gaps ``admd`` below 0.5 (the
-    same advantage, lower gaps being better), both with the seeds' ``noise``."""
-    levels = {(t, s): (admd if s.startswith("ADMD") else 0.0) for t in TASKS for s in SOLVERS}
-    curves = _finals(levels, noise)
-    gaps = {k: 0.5 - v for k, v in curves.items()}
-    return _rows(curves, gaps)
-
-
-def test_claims_need_ten_seeds_per_compared_label():
-    verdicts = [c.verdict for c in claims.evaluate_claims(_claim_rows(NOISE[:9]))]
-    assert verdicts == ["not tested (n seeds < 10)"] * 5
-    found = claims.evaluate_claims(_claim_rows(NOISE))
-    assert all(c.verdict in ("HOLDS", "DOES NOT HOLD") for c in found)
-    few = _claim_rows(NOISE) + _rows({(PF, "CMA-ES"): np.zeros((3, 2))})  # one label short
-    assert [c.verdict for c in claims.evaluate_claims(few)][3] == "not tested (n seeds < 10)"
-    assert "PendulumFixed-v0 CMA-ES has 3 seeds" in claims.evaluate_claims(few)[3].evidence
 
 
 def test_holm_adjustment_on_hand_computed_p_values():
@@ -113,12 +112,6 @@ def test_holm_adjustment_on_hand_computed_p_values():
     assert stats.holm([0.5, 0.6]).tolist() == [1.0, 1.0]  # capped at 1, monotone
     with_nan = stats.holm([0.02, float("nan")])
     assert with_nan[0] == pytest.approx(0.04) and math.isnan(with_nan[1])
-    c1 = claims.evaluate_claims(_claim_rows(NOISE, admd=SHIFT))[0]
-    assert len(c1.comparisons) == 2 * len(TASKS)
-    p = c1.comparisons[0].p  # every task alike: 12 equal p-values, each adjusted to 12 p
-    assert 0.05 / 12 < p < 0.05 and all(x.p == p for x in c1.comparisons)
-    assert all(x.p_holm == pytest.approx(12 * p) for x in c1.comparisons)
-    assert c1.verdict == "HOLDS"  # each one-sided p < 0.05, none after the correction
 
 
 def test_effect_size_is_the_difference_of_means_with_its_welch_interval():
@@ -127,13 +120,6 @@ def test_effect_size_is_the_difference_of_means_with_its_welch_interval():
     half = 2.100922 * np.sqrt(2 * np.var(NOISE, ddof=1) / 10)
     assert d == pytest.approx(3.0) and (lo, hi) == pytest.approx((3.0 - half, 3.0 + half))
     assert stats.difference(np.full(10, 2.0), np.full(10, 1.0)) == (1.0, 1.0, 1.0)
-    for x in claims.evaluate_claims(_claim_rows(NOISE, admd=SHIFT))[0].comparisons:
-        assert (x.first, x.second) in (("ADMD-1", "DMD"), ("ADMD-2", "DMD"))
-        # ADMD's level minus DMD's, the same seed noise; on LQR the gaps (one rule: lower better)
-        shift = -SHIFT if x.task.startswith("ps_envs/LQR") else SHIFT
-        assert x.metric == ("gap" if shift != SHIFT else "return")
-        assert x.diff == pytest.approx(shift)
-        assert (x.low, x.high) == pytest.approx((shift - half, shift + half))
 
 
 # ---- figures in the report -------------------------------------------------------------------
@@ -180,7 +166,8 @@ def test_every_figure_has_a_caption_and_labels_keep_distinct_styles(tmp_path):
     assert all(lines[i + 2].startswith("*Figure:") and "3 seeds" in lines[i + 2] for i in figures)
     assert "bootstrap percentile" in lines[figures[0] + 2]
     lqr = text.split("## ps_envs/LQR3-v0")[1]
-    assert "final gap (95% CI) | final return (95% CI) | AUC log10 gap" in lqr
+    assert "final gap, geometric mean (95% CI) | final gap, mean | score | AUC log10 gap" in lqr
+    assert "sampled-policy return, median" in lqr  # no sampled LQR return as a headline
     assert "optimality gap" in lqr.split("*Figure:")[1].split("*")[0]
     styles = plots.line_styles(["B", "A", "B", *"CDEFGHIJ"])
     assert list(styles) == sorted(set("ABCDEFGHIJ"))

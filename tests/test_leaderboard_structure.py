@@ -129,13 +129,15 @@ def _two_labels(task, first, second, gap_first, gap_second):
     for label, ret, gap in ((first, -100.0, gap_first), (second, -10.0, gap_second)):
         for seed in range(10):
             rows.append({"task": task, "label": label, "seed": seed, "epoch": 1,
-                         "eval_return": ret + 0.01 * seed, "gap": gap})  # fmt: skip
+                         "eval_return": ret + 0.01 * seed, "gap": gap,
+                         "mean_discounted": ret})  # fmt: skip
     return as_rows(rows)
 
 
 @pytest.mark.parametrize("task", [LQR3, PF])
 def test_tables_tuning_and_sweep_rank_by_one_rule(task):
-    """LQR: the smaller gap wins although its sampled return is worse; elsewhere the return."""
+    """LQR: the smaller gap wins although its sampled return is worse; elsewhere the return
+    (the tables read the mean policy's, tuning the sampled policies': alike here)."""
     a, b = "REPS[epsilon=0.1]", "REPS[epsilon=0.5]"
     gaps = (0.01, 0.1) if task == LQR3 else (None, None)
     rows = _two_labels(task, a, b, *gaps)

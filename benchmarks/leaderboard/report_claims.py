@@ -6,6 +6,8 @@ from collections.abc import Sequence
 
 from benchmarks.leaderboard.claims import (
     ALPHA,
+    DOES_NOT_HOLD,
+    HOLDS,
     MARGIN,
     MIN_SEEDS,
     TREND,
@@ -85,9 +87,12 @@ def claim_md(c: Claim, level: str = "###", confirm: Claim | None = None) -> list
 
 
 def _confirmed(a: Claim, b: Claim | None) -> str:
+    """Confirmed where both seed sets give the same HOLDS or DOES NOT HOLD."""
     if b is None:
         return "-"
-    return "confirmed" if a.verdict == b.verdict else "not confirmed"
+    if a.verdict != b.verdict:
+        return "not confirmed"
+    return "confirmed" if a.verdict in (HOLDS, DOES_NOT_HOLD) else f"{a.verdict.lower()} on both"
 
 
 def summary(
@@ -99,7 +104,7 @@ def summary(
     for name in found:
         cols.append(name)
         if name in confirm:
-            cols += [f"{name}, confirmation seeds", f"{name}: both agree"]
+            cols += [f"{name}, confirmation seeds", f"{name}: confirmed?"]
     head = "| claim | " + " | ".join(cols) + " |"
     lines = [head, "|---" * (len(cols) + 1) + "|"]
     for i, claim in enumerate(next(iter(found.values()))):
