@@ -70,13 +70,13 @@ def band(label: str, x: np.ndarray, exp10: bool = False) -> Series:
 
 
 def curves(st: dict[Key, Stats], task: str) -> list[Series]:
-    """The learning curves of ``task``: eval_return, on LQR the gap (geometric mean over seeds)."""
+    """The learning curves of ``task``: mean-policy discounted return; LQR: geometric-mean gap."""
     found = [(lab, s) for (t, lab), s in sorted(st.items()) if t == task]
     if has_exact_optimum(task):
         return [
             band(str(lab), s.log_gaps, exp10=True) for lab, s in found if s.log_gaps is not None
         ]
-    return [band(str(lab), s.curve) for lab, s in found]
+    return [band(str(lab), s.policy_curve) for lab, s in found]
 
 
 def _draw(ax: Any, series: list[Series], styles: dict[str, dict], log: bool = False) -> None:
@@ -106,10 +106,10 @@ def _draw_task(ax: Any, task: str, series: list[Series], lqr: bool, styles: dict
         ylabel = "optimality gap of the mean policy (log)"
     elif _cost_scale(series):
         _draw(ax, [Series(s.label, -s.mean, -s.hi, -s.lo) for s in series], styles, log=True)
-        ylabel = "cost = -return (log)"
+        ylabel = "cost = -return of the mean policy, discounted (log)"
     else:
         _draw(ax, series, styles)
-        ylabel = "return"
+        ylabel = "return of the mean policy, discounted"
     ax.set_ylabel(ylabel)
     ax.set_title(task_title(task))
     return ylabel

@@ -56,7 +56,10 @@ def _curve_caption(task: str, table: list[dict], shown: str) -> str:
         )
     else:
         axis = " as the cost -return on a log axis" * shown.startswith("cost")
-        what = f"mean over {seeds} per label of the sampled-policy eval_return per epoch{axis}"
+        what = (
+            f"mean over {seeds} per label of the mean policy's discounted return "
+            f"(`mean_discounted`) per epoch{axis}"
+        )
         what += f"; {_band()}"
     return f"*Figure: {task_title(task)}, {what}.*"
 
@@ -221,7 +224,7 @@ def markdown(
         "![overview](overview.png)",
         "",
         f"*Figure: every task's learning curves as above ({_seeds(every)} per label; LQR: the "
-        f"gap, others: eval_return); {_band()}.*",
+        f"gap, others: the mean policy's discounted return); {_band()}.*",
     ]
     return "\n".join(lines) + "\n"
 

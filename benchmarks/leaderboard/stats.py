@@ -59,9 +59,9 @@ class Stats:
     """eval_return, shape (seeds, epochs)."""
     mean_return: np.ndarray
     """Final mean-policy return per seed."""
-    mean_discounted: np.ndarray
-    """Final mean-policy discounted return per seed (the protocol's discount): the primary
-    reading of a task without an exact optimum."""
+    policy_curve: np.ndarray
+    """Mean-policy discounted return (the protocol's discount), shape (seeds, epochs): the
+    primary reading of a task without an exact optimum."""
     gaps: np.ndarray | None
     """LQR gap, shape (seeds, epochs) (None off LQR)."""
     diagnostics: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
@@ -71,6 +71,11 @@ class Stats:
     def final(self) -> np.ndarray:
         """Final eval_return per seed."""
         return self.curve[:, -1]
+
+    @property
+    def mean_discounted(self) -> np.ndarray:
+        """Final mean-policy discounted return per seed."""
+        return self.policy_curve[:, -1]
 
     @property
     def gap(self) -> np.ndarray | None:
@@ -154,7 +159,7 @@ def final_stats(rows: Sequence[Row]) -> dict[Key, Stats]:
         out[key] = Stats(
             _column(runs, "eval_return"),
             _column(runs, "mean_return")[:, -1],
-            _column(runs, "mean_discounted")[:, -1],
+            _column(runs, "mean_discounted"),
             _column(runs, "gap") if has_exact_optimum(key[0]) else None,
             {name: _column(runs, name) for name in DIAGNOSTICS},
         )
