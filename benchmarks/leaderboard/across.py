@@ -144,6 +144,9 @@ class Summary:
     """The label of :data:`REFERENCE` that P(X > reference) compares with (None: not run)."""
     joined: tuple[tuple[Label, tuple[tuple[str, Label], ...]], ...] = ()
     """The ``[per-task]`` labels and their (task, label) parts."""
+    best_seen: tuple[tuple[str, float, Label], ...] = ()
+    """Per task: the best seed-mean final score of a label in the rows, and the label (a
+    reported number, never a scale's end)."""
     acceleration: tuple[tuple[Label, Label, Estimate], ...] = ()
     """P(ADMD-v > DMD) across tasks: (the ADMD label, its DMD twin, the estimate), for every
     ADMD label whose twin (the same label with the solver DMD) is aggregated too."""
@@ -225,9 +228,15 @@ def summarize(
             p_lo, p_hi = aggregate.probability_of_improvement_interval(m, matrices[twin], rng)
             acceleration.append((label, twin, Estimate(p, p_lo, p_hi)))
     acceleration.sort(key=lambda a: str(a[0]))
+    best_seen = []
+    for t in tasks:
+        means = {lab: float(np.mean(c.scores[:, -1])) for (u, lab), c in found.items() if u == t}
+        if means:
+            top = max(means, key=lambda lab: (means[lab], str(lab)))
+            best_seen.append((t, means[top], top))
     return Summary(
         tasks, no_scale, tuple(left_out), tuple(out), n, ref_label, tuple(joined),
-        tuple(acceleration),
+        tuple(best_seen), tuple(acceleration),
     )  # fmt: skip
 
 

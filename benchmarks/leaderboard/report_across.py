@@ -24,14 +24,21 @@ def _est(e: Estimate | None) -> str:
     return "-" if e is None else num(e.value, e.lo, e.hi)
 
 
-def _scales(tasks: tuple[str, ...]) -> list[str]:
-    lines = ["| task | 0 (W = 0) | 1 (reference) | sources |", "|---|---|---|---|"]
+def _scales(tasks: tuple[str, ...], summary: Summary) -> list[str]:
+    best = {t: (x, lab) for t, x, lab in summary.best_seen}
+    lines = [
+        "| task | 0 (W = 0) | 1 (reference) | best seen in this run (score, label) | sources |",
+        "|---|---|---|---|---|",
+    ]
     for task in tasks:
         info = ps_envs.task_info(task)
         assert info is not None and info.scale is not None
         s = info.scale
         one = "not set" if s.one is None else num(s.one)
-        lines.append(f"| {ps_envs.short_name(task)} | {num(s.zero)} | {one} | {s.source} |")
+        seen = f"{best[task][0]:.4g} ({best[task][1]})" if task in best else "-"
+        lines.append(
+            f"| {ps_envs.short_name(task)} | {num(s.zero)} | {one} | {seen} | {s.source} |"
+        )
     return lines
 
 
@@ -97,7 +104,7 @@ def section(summary: Summary | None, tasks: list[str]) -> list[str]:
     if summary.joined or summary.left_out or summary.no_scale:
         lines.append("")
     lines += ["Score scales (fixed in `ps_envs.TASKS`, the same in every run):", ""]
-    lines += [*_scales(tuple(tasks)), ""]
+    lines += [*_scales(tuple(tasks), summary), ""]
     lines += [
         f"![aggregate metrics]({FIGURE})",
         "",
