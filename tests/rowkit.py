@@ -1,5 +1,6 @@
 """Result rows for the leaderboard's tests: dicts with only the fields a test sets, as rows."""
 
+import ps_envs
 from benchmarks.leaderboard import store
 
 DEFAULTS = {
@@ -27,3 +28,27 @@ def as_rows(dicts):
 def read_dicts(path):
     """The rows of a results file as the JSON objects the file holds."""
     return [store.row_json(r) for r in store.read_rows(str(path))]
+
+
+def scored_rows(scores, log_gaps=None, epochs=2):
+    """Rows with a first epoch at score 0 and a last at ``scores[(task, solver)]`` (per seed).
+
+    The score becomes the discounted mean-policy return through the task's scale; on the LQR
+    tasks the exact return, and the gap from ``log_gaps`` (per seed) when given, else from it.
+    """
+    out = []
+    for (task, solver), final in scores.items():
+        scale = ps_envs.TASKS[task].scale
+        for seed, x in enumerate(final):
+            for epoch in range(1, epochs + 1):
+                s = 0.0 if epoch < epochs else float(x)
+                j = scale.zero + s * (scale.one - scale.zero)
+                row = {"task": task, "label": solver, "seed": seed, "epoch": epoch}
+                row |= {"mean_discounted": j, "eval_return": j}
+                if ps_envs.TASKS[task].exact_optimum:
+                    if log_gaps is not None and epoch == epochs:
+                        gap = 10.0 ** float(log_gaps[(task, solver)][seed])
+                        j = scale.one - gap * abs(scale.one)
+                    row |= {"expected_return": j, "gap": (scale.one - j) / abs(scale.one)}
+                out.append(row)
+    return as_rows(out)

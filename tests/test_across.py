@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from rowkit import as_rows
+from rowkit import as_rows, scored_rows
 
 import ps_envs
 from benchmarks.leaderboard import across, aggregate
@@ -113,3 +113,16 @@ def test_a_solver_run_in_one_reading_per_task_is_joined_and_crn_cma_es_is_the_re
     assert dmd.mean.value == pytest.approx(np.mean([0.3, 0.8]), rel=1e-9)
     # P(DMD > CMA-ES): LQR3 0.2, 0.4 vs 0.5, 0.7 -> 0; LQR5 0.6, 1.0 vs 0.9, 0.1 -> 3/4
     assert dmd.improvement.value == pytest.approx((0 + 0.75) / 2, rel=1e-12)
+
+
+def test_the_headline_gives_p_accelerated_over_dmd_and_the_best_seen_per_task():
+    tasks = list(ps_envs.TASKS)
+    noise = np.linspace(-0.01, 0.01, 5)
+    scores = {(t, "DMD"): 0.5 + noise for t in tasks}
+    scores |= {(t, "ADMD-1"): 0.7 + noise for t in tasks}  # above DMD in every pair
+    scores |= {(t, "ADMD-2"): 0.5 + noise for t in tasks}  # alike: ties count one half
+    summary = across.summarize(scored_rows(scores))
+    found = {str(a): (str(b), p.value) for a, b, p in summary.acceleration}
+    assert found == {"ADMD-1": ("DMD", 1.0), "ADMD-2": ("DMD", pytest.approx(0.5))}
+    assert {t for t, _, _ in summary.best_seen} == set(tasks)
+    assert all(str(lab) == "ADMD-1" and x == pytest.approx(0.7) for _, x, lab in summary.best_seen)

@@ -5,10 +5,9 @@ import math
 
 import numpy as np
 import pytest
-from rowkit import as_rows
+from rowkit import scored_rows as _rows
 from scipy import stats as sps
 
-import ps_envs
 from benchmarks.leaderboard import claims, stats
 from benchmarks.leaderboard.report_claims import plain_section
 
@@ -92,30 +91,6 @@ def test_detectable_effect_at_80_percent_power_by_hand():
 
 
 # ---- claims on tables built to hold, to fail and to be inconclusive ----------------------------
-
-
-def _rows(scores, log_gaps=None, epochs=2):
-    """Rows with a first epoch at score 0 and a last at ``scores[(task, solver)]`` (per seed).
-
-    The score becomes the discounted mean-policy return through the task's scale; on the LQR
-    tasks the exact return, and the gap from ``log_gaps`` (per seed) when given, else from it.
-    """
-    out = []
-    for (task, solver), final in scores.items():
-        scale = ps_envs.TASKS[task].scale
-        for seed, x in enumerate(final):
-            for epoch in range(1, epochs + 1):
-                s = 0.0 if epoch < epochs else float(x)
-                j = scale.zero + s * (scale.one - scale.zero)
-                row = {"task": task, "label": solver, "seed": seed, "epoch": epoch}
-                row |= {"mean_discounted": j, "eval_return": j}
-                if task in LQRS:
-                    if log_gaps is not None and epoch == epochs:
-                        gap = 10.0 ** float(log_gaps[(task, solver)][seed])
-                        j = scale.one - gap * abs(scale.one)
-                    row |= {"expected_return": j, "gap": (scale.one - j) / abs(scale.one)}
-                out.append(row)
-    return as_rows(out)
 
 
 def _levels(level):
