@@ -171,5 +171,18 @@ def test_every_figure_has_a_caption_and_labels_keep_distinct_styles(tmp_path):
     assert "optimality gap" in lqr.split("*Figure:")[1].split("*")[0]
     styles = plots.line_styles(["B", "A", "B", *"CDEFGHIJ"])
     assert list(styles) == sorted(set("ABCDEFGHIJ"))
-    assert len({(s["color"], str(s["linestyle"])) for s in styles.values()}) == 10
-    assert len({s["linestyle"] for s in list(styles.values())[:8]}) == 8
+    looks = {(s["color"], str(s["linestyle"]), s["marker"]) for s in styles.values()}
+    assert len(looks) == 10  # no two labels alike
+
+
+def test_labels_keep_their_styles_when_plug_ins_join():
+    built_in = ["DMD", "ADMD-1", "ADMD-2", "REPS", "PGPE", "CMA-ES", "DMD[rank]", "DMD+CRN"]
+    alone = plots.line_styles(built_in)
+    joined = plots.line_styles([*built_in, "1,lambda-ES[sigma=0.1]", "ARS", "TBPSA", "NGOpt"])
+    assert all(joined[lab] == alone[lab] for lab in built_in)
+    colours = [alone[s]["color"] for s in built_in[:6]]
+    assert colours == list(plots.OKABE_ITO[:6])  # one colour per built-in solver
+    assert alone["DMD[rank]"]["color"] == alone["DMD"]["color"] != alone["ADMD-1"]["color"]
+    assert plots.line_styles(["ARS", "DMD"])["ARS"] == joined["ARS"]  # a plug-in keeps its own
+    looks = {(s["color"], str(s["linestyle"]), s["marker"]) for s in joined.values()}
+    assert len(looks) == len(joined)

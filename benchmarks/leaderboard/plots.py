@@ -10,6 +10,7 @@ label keeps its style in every figure. Legends sit outside the axes.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import os
 from typing import Any
@@ -17,7 +18,7 @@ from typing import Any
 import matplotlib
 import numpy as np
 
-from benchmarks.leaderboard.model import has_exact_optimum, task_title
+from benchmarks.leaderboard.model import Label, has_exact_optimum, task_title
 from benchmarks.leaderboard.stats import BAND_RESAMPLES, Key, Stats, bootstrap_interval
 
 matplotlib.use("Agg")
@@ -39,17 +40,58 @@ def diagnostics_name(task: str) -> str:
     return task_title(task) + "-diagnostics.png"
 
 
-def line_styles(labels: list[str]) -> dict[str, dict[str, Any]]:
-    """Colour, line style and marker per distinct label (sorted; distinct up to 8 x 8 labels)."""
+BUILT_IN = ("DMD", "ADMD-1", "ADMD-2", "REPS", "PGPE", "CMA-ES")
+"""The built-in solvers in the order of their colours (the first six of :data:`OKABE_ITO`)."""
+VARIANTS = (None, "full", "diagonal", "rank", "per-task")
+"""The readings of a built-in solver in the order of their line styles (+CRN: the next four)."""
+
+
+def _stable(text: str) -> int:
+    """A hash of ``text`` that is the same in every process (unlike ``hash``)."""
+    return int.from_bytes(hashlib.blake2s(text.encode(), digest_size=4).digest(), "big")
+
+
+def _preferred(label: str) -> tuple[int, int, int]:
+    """A label's own (colour, line style, marker) indices, before collisions are resolved.
+
+    A built-in solver has its fixed colour, its reading and CRN choose the line style and its
+    overrides the marker; any other label (a plug-in) takes one of the two colours no built-in
+    uses, its style and marker from a stable hash of its text: a label keeps its style whatever
+    other labels a figure shows.
+    """
     n = len(OKABE_ITO)
-    return {
-        label: {
-            "color": OKABE_ITO[i % n],
-            "linestyle": LINESTYLES[(i + i // n) % n],
-            "marker": MARKERS[(i + i // n) % n],
-        }
-        for i, label in enumerate(sorted(set(labels)))
-    }
+    try:
+        lab = Label.parse(label)
+    except ValueError:
+        lab = None
+    if lab is not None and lab.solver in BUILT_IN and lab.reading in VARIANTS:
+        style = VARIANTS.index(lab.reading) + 4 * lab.crn
+        marker = 0 if not lab.overrides else 1 + _stable(label) % (n - 1)
+        return BUILT_IN.index(lab.solver), style % n, marker
+    h = _stable(label)
+    return len(BUILT_IN) + h % (n - len(BUILT_IN)), (h // 2) % n, (h // 16) % n
+
+
+def line_styles(labels: list[str]) -> dict[str, dict[str, Any]]:
+    """Colour, line style and marker per distinct label, each label's own where it is free.
+
+    Labels take their preferred style (:func:`_preferred`) in sorted order; a label whose
+    (colour, line style, marker) another label holds takes the next free line style and marker
+    of its colour, so no two labels of one figure look alike (up to 8 x 8 labels per colour).
+    """
+    n = len(OKABE_ITO)
+    taken: set[tuple[int, int, int]] = set()
+    out = {}
+    for label in sorted(set(labels)):
+        c, ls, mk = _preferred(label)
+        k = 0
+        while (c, (ls + k) % n, (mk + k // n) % n) in taken:
+            k += 1
+        key = (c, (ls + k) % n, (mk + k // n) % n)
+        taken.add(key)
+        out[label] = {"color": OKABE_ITO[key[0]], "linestyle": LINESTYLES[key[1]],
+                      "marker": MARKERS[key[2]]}  # fmt: skip
+    return out
 
 
 @dataclasses.dataclass(frozen=True)

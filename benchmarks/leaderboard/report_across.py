@@ -110,20 +110,38 @@ def section(summary: Summary | None, tasks: list[str]) -> list[str]:
         "",
         f"*Figure: {summary.seeds} seeds x {len(summary.tasks)} tasks per label; left, IQM, "
         "median and mean of the normalized final scores per label with "
-        "their 95% stratified bootstrap intervals; middle, performance profiles: the fraction "
-        "of all runs and tasks with a final score above tau, band its pointwise 95% interval "
-        f"(2000 resamples); right, P(X > {ref}) with its 95% interval.*",
+        f"their 95% stratified bootstrap intervals (a value below {LOW}, e.g. a mean over "
+        "diverged runs, is drawn at the left edge with an arrow and written out); middle, "
+        "performance profiles: the fraction of all runs and tasks with a final score above "
+        "tau, band its pointwise 95% interval (2000 resamples); right, "
+        f"P(X > {ref}) with its 95% interval.*",
         "",
     ]
     return lines
 
 
+LOW = -0.5
+"""The left edge of the aggregate panels: an estimate or interval edge below it (diverged runs
+in a mean) is drawn at the edge with an arrow and its value, so it cannot squash the others."""
+
+
 def _bars(ax: Any, y: np.ndarray, estimates: list[Estimate | None], colors: list[str]) -> None:
-    """One row per label: its 95% interval as a bar, its estimate as a tick (None: no row)."""
+    """One row per label: its 95% interval as a bar, its estimate as a tick (None: no row).
+
+    Values below :data:`LOW` are clipped to it, marked with an arrow and written out.
+    """
     for yi, e, c in zip(y, estimates, colors, strict=True):
-        if e is not None:
-            ax.plot([e.lo, e.hi], [yi, yi], color=c, lw=6, alpha=0.5, solid_capstyle="butt")
-            ax.plot([e.value], [yi], "|", color="black", markersize=12)
+        if e is None:
+            continue
+        lo, hi, value = (max(v, LOW) for v in (e.lo, e.hi, e.value))
+        ax.plot([lo, hi], [yi, yi], color=c, lw=6, alpha=0.5, solid_capstyle="butt")
+        ax.plot([value], [yi], "|", color="black", markersize=12)
+        if e.lo < LOW:
+            ax.annotate(
+                f"{e.value:.3g}" if e.value < LOW else f"lo {e.lo:.3g}",
+                (LOW, yi), xytext=(4, 5), textcoords="offset points", fontsize=7,
+            )  # fmt: skip
+            ax.plot([LOW], [yi], "<", color=c, markersize=7)
 
 
 def plot(out: str, summary: Summary | None) -> None:
@@ -139,6 +157,7 @@ def plot(out: str, summary: Summary | None) -> None:
         _bars(ax, y, [getattr(s, name) for s in summary.labels], colors)
         ax.set_yticks(y, labels if name == "iqm" else [])
         ax.set_title(name.upper() if name == "iqm" else name)
+        ax.set_xlim(left=LOW - 0.05)
         ax.set_xlabel("normalized score")
         ax.grid(axis="x", alpha=0.3)
     ax = axes[0][3]
