@@ -51,8 +51,8 @@ def normalized(row: Row) -> float | None:
     if scale is None:
         return None
     rec = row.record
-    exact = has_exact_optimum(row.task) and rec.expected_return is not None
-    j = rec.expected_return if exact else rec.mean_discounted
+    exact = rec.expected_return if has_exact_optimum(row.task) else None
+    j = rec.mean_discounted if exact is None else exact
     assert scale.one is not None
     x = (j - scale.zero) / (scale.one - scale.zero)
     return x if math.isfinite(x) else -math.inf

@@ -177,8 +177,8 @@ def _few(values: dict[str, dict[str, np.ndarray]], pairs: Sequence[Pair]) -> str
 
 def _decide(kind: str, holds: np.ndarray, opposite: np.ndarray) -> str:
     """The outcome of a line from its Holm-adjusted p-values (see the module docstring)."""
-    agg: Callable[[np.ndarray], bool] = all if kind == "all" else any  # type: ignore[assignment]
-    other: Callable[[np.ndarray], bool] = any if kind == "all" else all  # type: ignore[assignment]
+    agg: Callable[[np.ndarray], bool] = all if kind == "all" else any
+    other: Callable[[np.ndarray], bool] = any if kind == "all" else all
     shown, refuted = agg(holds < ALPHA), other(opposite < ALPHA)
     if shown and not refuted:
         return HOLDS
@@ -375,9 +375,10 @@ def _claim3(f: Finals) -> tuple[Line, ...]:
     for a, c, pi, hp, qi, hq in zip(variants, contrasts, p, holm(p), q, holm(q), strict=True):
         mde = c.detectable(len(variants))
         n = min(len(g[t][s]) for t in LQRS for s in (a, "DMD"))
+        lo, hi = c.interval()
         found.append(
             Comparison(
-                "LQR3-LQR7", a, "DMD", TREND, c.value, *c.interval(), pi, hp, qi, hq, mde,
+                "LQR3-LQR7", a, "DMD", TREND, c.value, lo, hi, pi, hp, qi, hq, mde,
                 seeds_needed(n, mde, TREND_EFFECT),
             )
         )  # fmt: skip

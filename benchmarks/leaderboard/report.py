@@ -92,8 +92,8 @@ def _hyper(entry: Entry) -> str:
         default = default_hyperparameters(entry.solver)
         shown = {k: v for k, v in entry.hp.items() if k not in default or v != default[k]}
         return ", ".join(f"{k}={v}" for k, v in shown.items()) or "defaults"
-    shown = (f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in entry.hp.items())
-    hyper = ", ".join(shown) or "its own"  # a plug-in: its values to 3 digits
+    values = (f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in entry.hp.items())
+    hyper = ", ".join(values) or "its own"  # a plug-in: its values to 3 digits
     return hyper + f" (`--solver {entry.source}`)"
 
 
