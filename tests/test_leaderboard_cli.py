@@ -160,3 +160,15 @@ def test_first_seed_moves_the_final_seed_set_and_says_so(tmp_path, capsys):
     assert "--first-seed" in (out / "leaderboard.md").read_text().splitlines()[0]
     assert main(["--out", str(tmp_path / "neg"), *TINY, "--first-seed", "-1"]) == 2
     assert "--first-seed must be >= 0, got -1" in capsys.readouterr().err
+
+
+def test_confirm_tests_the_claims_on_a_second_seed_set_and_checks_it_first(tmp_path, capsys):
+    first, second = tmp_path / "first", tmp_path / "second"
+    assert main(["--out", str(second), *TINY, "--first-seed", "100"]) == 0
+    assert main(["--out", str(first), *TINY, "--confirm", str(second)]) == 0
+    text = (first / "leaderboard.md").read_text()
+    assert "| claim | verdict | verdict, confirmation seeds | verdict: confirmed? |" in text
+    missing = tmp_path / "none"
+    assert main(["--out", str(tmp_path / "x"), *TINY, "--confirm", str(missing)]) == 2
+    assert capsys.readouterr().err.startswith(f"error: --confirm {missing}")
+    assert not (tmp_path / "x").exists()  # refused before any run
