@@ -13,7 +13,11 @@ dataclass returned by ``init`` and ``tell``; randomness comes in as an explicit 
     solver.sample(state, rng, 100)                    # evaluation samples, never told
     solver.diagnostics(state)                         # Diagnostics(log_std=..., ess=..., ...)
 
-The caller owns evaluation. All solvers **maximize** the returns they are told.
+The caller owns evaluation. All solvers **maximize** the returns they are told. The runner
+(:func:`ps_solvers.optimize`) calls ``init`` once per run, then per iteration one ``ask`` with
+the same ``n`` (its ``episodes``) and one ``tell`` of exactly those samples: never two asks
+before a tell. ``init`` may take ``population`` (that ``n``) and ``budget`` (the run's training
+episodes) as keywords (:func:`ps_solvers.contracts.init_state`; docs/extending.md).
 
 An algorithm file holds its Params and State dataclasses and pure functions, bundled in an
 :class:`Algorithm`; its solver class only names them (``class DMD(AskTell[DMDParams,
@@ -62,7 +66,11 @@ class Solver(Protocol):
     params: Any
 
     def init(self, dim: int) -> Any:
-        """Initial state: search distribution with mean 0 and covariance ``params.init_cov * I``."""
+        """Initial state: search distribution with mean 0 and covariance ``params.init_cov * I``.
+
+        A solver's ``init`` may also take the keywords ``population`` and ``budget``
+        (:data:`ps_solvers.contracts.INIT_BUDGETS`); the runner passes those it names.
+        """
 
     def ask(self, state: Any, rng: np.random.Generator, n: int) -> np.ndarray:
         """Draws ``n`` parameter vectors, shape ``(n, dim)``, to be told with their returns."""

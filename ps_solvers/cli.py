@@ -38,6 +38,7 @@ import shutil
 import sys
 import textwrap
 import time
+import traceback
 from collections.abc import Sequence
 from typing import Any
 
@@ -220,6 +221,11 @@ def _parser() -> argparse.ArgumentParser:
         "writes its finished epochs)",
     )
     parser.add_argument("--progress", action="store_true", help="show a progress bar")
+    parser.add_argument(
+        "--traceback",
+        action="store_true",
+        help="print the traceback of an error (e.g. in a --solver plug-in) before its one line",
+    )
     return parser
 
 
@@ -348,6 +354,8 @@ def _run(args: argparse.Namespace, env_kwargs: dict[str, Any], solver: Solver) -
         where = stopped(f"error: {message}")
         if not isinstance(e, (ValueError, TypeError)):
             raise  # a bug: its traceback (the finished epochs are written)
+        if args.traceback:
+            traceback.print_exception(e)
         print(f"ps-solve: error: {message}{where}", file=sys.stderr)
         return 2
     print(f"stop: {result.stop}; {result.episodes} episodes in {result.wall_time:.1f} s")
@@ -389,6 +397,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 _prepare_out(args.out)
             solver = _solver(args.solver, args.set)
         except (ValueError, TypeError) as e:
+            if args.traceback:
+                traceback.print_exception(e)  # with the plug-in's own error it was raised from
             print(f"ps-solve: error: {e}", file=sys.stderr)
             return 2
         return _run(args, env_kwargs, solver)

@@ -1,6 +1,7 @@
 """What :func:`ps_solvers.optimize` needs of a solver and of a policy, and how it reads the rest.
 
-The solver contract (docs/extending.md): ``name`` (a string), ``init(dim)``,
+The solver contract (docs/extending.md): ``name`` (a string), ``init(dim)`` (which may also
+take the keywords of :data:`INIT_BUDGETS`, found by its signature),
 ``ask(state, rng, n)``, ``tell(state, samples, returns)``, ``sample(state, rng, n)`` and
 ``mean(state)`` are required; ``params`` and ``diagnostics(state)`` are optional. The policy
 contract: ``n_params`` (an int), ``weights(thetas)`` and ``act(weights, obs)`` are required;
@@ -11,6 +12,7 @@ and is what the exact LQR gap reads.
 from __future__ import annotations
 
 import dataclasses
+import inspect
 from collections.abc import Mapping
 from typing import Any
 
@@ -19,6 +21,7 @@ import numpy as np
 from ps_solvers.diagnostics import Diagnostics
 
 __all__ = [
+    "INIT_BUDGETS",
     "POLICY_OPTIONAL",
     "POLICY_REQUIRED",
     "SOLVER_OPTIONAL",
@@ -28,12 +31,18 @@ __all__ = [
     "diagnostics_of",
     "gain_of",
     "hyperparameters_of",
+    "init_state",
 ]
 
 SOLVER_REQUIRED = ("name", "init", "ask", "tell", "sample", "mean")
 SOLVER_OPTIONAL = ("params", "diagnostics")
 POLICY_REQUIRED = ("n_params", "weights", "act")
 POLICY_OPTIONAL = ("gain",)
+
+INIT_BUDGETS = ("population", "budget")
+"""Keywords ``init`` may take (optional, found by its signature): ``population``, the ``n`` of
+every ``ask`` (the runner's ``episodes`` per iteration), and ``budget``, the run's training
+episodes (``epochs * iterations_per_epoch * episodes``)."""
 
 _KNOWN = tuple(f.name for f in dataclasses.fields(Diagnostics))
 
@@ -87,6 +96,27 @@ def check_policy(policy: Any) -> None:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
             gone = [f"n_params (a positive int, got {n!r})"]
     _refuse(policy, "policy", gone, POLICY_REQUIRED, POLICY_OPTIONAL)
+
+
+def _keywords(method: Any) -> set[str]:
+    """The names ``method`` takes as keywords (none where its signature cannot be read)."""
+    try:
+        parameters = inspect.signature(method).parameters.values()
+    except (TypeError, ValueError):  # e.g. a builtin without a signature
+        return set()
+    named = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    return {p.name for p in parameters if p.kind in named}
+
+
+def init_state(solver: Any, dim: int, population: int, budget: int) -> Any:
+    """``solver.init(dim)``, with ``population`` and ``budget`` where its signature names them.
+
+    Only parameters named so are passed (a ``**kwargs`` is not taken to want them), so an
+    ``init(dim)`` of the contract's first form gets ``dim`` alone.
+    """
+    offered = {"population": population, "budget": budget}
+    wanted = _keywords(solver.init)
+    return solver.init(dim, **{k: v for k, v in offered.items() if k in wanted})
 
 
 def hyperparameters_of(solver: Any) -> dict[str, Any]:

@@ -15,12 +15,14 @@ import importlib
 import importlib.util
 import os
 import sys
+import types
+import typing
 from collections.abc import Mapping
 from typing import Any
 
 from ps_solvers.contracts import SOLVER_REQUIRED, check_solver
 
-__all__ = ["is_plugin", "load_solver", "parse_setting", "with_settings"]
+__all__ = ["checked_value", "is_plugin", "load_solver", "parse_setting", "with_settings"]
 
 
 def is_plugin(spec: str) -> bool:
@@ -108,9 +110,12 @@ def parse_setting(text: str) -> tuple[str, Any]:
 def with_settings(solver: Any, settings: Mapping[str, Any]) -> Any:
     """A copy of ``solver`` whose dataclass ``params`` have ``settings`` replaced.
 
+    Each value is checked against its field's annotation (:func:`checked_value`) first.
+
     Raises:
-        ValueError: settings for a solver whose ``params`` is not a dataclass, or a name that
-            is not one of its fields (the allowed ones listed).
+        ValueError: settings for a solver whose ``params`` is not a dataclass, a name that
+            is not one of its fields (the allowed ones listed), or a value not of its field's
+            type (the field, its type and the value named).
     """
     if not settings:
         return solver
@@ -124,6 +129,66 @@ def with_settings(solver: Any, settings: Mapping[str, Any]) -> Any:
     unknown = sorted(set(settings) - set(names))
     if unknown:
         raise ValueError(f"--set: {solver.name} has no hyperparameter {unknown}; allowed: {names}")
+    hints = _hints(type(params))
+    values = {
+        k: checked_value(f"{solver.name}'s {k}", hints.get(k, Any), v) for k, v in settings.items()
+    }
     changed = copy.copy(solver)
-    changed.params = dataclasses.replace(params, **settings)
+    changed.params = dataclasses.replace(params, **values)
     return changed
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    """The resolved field annotations of a dataclass (none where they do not resolve)."""
+    try:
+        return typing.get_type_hints(cls)
+    except Exception:  # a forward reference the module cannot resolve: checked as Any
+        return {}
+
+
+def _name(kind: Any) -> str:
+    return kind.__name__ if isinstance(kind, type) else str(kind).replace("typing.", "")
+
+
+def checked_value(what: str, kind: Any, value: Any) -> Any:
+    """``value`` for a field annotated ``kind``: as it is, an int made a float for a float field.
+
+    Understands ``float``, ``int``, ``bool``, ``str``, unions (``X | None``), ``Literal`` and
+    the origin of generics (``tuple[int, ...]`` needs a tuple); ``Any`` and anything else is
+    not checked.
+
+    Raises:
+        ValueError: ``value`` is not of ``kind``, e.g. ``--set: Hill's sigma is float; got
+            str 'abc'``.
+    """
+    ok, value = _fits(kind, value)
+    if not ok:
+        raise ValueError(f"--set: {what} is {_name(kind)}; got {type(value).__name__} {value!r}")
+    return value
+
+
+def _fits(kind: Any, value: Any) -> tuple[bool, Any]:
+    """Whether ``value`` is of ``kind``, and the value to use (an int as float for a float)."""
+    origin = typing.get_origin(kind)
+    if kind is Any or isinstance(kind, typing.TypeVar):
+        return True, value
+    if origin in (typing.Union, types.UnionType):
+        for arm in typing.get_args(kind):
+            ok, used = _fits(arm, value)
+            if ok:
+                return True, used
+        return False, value
+    if origin is typing.Literal:
+        return value in typing.get_args(kind), value
+    if kind is type(None):
+        return value is None, value
+    if kind is float:
+        real = isinstance(value, (int, float)) and not isinstance(value, bool)
+        return real, float(value) if real else value
+    if kind is int:
+        return isinstance(value, int) and not isinstance(value, bool), value
+    if isinstance(origin, type):
+        return isinstance(value, origin), value
+    if isinstance(kind, type):
+        return isinstance(value, kind), value
+    return True, value  # an annotation this check does not read

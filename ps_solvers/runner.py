@@ -28,6 +28,7 @@ from ps_solvers.contracts import (
     diagnostics_of,
     gain_of,
     hyperparameters_of,
+    init_state,
 )
 from ps_solvers.diagnostics import Diagnostics
 from ps_solvers.evaluation import EpisodeReturns, evaluate, make_batch_env
@@ -190,7 +191,8 @@ def optimize_many(
         exact = _Exact.make(task, envs.train)
         desc = f"{solver.name} on {env_id}"
         bar = stack.enter_context(tqdm(total=epochs, desc=desc, unit="epoch", disable=not progress))
-        runs = _Runs.start(solver, seeds, task.policy.n_params, episodes)
+        budget = epochs * iterations_per_epoch * episodes
+        runs = _Runs.start(solver, seeds, task.policy.n_params, episodes, budget)
         for epoch in range(1, epochs + 1):
             for _ in range(iterations_per_epoch):
                 train = _train(solver, runs, task, envs.train, episodes, nonfinite, crn)
@@ -406,13 +408,15 @@ class _Runs:
     """Indices of the runs that have not reached ``target``."""
 
     @classmethod
-    def start(cls, solver: Solver, seeds: Sequence[int], dim: int, episodes: int) -> _Runs:
-        """Initial solver states, one run per seed."""
+    def start(
+        cls, solver: Solver, seeds: Sequence[int], dim: int, episodes: int, budget: int
+    ) -> _Runs:
+        """Initial solver states, one run per seed (``init`` told the budgets it names)."""
         n = len(seeds)
         return cls(
             rngs=[np.random.default_rng(s) for s in seeds],
             seed_rngs=[_episode_seeds(s) for s in seeds],
-            states=[solver.init(dim) for _ in seeds],
+            states=[init_state(solver, dim, episodes, budget) for _ in seeds],
             last=[np.zeros((episodes, dim)) for _ in seeds],
             histories=[[] for _ in seeds],
             no_gap=[{} for _ in seeds],

@@ -1,6 +1,7 @@
 """Plug-in solvers for the tests: written only against the public solver contract."""
 
 import dataclasses
+import os
 
 import numpy as np
 
@@ -69,3 +70,53 @@ class PlainHill(Hill):
 
     def __init__(self):
         self.params = Settings()
+
+
+class Bracketed(Hill):
+    name = "Hill[v2]"
+
+
+@dataclasses.dataclass(frozen=True)
+class TypedParams:
+    sigma: float = 0.3
+    steps: int = 2
+    mode: str = "plain"
+    restart: int | None = None
+    shape: tuple[int, ...] = (1,)
+
+
+class Typed(Hill):
+    """Params with several field types, for --set's type check."""
+
+    name = "Typed"
+
+    def __init__(self):
+        self.params = TypedParams()
+
+
+class TellBug(Hill):
+    """Raises in tell at epoch 2 on LQR3 only, unless TELLBUG_FIXED is set (the bug fixed).
+
+    On LQR3-v0 the default policy has 9 parameters (27 on PendulumFixed-v0); with 2 iterations
+    per epoch, the third tell of a run is the first of epoch 2.
+    """
+
+    name = "TellBug"
+
+    def init(self, dim):
+        return (np.zeros(dim), -np.inf, 0)
+
+    def tell(self, state, samples, returns):
+        if len(state[0]) == 9 and state[2] == 2 and not os.environ.get("TELLBUG_FIXED"):
+            raise RuntimeError("a bug in tell")
+        mean, best = Hill.tell(self, state[:2], samples, returns)
+        return (mean, best, state[2] + 1)
+
+
+class ScalarBug(Hill):
+    """A TypeError in tell, as a plug-in bug shows it: one anonymous line without --traceback."""
+
+    name = "ScalarBug"
+
+    def tell(self, state, samples, returns):
+        return (state[0], float(returns))

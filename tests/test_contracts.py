@@ -200,3 +200,42 @@ def test_a_policy_lacking_a_required_part_is_named(policy, message):
         check_policy(policy)
     with pytest.raises(TypeError, match=message):
         optimize(HillClimber(), "ps_envs/LQR3-v0", policy=policy, **TINY)
+
+
+class Budgeted(HillClimber):
+    """An init that asks for its population and total budget; it counts ask's n too."""
+
+    name = "budgeted"
+
+    def __init__(self):
+        super().__init__()
+        self.seen = []
+
+    def init(self, dim, *, population, budget=None):
+        self.seen.append(("init", population, budget))
+        return super().init(dim)
+
+    def ask(self, state, rng, n):
+        self.seen.append(("ask", n))
+        return super().ask(state, rng, n)
+
+    def sample(self, state, rng, n):
+        return HillClimber.ask(self, state, rng, n)
+
+
+def test_init_gets_the_population_and_budget_its_signature_names():
+    solver = Budgeted()
+    result = optimize(solver, "ps_envs/LQR3-v0", seed=0, iterations_per_epoch=3, **TINY)
+    inits = [s for s in solver.seen if s[0] == "init"]
+    assert inits == [("init", 6, 2 * 3 * 6)]  # episodes; epochs x iterations x episodes
+    assert result.episodes == 2 * 3 * 6
+    assert {s for s in solver.seen if s[0] == "ask"} == {("ask", 6)}  # n is constant
+
+
+def test_init_gets_only_the_keywords_it_names():
+    class OnlyPopulation(HillClimber):
+        def init(self, dim, population=0, **kwargs):  # **kwargs is not taken to want them
+            assert population == 6 and kwargs == {}
+            return super().init(dim)
+
+    assert optimize(OnlyPopulation(), "ps_envs/LQR3-v0", **TINY).episodes == 2 * 2 * 6

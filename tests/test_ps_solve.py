@@ -267,3 +267,23 @@ def test_ps_solve_runs_a_plugin_solver_with_settings(tmp_path, capsys):
     assert len(data["history"]) == 2 and data["history"][-1]["gap"] is not None
     assert ps_solve(["ps_envs/LQR3-v0", "--solver", spec, "--set", "eta=1"]) == 2
     assert "Hill has no hyperparameter ['eta']" in capsys.readouterr().err
+
+
+def test_traceback_shows_where_a_plugin_failed(capsys):
+    spec = os.path.join(os.path.dirname(__file__), "plugin_solvers.py") + ":ScalarBug"
+    argv = ["ps_envs/LQR3-v0", "--solver", spec, "--epochs", "1", "--episodes", "4"]
+    assert ps_solve(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ps-solve: error: ") and err.count("\n") == 1
+    assert ps_solve([*argv, "--traceback"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("Traceback (most recent call last)") and "in tell" in err
+    assert "float(returns)" in err and err.splitlines()[-1].startswith("ps-solve: error: ")
+
+
+def test_set_of_a_wrong_type_is_refused_by_ps_solve_too(capsys):
+    spec = os.path.join(os.path.dirname(__file__), "plugin_solvers.py") + ":Typed"
+    argv = ["ps_envs/LQR3-v0", "--solver", spec, "--set", "sigma=abc", "--epochs", "1"]
+    assert ps_solve(argv) == 2
+    err = capsys.readouterr().err
+    assert err == "ps-solve: error: --set: Typed's sigma is float; got str 'abc'\n"
