@@ -1,7 +1,9 @@
 """--solver MODULE:ATTRIBUTE: a reader's solver ranked with the built-ins on the leaderboard."""
 
+import gzip
 import json
 import os
+import shutil
 
 import pytest
 from rowkit import read_dicts
@@ -128,3 +130,191 @@ def test_a_solver_with_plain_params_and_no_diagnostics_is_ranked(tmp_path):
     assert "| PlainHill |" in report and "repr=Settings(sigma=0.25)" in report
     argv = ["--out", str(tmp_path / "x"), *TINY, "--solver", f"{FILE}:PlainHill"]
     assert main([*argv, "--set", "sigma=0.1"]) == 2  # --set needs dataclass params
+
+
+DOCS_EXAMPLE = os.path.join(HERE, os.pardir, "docs", "examples", "my_solver.py")
+
+
+def test_the_docs_example_with_a_comma_in_its_name_runs_and_reports(tmp_path):
+    out = tmp_path / "run"
+    argv = ["--out", str(out), *TINY, "--jobs", "1", "--tasks", "LQR3"]
+    assert main([*argv, "--solver", f"{DOCS_EXAMPLE}:OneCommaLambda", "--set", "sigma=0.1"]) == 0
+    assert {r["label"] for r in _rows(out)} == {"DMD", "1,lambda-ES[sigma=0.1]"}
+    assert "| 1,lambda-ES[sigma=0.1] |" in (out / "leaderboard.md").read_text()
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--solver", f"{FILE}:Bracketed"], "the solver name 'Hill[v2]' cannot be a leaderboard"),
+        (["--solver", f"{FILE}:Typed", "--set", "shape=(1, 2)"], "the value (1, 2) of shape"),
+    ],
+)
+def test_a_name_or_value_a_label_cannot_hold_is_refused_before_any_run(
+    tmp_path, capsys, extra, message
+):
+    assert main(["--out", str(tmp_path / "x"), *TINY, *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+    assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize(
+    "setting, message",
+    [
+        ("sigma=abc", "--set: Typed's sigma is float; got str 'abc'"),
+        ("sigma=True", "--set: Typed's sigma is float; got bool True"),
+        ("steps=2.5", "--set: Typed's steps is int; got float 2.5"),
+        ("mode=3", "--set: Typed's mode is str; got int 3"),
+        ("restart='x'", "--set: Typed's restart is int | None; got str 'x'"),
+    ],
+)
+def test_set_of_a_wrong_type_is_refused_before_any_run(tmp_path, capsys, setting, message):
+    argv = ["--out", str(tmp_path / "x"), *TINY, "--solver", f"{FILE}:Typed"]
+    assert main([*argv, "--set", setting]) == 2
+    err = capsys.readouterr().err
+    assert err == f"error: {message}\n"
+    assert not (tmp_path / "x").exists()
+
+
+def test_set_of_the_right_types_is_taken_an_int_as_a_float(tmp_path):
+    out = tmp_path / "run"
+    argv = ["--out", str(out), *TINY, "--jobs", "1", "--tasks", "LQR3", "--solver", f"{FILE}:Typed"]
+    assert main([*argv, "--set", "sigma=1", "--set", "restart=None", "--set", "steps=3"]) == 0
+    runs = json.loads((out / store.RUN).read_text())["experiment"]["runs"]
+    hp = [r["hp"] for r in runs if r["solver"] == "Typed"]
+    assert hp == [{"sigma": 1.0, "steps": 3, "mode": "plain", "restart": None, "shape": [1]}]
+    assert isinstance(hp[0]["sigma"], float)
+
+
+def _section(report, title):
+    """The text of the report's section ``## title`` up to the next one."""
+    return report.split(f"## {title}\n", 1)[1].split("\n## ", 1)[0]
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])  # 2: the failure comes back from a worker
+def test_a_plugin_raising_in_tell_fails_alone_and_resume_retries_it(
+    tmp_path, capsys, monkeypatch, jobs
+):
+    out = tmp_path / "run"
+    argv = ["--out", str(out), *TINY, "--jobs", jobs, "--solver", f"{FILE}:TellBug"]
+    assert main(argv) == 1
+    labels = {(r["task"], r["label"]) for r in _rows(out)}
+    assert labels == {
+        ("ps_envs/LQR3-v0", "DMD"),
+        ("ps_envs/PendulumFixed-v0", "DMD"),
+        ("ps_envs/PendulumFixed-v0", "TellBug"),
+    }
+    (failed,) = [json.loads(line) for line in (out / store.FAILED).read_text().splitlines()]
+    assert (failed["task"], failed["label"], failed["seeds"]) == (
+        "ps_envs/LQR3-v0",
+        "TellBug",
+        [0, 1],
+    )
+    assert failed["epoch"] == 2 and failed["error"] == "RuntimeError: a bug in tell"
+    assert "in tell" in failed["traceback"]
+    err = capsys.readouterr().err.splitlines()
+    assert (
+        "failed: ps_envs/LQR3-v0 TellBug (seeds 0, 1) in epoch 2: RuntimeError: a bug in tell"
+        in err
+    )
+    assert err[-1].startswith("2 of 8 runs failed") and err[-1].endswith(
+        f"{' '.join(argv)} --resume"
+    )
+    report = (out / "leaderboard.md").read_text()
+    assert "| LQR3-v0 | TellBug | 0, 1 | 2 | RuntimeError: a bug in tell |" in _section(
+        report, "Failed runs"
+    )
+    assert "| TellBug |" not in _section(report, "ps_envs/LQR3-v0")  # left out: ranked last
+    assert "| TellBug |" in _section(report, "ps_envs/PendulumFixed-v0")
+    assert len(json.loads((out / store.RUN).read_text())["invocations"]) == 1
+    before = (out / store.RESULTS).read_bytes()
+
+    monkeypatch.setenv("TELLBUG_FIXED", "1")  # the plug-in's bug fixed
+    assert main([*argv, "--resume"]) == 0
+    assert (
+        "6 of 8 runs finished, running the rest (2 failed before: retried)"
+        in capsys.readouterr().out
+    )
+    assert not (out / store.FAILED).exists()
+    assert (out / store.RESULTS).read_bytes().startswith(before)
+    report = (out / "leaderboard.md").read_text()
+    assert "Failed runs" not in report and "| TellBug |" in _section(report, "ps_envs/LQR3-v0")
+
+
+def test_traceback_prints_a_failed_runs_traceback(tmp_path, capsys):
+    argv = ["--out", str(tmp_path / "run"), *TINY, "--jobs", "1", "--tasks", "LQR3"]
+    assert main([*argv, "--solver", f"{FILE}:TellBug", "--traceback"]) == 1
+    err = capsys.readouterr().err
+    assert (
+        "Traceback (most recent call last)" in err and 'raise RuntimeError("a bug in tell")' in err
+    )
+
+
+def _published_lines(out):
+    with gzip.open(out / store.PUBLISHED, "rb") as f:
+        return f.read().splitlines(keepends=True)
+
+
+def test_adding_a_plugin_to_a_finished_run_runs_only_its_runs(tmp_path, capsys):
+    out = tmp_path / "run"
+    argv = ["--out", str(out), *TINY, "--jobs", "1", "--tasks", "LQR3"]
+    assert main(argv) == 0
+    rows, published = (out / store.RESULTS).read_bytes(), _published_lines(out)
+    capsys.readouterr()
+    assert main([*argv, "--solver", f"{FILE}:Hill", "--resume"]) == 0
+    said = capsys.readouterr().out
+    assert f"adding 1 entries (Hill) to the run in {out}" in said
+    assert "2 of 4 runs finished, running the rest" in said
+    now = (out / store.RESULTS).read_bytes()
+    assert now.startswith(rows)  # the old rows byte-identical, the new ones after them
+    assert {json.loads(line)["label"] for line in now[len(rows) :].splitlines()} == {"Hill"}
+    assert _published_lines(out)[: len(published)] == published
+    doc = json.loads((out / store.RUN).read_text())
+    added = [{"entries": [{"task": "ps_envs/LQR3-v0", "label": "Hill"}], "after_invocations": 1}]
+    assert doc["additions"] == added
+    assert [r["label"] for r in doc["experiment"]["runs"]] == ["DMD", "Hill"]
+    assert "| Hill |" in (out / "leaderboard.md").read_text()
+
+
+def test_a_plugin_joins_published_rows_copied_into_a_directory(tmp_path, capsys):
+    first = tmp_path / "published"
+    argv = [*TINY, "--jobs", "1", "--tasks", "LQR3"]
+    assert main(["--out", str(first), *argv]) == 0
+    published = _published_lines(first)
+    out = tmp_path / "mine"
+    out.mkdir()
+    shutil.copy(first / store.PUBLISHED, out / store.PUBLISHED)  # cp .../results.jsonl.gz DIR/
+    capsys.readouterr()
+    assert main(["--out", str(out), *argv, "--solver", f"{FILE}:Hill", "--resume"]) == 0
+    assert "2 of 4 runs finished, running the rest" in capsys.readouterr().out
+    assert _published_lines(out)[: len(published)] == published
+    assert {json.loads(line)["label"] for line in _published_lines(out)[len(published) :]} == {
+        "Hill"
+    }
+    doc = json.loads((out / store.RUN).read_text())
+    assert doc["additions"][0]["entries"] == [{"task": "ps_envs/LQR3-v0", "label": "Hill"}]
+
+
+def test_published_rows_of_other_options_are_refused_and_left_alone(tmp_path, capsys):
+    first = tmp_path / "published"
+    argv = [*TINY, "--jobs", "1", "--tasks", "LQR3"]
+    assert main(["--out", str(first), *argv]) == 0
+    out = tmp_path / "mine"
+    out.mkdir()
+    shutil.copy(first / store.PUBLISHED, out / store.PUBLISHED)
+    capsys.readouterr()
+    assert main(["--out", str(out), *argv, "--epochs", "1", "--resume"]) == 2
+    err = capsys.readouterr().err
+    assert "its rows are not of this configuration (ps_envs/LQR3-v0 DMD seed 0 epoch 2" in err
+    assert sorted(os.listdir(out)) == [store.PUBLISHED]  # nothing written: a retry can fit
+
+
+def test_seeds_per_job_is_not_part_of_a_runs_identity(tmp_path, capsys):
+    out = tmp_path / "run"
+    argv = ["--out", str(out), *TINY, "--jobs", "1", "--tasks", "LQR3"]
+    assert main([*argv, "--seeds-per-job", "1"]) == 0
+    rows = (out / store.RESULTS).read_bytes()
+    assert main([*argv, "--seeds-per-job", "2", "--resume"]) == 0
+    assert "all 2 runs finished already" in capsys.readouterr().out
+    assert (out / store.RESULTS).read_bytes() == rows

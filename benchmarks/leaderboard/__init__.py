@@ -17,10 +17,10 @@ repository root::
 An *entry* is (task, label): a solver with its hyperparameters; the label is the solver plus
 ablation overrides, e.g. ``ADMD-1[init_cov=0.5]``. A *run* is one seed of an entry: what
 ``--resume`` and the progress bar count. A *job* batches ``seeds_per_job`` seeds of one entry into
-one vector env (:func:`ps_solvers.runner.optimize_many`); the chunking is part of the
-configuration, so the numbers are the same with any ``--jobs``, on resume and on Dask workers
-of the same CPU type (numpy's SIMD kernels, e.g. its cosine, may round differently on another
-CPU). On a Dask cluster::
+one vector env (:func:`ps_solvers.runner.optimize_many`); each run is seeded on its own, so the
+numbers are the same with any ``--seeds-per-job`` and ``--jobs`` (neither is part of a run's
+identity), on resume and on Dask workers of the same CPU type (numpy's SIMD kernels, e.g. its
+cosine, may round differently on another CPU). On a Dask cluster::
 
     dask scheduler                                        # prints tcp://HOST:8786
     OMP_NUM_THREADS=1 dask worker tcp://HOST:8786 --nworkers 8 --nthreads 1   # on each machine
@@ -30,7 +30,10 @@ Workers need this repository's packages installed (``pip install -e .``), not ``
 (the jobs and the job function are sent by value).
 
 Rerunning with ``--resume`` on a finished directory runs nothing and rewrites the report and plots
-from the stored rows. SIGTERM or Ctrl-C stops the local workers (or cancels the Dask futures),
+from the stored rows; with an added ``--solver`` it runs only the new label's runs
+(``run.json``: ``additions``). A job that raises is recorded in ``failed.jsonl`` while the
+others go on; the report lists it ("Failed runs"), the exit status is 1 and ``--resume``
+retries it. SIGTERM or Ctrl-C stops the local workers (or cancels the Dask futures),
 keeps every finished job's rows, prints the command that resumes, and exits 143 / 130.
 
 Diverged episodes (e.g. PGPE's mean drifting to an unstable LQR gain until the state overflows)

@@ -13,6 +13,7 @@ import os
 import shlex
 import sys
 import time
+import traceback
 from collections.abc import Sequence
 
 from tqdm.auto import tqdm
@@ -20,7 +21,7 @@ from tqdm.auto import tqdm
 from benchmarks.leaderboard import plugins, store
 from benchmarks.leaderboard.config import PROG, Config, parse
 from benchmarks.leaderboard.execute import WorkerDied, execute
-from benchmarks.leaderboard.model import Experiment, Row, finished
+from benchmarks.leaderboard.model import Experiment, Failure, Row, Run, finished
 from benchmarks.leaderboard.presets import registry
 from benchmarks.leaderboard.presets.base import Context, Output, Preset, Stage
 from benchmarks.leaderboard.report import write_report
@@ -33,14 +34,18 @@ def _key(row: Row) -> tuple[str, str, int, int]:
 
 
 class _Results:
-    """The results file of a stage: which runs are finished, and storing a job's new rows."""
+    """The results of a stage: which runs are finished or failed; storing a job's outcome."""
 
     def __init__(self, out: str, experiment: Experiment, rows: list[Row]):
+        self.out = out
         self.path = os.path.join(out, store.RESULTS)
         self.runs = set(experiment.runs())
         self.finished = finished(rows, experiment.epochs) & self.runs
         self.finished_at_start = len(self.finished)
         self._have = {_key(r) for r in rows}
+        self.failures = [  # an earlier invocation's, until their runs are retried
+            f for f in store.read_failures(out) if not set(f.runs()) <= self.finished
+        ]
 
     def add(self, rows: list[Row]) -> int:
         """Appends the rows not stored yet (one write); returns how many runs became finished."""
@@ -49,7 +54,26 @@ class _Results:
         self._have.update(_key(r) for r in fresh)
         new = {r.run for r in rows} - self.finished
         self.finished |= new
+        self._forget(new)
         return len(new)
+
+    def fail(self, failure: Failure) -> None:
+        """Records a failed job (replacing an earlier failure of its runs) in failed.jsonl."""
+        self._forget(set(failure.runs()), write=False)
+        self.failures.append(failure)
+        store.write_failures(self.out, self.failures)
+
+    def _forget(self, runs: set[Run], write: bool = True) -> None:
+        """Drops the failures of any of ``runs`` (with ``write``, rewrites failed.jsonl then)."""
+        kept = [f for f in self.failures if not runs & set(f.runs())]
+        if len(kept) != len(self.failures):
+            self.failures = kept
+            if write:
+                store.write_failures(self.out, kept)
+
+    def failed_runs(self) -> int:
+        """How many runs the recorded failures hold."""
+        return len({run for f in self.failures for run in f.runs()})
 
     def status(self) -> str:
         """One line: how many of the runs are finished."""
@@ -58,7 +82,8 @@ class _Results:
             return f"{n} runs to go"
         if k == n:
             return f"all {n} runs finished already; rewriting the report and plots from the rows"
-        return f"{k} of {n} runs finished, running the rest"
+        retry = f" ({self.failed_runs()} failed before: retried)" * bool(self.failures)
+        return f"{k} of {n} runs finished, running the rest{retry}"
 
     def kept(self) -> str:
         """Where the finished runs are, for the line printed on a stop."""
@@ -137,11 +162,19 @@ class _Driver:
                 if stage is self.stages[-1]:  # --out's own runs: keep this invocation's time
                     self._record(start)
                 raise
+            failed = self.results.failed_runs()
+            if failed and stage is not self.stages[-1]:  # the next stage plans from its rows
+                raise RunsFailed(
+                    f"{stage.name}: {failed} runs failed (listed in "
+                    f"{os.path.join(self.results.out, store.FAILED)}); the later stages need them"
+                )
             self.ctx.rows += rows
             if stage.after is not None:
                 self._write(stage.after(self.ctx, rows))
         reference = None if self.cfg.compare is None else _reference(self.cfg.compare)
         times = self._record(start)
+        if not rows:
+            raise RunsFailed(f"every run failed (listed in {self.cfg.out}/{store.FAILED})")
         store.publish(self.cfg.out)
         return write_report(
             self.cfg.out,
@@ -151,6 +184,7 @@ class _Driver:
             self.preset.report(self.cfg),
             reference,
             self.preset.title(self.cfg),
+            self.results.failures,
         )
 
     def _write(self, output: Output) -> None:
@@ -175,22 +209,43 @@ def _reference(directory: str) -> list[Row]:
 def _execute(
     cfg: Config, experiment: Experiment, results: _Results, stop: StopOnSignals
 ) -> list[Row]:
-    """Runs the unfinished jobs (storing their rows); returns every stored row."""
+    """Runs the unfinished jobs (storing their rows or failures); returns every stored row.
+
+    A failed job is recorded and named on stderr (with ``--traceback`` its traceback too); the
+    other jobs go on. Failed runs are unfinished, so ``--resume`` retries them.
+    """
     todo = [j for j in experiment.jobs() if not set(j.runs()) <= results.finished]
     print(results.status(), flush=True)
     bar = tqdm(
         total=len(results.runs), initial=len(results.finished), unit="run", disable=cfg.quiet
     )
 
-    def done(rows: list[Row]) -> None:
+    def done(outcome: list[Row] | Failure) -> None:
         with stop.deferred():  # a signal waits until the rows are stored
-            bar.update(results.add(rows))
+            if isinstance(outcome, Failure):
+                results.fail(outcome)
+                tqdm.write(f"failed: {_named(outcome)}", file=sys.stderr)
+                if cfg.traceback:
+                    tqdm.write(outcome.traceback.rstrip(), file=sys.stderr)
+            else:
+                bar.update(results.add(outcome))
 
     try:
         execute(todo, done, cfg.jobs, cfg.scheduler)
     finally:
         bar.close()
     return store.read_rows(results.path)
+
+
+def _named(failure: Failure) -> str:
+    """A failed job in one line: task, label, seeds, epoch and the error."""
+    seeds = ", ".join(map(str, failure.seeds))
+    at = "" if failure.epoch is None else f" in epoch {failure.epoch}"
+    return f"{failure.task} {failure.label} (seeds {seeds}){at}: {failure.error}"
+
+
+class RunsFailed(Exception):
+    """Runs of a stage failed (recorded in its failed.jsonl); the message says which stage."""
 
 
 def resume_command(argv: Sequence[str]) -> str:
@@ -202,8 +257,10 @@ def resume_command(argv: Sequence[str]) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Runs the leaderboard; returns the exit status.
 
-    0: done (also when every run was finished before); 2: bad input (nothing run); 143 / 130:
-    stopped by SIGTERM / SIGINT (the finished runs are stored; the printed command resumes).
+    0: done (also when every run was finished before); 1: runs failed (the others finished and
+    the report lists the failed ones; the printed command retries them) or a worker died;
+    2: bad input (nothing run); 143 / 130: stopped by SIGTERM / SIGINT (the finished runs are
+    stored; the printed command resumes).
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
@@ -219,6 +276,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         preset = registry.choose(planning)
         driver = _Driver(cfg, preset, Context(planning, table), added, only_plugins)
     except (ValueError, TypeError) as err:
+        if cfg.traceback:
+            traceback.print_exception(err)
         print(f"error: {err}", file=sys.stderr)
         return 2
     with StopOnSignals() as stop:
@@ -235,8 +294,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         except WorkerDied as err:
             print(f"error: {err}: {resume_command(argv)}", file=sys.stderr)
             return 1
+        except RunsFailed as err:
+            print(f"error: {err}; retry them with: {resume_command(argv)}", file=sys.stderr)
+            return 1
         except (ValueError, TypeError) as err:  # a later stage's plan (e.g. of --preset tuned)
             print(f"error: {err}", file=sys.stderr)
             return 2
     print(f"wrote {path}")
+    failed = driver.results.failed_runs()
+    if failed:
+        where = os.path.join(driver.results.out, store.FAILED)
+        print(
+            f"{failed} of {len(driver.results.runs)} runs failed (the report's Failed runs; "
+            f"{where}); retry them with: {resume_command(argv)}",
+            file=sys.stderr,
+        )
+        return 1
     return 0

@@ -68,7 +68,8 @@ class Config:
     """Tuned preset: skip the two tuning stages and run the final stage on the choices already
     in the table's tuned section (e.g. to rerun the comparison with new code)."""
     seeds_per_job: Annotated[int | None, _shown("all seeds", "INT")] = None
-    """Seeds batched in one vector env per job (part of the numbers)."""
+    """Seeds batched in one vector env per job (not part of the numbers: each run is seeded on
+    its own, so --resume may change it)."""
     episodes: int = EPISODES_PER_ITERATION
     """Episodes per iteration (the protocol's; smaller only for tests)."""
     eval_episodes: int = EPISODES_PER_ITERATION
@@ -98,6 +99,9 @@ class Config:
     """The hyperparameter table (JSON)."""
     quiet: bool = False
     """No progress bar."""
+    traceback: bool = False
+    """Print the traceback of an error: of a refused --solver, and of each failed run (its
+    worker's) as it fails (not part of the numbers)."""
 
 
 def parse(argv: Sequence[str] | None) -> Config:

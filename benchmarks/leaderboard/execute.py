@@ -1,6 +1,7 @@
 """Running jobs: in this process, in a local pool of spawned processes, or on Dask.
 
-Each finished job's rows go to ``done`` in the parent (which stores them), in completion order.
+Each finished job's rows, or the :class:`.model.Failure` of a job that raised, go to ``done`` in
+the parent (which stores them), in completion order.
 When anything interrupts the loop (an :class:`.signals.Interrupted`, an error), the local workers
 are terminated and joined (killed if they do not exit within :data:`KILL_AFTER` seconds), or the
 Dask futures cancelled, before the exception goes on: no process started here outlives the call.
@@ -12,36 +13,54 @@ import multiprocessing
 import multiprocessing.pool
 import threading
 import time
+import traceback
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from benchmarks.leaderboard.model import Job, Row
+from benchmarks.leaderboard.model import Failure, Job, Row
 from benchmarks.leaderboard.plugins import solver_of
 from benchmarks.leaderboard.threads import init_worker
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH
 from ps_solvers.registry import make_solver
-from ps_solvers.runner import optimize_many
+from ps_solvers.runner import EpochRecord, optimize_many
 
-Done = Callable[[list[Row]], None]
+Outcome = list[Row] | Failure
+"""What a job gives: its result rows, or the :class:`.model.Failure` of the error it raised."""
+Done = Callable[[Outcome], None]
 
 
-def run_job(job: Job) -> list[Row]:
-    """Runs one job (all its seeds batched); returns its result rows. Picklable, for workers."""
+def run_job(job: Job) -> Outcome:
+    """Runs one job (all its seeds batched); returns its rows, or its failure if it raised.
+
+    Any ``Exception`` of the job (a plug-in's bug, a batch whose every episode diverged) is
+    caught and returned, so the other jobs go on; picklable, for workers.
+    """
     import ps_envs  # noqa: F401  (registers the IDs in a fresh worker)
 
     e = job.entry
+    done = [0]  # epochs every run of the batch has finished
+
+    def seen(_: int, record: EpochRecord) -> None:
+        done[0] = max(done[0], record.epoch)
+
     start = time.perf_counter()
-    results = optimize_many(
-        make_solver(e.solver, **e.hp) if e.source is None else solver_of(e),
-        e.task,
-        list(job.seeds),
-        epochs=job.epochs,
-        iterations_per_epoch=ITERATIONS_PER_EPOCH,
-        episodes=job.episodes,
-        eval_episodes=job.eval_episodes,
-        nonfinite="worst",  # a diverged episode ranks last instead of aborting the whole job
-        crn=job.crn,
-    )
+    try:
+        results = optimize_many(
+            make_solver(e.solver, **e.hp) if e.source is None else solver_of(e),
+            e.task,
+            list(job.seeds),
+            epochs=job.epochs,
+            iterations_per_epoch=ITERATIONS_PER_EPOCH,
+            episodes=job.episodes,
+            eval_episodes=job.eval_episodes,
+            nonfinite="worst",  # a diverged episode ranks last instead of aborting the whole job
+            callback=seen,
+            crn=job.crn,
+        )
+    except Exception as err:
+        epoch = min(done[0] + 1, job.epochs)
+        text = f"{type(err).__name__}: {err}"
+        return Failure(e.task, e.label, job.seeds, epoch, text, traceback.format_exc())
     wall = time.perf_counter() - start
     return [Row(e.task, e.label, r.seed, rec, wall) for r in results for rec in r.history]
 

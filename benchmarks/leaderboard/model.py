@@ -19,7 +19,10 @@ CRN_SUFFIX = "+CRN"
 """Ends the label of every entry trained under common random numbers."""
 NEVER = "never"
 """How a label writes the value None (e.g. ADMD's ``restart=never``)."""
-_LABEL = re.compile(r"(?P<solver>[^\[\]+,=]+)(\[(?P<items>[^\[\]]*)\])?(?P<crn>\+CRN)?")
+_LABEL = re.compile(r"(?P<solver>[^\[\]|]+?)(\[(?P<items>[^\[\]]*)\])?(?P<crn>\+CRN)?")
+NAME_FORBIDS = ("[", "]", "|")
+"""Characters a solver's name may not hold: ``[`` and ``]`` delimit a label's items, ``|`` a
+Markdown table's cells (anything else, a comma included, is fine: ``1,lambda-ES``)."""
 
 
 def value_text(v: Any) -> str:
@@ -33,6 +36,15 @@ def _parse_value(text: str) -> Any:
         return float(text)
     except ValueError:
         return text
+
+
+def _writable(value: Any) -> bool:
+    """Whether a label writes ``value`` as text that reads back as the same text."""
+    try:
+        text = value_text(value)
+    except (TypeError, ValueError):  # e.g. a tuple: no :g format
+        return False
+    return not any(c in text for c in ",[]=|") and value_text(_parse_value(text)) == text
 
 
 @functools.total_ordering
@@ -88,6 +100,33 @@ class Label:
             raise ValueError(f"not a leaderboard label: {text!r} (an item without KEY=VALUE)")
         overrides = tuple((key, _parse_value(value)) for key, _, value in pairs)
         return cls(m["solver"], reading, overrides, m["crn"] is not None)
+
+    def check(self) -> None:
+        """Raises ValueError unless ``str`` writes this label so that :meth:`parse` reads it back.
+
+        Checked for every plug-in's label before any run: its name holds none of
+        :data:`NAME_FORBIDS`, does not end in ``+CRN`` and has no surrounding blanks; each
+        ``--set`` value writes as text without ``,``, ``[``, ``]`` or ``=`` that reads back as
+        itself.
+        """
+        name = self.solver
+        bad = [c for c in NAME_FORBIDS if c in name]
+        if bad or name != name.strip() or name.endswith(CRN_SUFFIX) or not name.isprintable():
+            why = f"it holds {' '.join(bad)}" if bad else "blanks or control characters"
+            why = f"it ends in {CRN_SUFFIX}" if name.endswith(CRN_SUFFIX) else why
+            raise ValueError(
+                f"the solver name {name!r} cannot be a leaderboard label ({why}); a name may "
+                f"hold any printable character but {' '.join(NAME_FORBIDS)} and may not end in "
+                f"{CRN_SUFFIX}: rename it"
+            )
+        for key, value in self.overrides:
+            if not _writable(value):
+                raise ValueError(
+                    f"the value {value!r} of {key} cannot be written in the label "
+                    f"{name}[...]: label values are numbers, None or text without , [ ] = |"
+                )
+        if str(Label.parse(str(self))) != str(self):  # pragma: no cover (the checks above)
+            raise ValueError(f"the label {str(self)!r} does not read back")
 
     def __lt__(self, other: object) -> bool:
         if not isinstance(other, Label):
@@ -171,6 +210,26 @@ class Job:
     def runs(self) -> tuple[Run, ...]:
         """The runs this job computes."""
         return tuple(Run(self.entry.task, self.entry.label, s) for s in self.seeds)
+
+
+@dataclasses.dataclass(frozen=True)
+class Failure:
+    """A job that raised instead of returning rows: its runs stay unfinished (``--resume``)."""
+
+    task: str
+    label: Label
+    seeds: tuple[int, ...]
+    epoch: int | None
+    """The 1-based epoch it raised in (1 also for an error before the first, e.g. in ``init``);
+    None: not known."""
+    error: str
+    """``ErrorType: message``."""
+    traceback: str = ""
+    """The formatted traceback, as the worker saw it."""
+
+    def runs(self) -> tuple[Run, ...]:
+        """The runs of the failed job."""
+        return tuple(Run(self.task, self.label, s) for s in self.seeds)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -36,8 +36,9 @@ def load(sources: Sequence[str], settings: Sequence[str]) -> tuple[Plugin, ...]:
 
     Raises:
         ValueError: a source that does not load or is not a solver, a name that clashes with a
-            built-in solver or another plug-in, ``--set`` without ``--solver``, or settings a
-            solver does not take.
+            built-in solver or another plug-in or cannot be written in a label
+            (:meth:`.model.Label.check`), ``--set`` without ``--solver``, or settings a solver
+            does not take (an unknown field, a value not of the field's type).
     """
     sets = tuple(parse_setting(s) for s in settings)
     if sets and not sources:
@@ -52,7 +53,12 @@ def load(sources: Sequence[str], settings: Sequence[str]) -> tuple[Plugin, ...]:
             )
         if any(p.label.solver == solver.name for p in plugins):
             raise ValueError(f"--solver {source}: two plug-ins are named {solver.name!r}")
-        plugins.append(Plugin(source, Label(solver.name, None, sets), hyperparameters_of(solver)))
+        label = Label(solver.name, None, tuple((k, getattr(solver.params, k)) for k, _ in sets))
+        try:
+            label.check()
+        except ValueError as err:
+            raise ValueError(f"--solver {source}: {err}") from None
+        plugins.append(Plugin(source, label, hyperparameters_of(solver)))
     return tuple(plugins)
 
 

@@ -8,7 +8,7 @@ from typing import Any
 
 from benchmarks.leaderboard import report_across
 from benchmarks.leaderboard.across import LEVELS, curves, episodes_to, summarize
-from benchmarks.leaderboard.model import Entry, Experiment, Label, Row, task_title
+from benchmarks.leaderboard.model import Entry, Experiment, Failure, Label, Row, task_title
 from benchmarks.leaderboard.plots import diagnostics_name, plot_all, plot_diagnostics, png_name
 from benchmarks.leaderboard.presets.base import ReportSpec
 from benchmarks.leaderboard.provenance import git_commit, versions
@@ -193,6 +193,37 @@ def markdown(
     return "\n".join(lines) + "\n"
 
 
+FAILED_INTRO = (
+    "These runs raised an error and have no rows. A label with a failed run on a task is left "
+    "out of that task's table, of the across-tasks section and of the claims (its finished "
+    "runs there too), so it ranks after every label shown; `--resume` retries these runs, and "
+    "`failed.jsonl` holds each error's traceback (`--traceback` prints it as the run fails)."
+)
+
+
+def _cell(text: str, limit: int = 300) -> str:
+    """Text for a Markdown table cell: one line, no ``|``, at most ``limit`` characters."""
+    flat = " ".join(text.split()).replace("|", "\\|")
+    return flat if len(flat) <= limit else flat[: limit - 3] + "..."
+
+
+def failed_section(failures: Sequence[Failure]) -> list[str]:
+    """The "Failed runs" section: one line per failed job (none: no section)."""
+    if not failures:
+        return []
+    n = len({run for f in failures for run in f.runs()})
+    lines = ["## Failed runs", "", f"{n} run{'s' * (n != 1)} failed. {FAILED_INTRO}", ""]
+    lines += ["| task | label | seeds | epoch | error |", "|---|---|---|---|---|"]
+    for f in sorted(failures, key=lambda f: (f.task, str(f.label), f.seeds)):
+        epoch = "?" if f.epoch is None else str(f.epoch)
+        seeds = ", ".join(map(str, f.seeds))
+        lines.append(
+            f"| {task_title(f.task)} | {_cell(str(f.label))} | {seeds} | {epoch} | "
+            f"{_cell(f.error)} |"
+        )
+    return [*lines, ""]
+
+
 def write_report(
     out: str,
     exp: Experiment,
@@ -201,6 +232,7 @@ def write_report(
     spec: ReportSpec | None = None,
     reference: Sequence[Row] | None = None,
     title: str | None = None,
+    failures: Sequence[Failure] = (),
 ) -> str:
     """Writes ``leaderboard.md``, the PNGs per task and ``overview.png``; returns the md path.
 
@@ -217,7 +249,11 @@ def write_report(
             ``spec`` says: the thesis-table reading of the claims (tuned preset: the full
             preset's rows), or the comparison with and without CRN (the tuned preset's rows).
         title: What the header names (default: ``preset `NAME```).
+        failures: The failed jobs: their (task, label) pairs are left out of the rows and
+            listed in the "Failed runs" section (:func:`failed_section`).
     """
+    left_out = {(f.task, f.label) for f in failures}
+    rows = [r for r in rows if (r.task, r.label) not in left_out]
     st = final_stats(rows)
     tasks = list(dict.fromkeys(e.task for e in exp.entries))
     jobs = {(r.task, r.label, r.job_wall_time) for r in rows}
@@ -237,7 +273,7 @@ def write_report(
     reach = {k: tuple(episodes_to(c, x) for x in LEVELS) for k, c in found.items()}
     path = os.path.join(out, REPORT)
     with open(path, "w") as f:
-        later = report_across.section(summary, list(tables))
+        later = failed_section(failures) + report_across.section(summary, list(tables))
         later += sections(spec or ReportSpec(), rows, reference, tasks)
         f.write(markdown(exp, tables, later, meta, figures, reach))
     return path

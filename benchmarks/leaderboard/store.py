@@ -5,8 +5,11 @@
   the only thing ever removed from it.
 * ``results.jsonl.gz``: the same rows, gzip-compressed, rewritten with every report
   (:func:`publish`); a directory holding only it (and the report) resumes from it.
-* ``run.json``: the experiment (what determines the numbers), the package versions and the wall
-  time of every invocation (``invocations``, seconds); written atomically.
+* ``failed.jsonl``: one JSON line per failed job (its task, label, seeds, epoch, error and
+  traceback), rewritten atomically as runs fail or are retried; absent when none failed.
+* ``run.json``: the experiment (what determines the numbers), the package versions, the wall
+  time of every invocation (``invocations``, seconds) and the entries added to a run by a later
+  ``--resume`` (``additions``); written atomically.
 
 This module is the only one that reads or writes rows as JSON (:func:`row_json`,
 :func:`row_from_json`).
@@ -23,12 +26,12 @@ import sys
 import typing
 from typing import Any
 
-from benchmarks.leaderboard.model import Entry, Experiment, Label, Row
+from benchmarks.leaderboard.model import Entry, Experiment, Failure, Label, Row
 from benchmarks.leaderboard.provenance import versions
 from ps_solvers.io import atomic_open, write_json_atomic
 from ps_solvers.runner import EpochRecord
 
-RESULTS, RUN = "results.jsonl", "run.json"
+RESULTS, RUN, FAILED = "results.jsonl", "run.json", "failed.jsonl"
 PUBLISHED = "results.jsonl.gz"
 """The rows compressed (gzip), written with every report: what a committed directory holds."""
 
@@ -142,6 +145,36 @@ def rows_path(directory: str) -> str:
     raise ValueError(f"{directory}: no {RESULTS} or {PUBLISHED} there (a leaderboard --out)")
 
 
+def read_failures(out: str) -> list[Failure]:
+    """The failed jobs recorded in ``out/failed.jsonl`` (none if it is absent)."""
+    path = os.path.join(out, FAILED)
+    if not os.path.exists(path):
+        return []
+    with open(path) as f:
+        docs = [json.loads(line) for line in f if line.strip()]
+    return [
+        Failure(
+            d["task"], Label.parse(d["label"]), tuple(d["seeds"]), d["epoch"], d["error"],
+            d.get("traceback", ""),
+        )
+        for d in docs
+    ]  # fmt: skip
+
+
+def write_failures(out: str, failures: list[Failure]) -> None:
+    """Rewrites ``out/failed.jsonl`` atomically with ``failures`` (removes it when empty)."""
+    path = os.path.join(out, FAILED)
+    if not failures:
+        if os.path.exists(path):
+            os.remove(path)
+        return
+    docs = [
+        {**dataclasses.asdict(f), "label": str(f.label), "seeds": list(f.seeds)} for f in failures
+    ]
+    with atomic_open(path, "wb") as f:
+        f.write("".join(json.dumps(d) + "\n" for d in docs).encode())
+
+
 def append_rows(path: str, rows: list[Row]) -> None:
     """Appends rows in one write, then flushes and fsyncs."""
     with open(path, "a") as f:
@@ -150,16 +183,73 @@ def append_rows(path: str, rows: list[Row]) -> None:
         os.fsync(f.fileno())
 
 
-def _check_same(out: str, old: dict[str, Any], record: dict[str, Any]) -> None:
-    if old.get("experiment") != record["experiment"]:
-        mine, theirs = record["experiment"], old.get("experiment", {})
-        diff = sorted(k for k in set(theirs) | set(mine) if theirs.get(k) != mine.get(k))
+NOT_IDENTITY = ("seeds_per_job",)
+"""Fields of a recorded experiment that do not change its numbers (each run is seeded on its
+own): recorded, but a ``--resume`` with other values continues the run."""
+
+
+def _identity(experiment: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in experiment.items() if k not in NOT_IDENTITY}
+
+
+def _added(old: dict[str, Any], new: dict[str, Any]) -> list[dict[str, Any]] | None:
+    """The entries (``runs``) that ``new`` adds to ``old``, all else alike; None: not so."""
+    a, b = _identity(old), _identity(new)
+    if {k: v for k, v in a.items() if k != "runs"} != {k: v for k, v in b.items() if k != "runs"}:
+        return None
+    before, after = a.get("runs", []), b["runs"]
+    if any(entry not in after for entry in before):
+        return None
+    return [entry for entry in after if entry not in before]
+
+
+def _check_same(out: str, old: dict[str, Any], record: dict[str, Any]) -> list[dict[str, Any]]:
+    """The entries ``record`` adds to the run in ``out`` (none: the same run).
+
+    Raises:
+        ValueError: another configuration (an entry dropped or changed, another budget).
+    """
+    mine, theirs = record["experiment"], old.get("experiment", {})
+    added = _added(theirs, mine)
+    if added is None:
+        a, b = _identity(theirs), _identity(mine)
+        diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
         raise ValueError(
             f"{out} holds results of a different configuration (differs in {diff}); "
-            "use another --out or the same options as that run"
+            "use another --out or the same options as that run (adding solvers is fine)"
         )
     if old.get("versions") != record["versions"]:
         print(f"warning: package versions differ from {os.path.join(out, RUN)}", file=sys.stderr)
+    return added
+
+
+def _addition(entries: list[dict[str, Any]], invocations: int) -> dict[str, Any]:
+    """What ``run.json``'s ``additions`` records of entries added after ``invocations``."""
+    return {
+        "entries": [{"task": e["task"], "label": e["label"]} for e in entries],
+        "after_invocations": invocations,
+    }
+
+
+def _add_entries(out: str, old: dict[str, Any], record: dict[str, Any], added: list) -> None:
+    """``run.json`` with the new experiment and the addition recorded (``additions``)."""
+    step = _addition(added, len(old.get("invocations", [])))
+    doc = {**old, "experiment": record["experiment"]}
+    write_json(os.path.join(out, RUN), {**doc, "additions": [*old.get("additions", []), step]})
+    labels = sorted({e["label"] for e in added})
+    print(f"adding {len(added)} entries ({', '.join(labels)}) to the run in {out}")
+
+
+def _check_rows_fit(out: str, rows: list[Row], experiment: Experiment) -> None:
+    """Raises ValueError unless every row is of a run and an epoch that ``experiment`` plans."""
+    planned = set(experiment.runs())
+    stray = [r for r in rows if r.run not in planned or r.epoch > experiment.epochs]
+    if stray:
+        r = stray[0]
+        raise ValueError(
+            f"{out}: its rows are not of this configuration ({r.task} {r.label} seed {r.seed} "
+            f"epoch {r.epoch} is not planned); pass the options of the run that wrote them"
+        )
 
 
 _RUN_KEYS = ("task", "label", "solver", "seed", "job_wall_time")
@@ -268,24 +358,45 @@ def record_invocation(
     return times, missing
 
 
+def _from_published(out: str, experiment: Experiment, record: dict[str, Any]) -> None:
+    """``run.json`` for a directory holding only published rows (copied ``results.jsonl.gz``).
+
+    The entries without rows there are recorded as added to them (``additions``).
+
+    Raises:
+        ValueError: a row of a run or epoch the experiment does not plan.
+    """
+    rows = read_rows(os.path.join(out, PUBLISHED))
+    _check_rows_fit(out, rows, experiment)
+    have = {(r.task, str(r.label)) for r in rows}
+    added = [e for e in record["experiment"]["runs"] if (e["task"], e["label"]) not in have]
+    doc = {**record, "invocations": [], "earlier_invocations_unrecorded": True}
+    if rows and added:
+        doc["additions"] = [_addition(added, 0)]
+    write_json(os.path.join(out, RUN), doc)
+
+
 def prepare_dir(out: str, experiment: Experiment, resume: bool) -> list[Row]:
     """Creates or reopens ``out``; returns the rows already there.
 
+    With ``resume``, an experiment that adds entries to the recorded one (all else alike but
+    :data:`NOT_IDENTITY`) continues it: ``run.json`` takes the new experiment and records the
+    addition under ``additions``; the rows stay as they are.
+
     Raises:
-        ValueError: ``out`` is a file, holds a run and ``resume`` is False, or a different
-            experiment.
+        ValueError: ``out`` is a file, holds a run and ``resume`` is False, a different
+            experiment, or published rows alone that it does not plan.
     """
     if os.path.exists(out) and not os.path.isdir(out):
         raise ValueError(f"--out {out} is a file, not a directory; choose another --out")
     os.makedirs(out, exist_ok=True)
     run_path, results = os.path.join(out, RUN), os.path.join(out, RESULTS)
     record = {"experiment": experiment_json(experiment), "versions": versions()}
-    if resume and not os.path.exists(results) and os.path.exists(os.path.join(out, PUBLISHED)):
+    published = os.path.join(out, PUBLISHED)
+    if resume and not os.path.exists(results) and os.path.exists(published):
+        if not os.path.exists(run_path):  # published rows alone: they must fit the options
+            _from_published(out, experiment, record)
         _unpublish(out)  # a published directory: its rows are the store
-        if not os.path.exists(run_path):
-            write_json(
-                run_path, {**record, "invocations": [], "earlier_invocations_unrecorded": True}
-            )
     if os.path.exists(run_path):
         if not resume:
             raise ValueError(
@@ -293,7 +404,10 @@ def prepare_dir(out: str, experiment: Experiment, resume: bool) -> list[Row]:
                 "or choose another --out (existing results are never overwritten)"
             )
         with open(run_path) as f:
-            _check_same(out, json.load(f), record)
+            old = json.load(f)
+        added = _check_same(out, old, record)
+        if added:
+            _add_entries(out, old, record, added)
         return read_rows(results, repair=True)
     if os.path.exists(results) and os.path.getsize(results) > 0:
         raise ValueError(f"{out} holds {RESULTS} but no {RUN}; refusing to touch it")
