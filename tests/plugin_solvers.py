@@ -120,3 +120,12 @@ class ScalarBug(Hill):
 
     def tell(self, state, samples, returns):
         return (state[0], float(returns))
+
+
+class Diverger(Hill):
+    """Asks for a huge gain only: on an LQR every episode of every batch diverges."""
+
+    name = "Diverger"
+
+    def ask(self, state, rng, n):
+        return np.full((n, len(state[0])), 1e3)

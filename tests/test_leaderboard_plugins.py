@@ -318,3 +318,22 @@ def test_seeds_per_job_is_not_part_of_a_runs_identity(tmp_path, capsys):
     assert main([*argv, "--seeds-per-job", "2", "--resume"]) == 0
     assert "all 2 runs finished already" in capsys.readouterr().out
     assert (out / store.RESULTS).read_bytes() == rows
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the overflow of the diverging episodes
+def test_a_batch_whose_every_episode_diverged_is_a_failure_of_its_job():
+    from benchmarks.leaderboard.execute import run_job
+    from benchmarks.leaderboard.model import Entry, Failure, Job, Label
+
+    entry = Entry("ps_envs/LQR3-v0", Label("Diverger"), {}, f"{FILE}:Diverger")
+    failure = run_job(Job(entry, (3, 4), epochs=2, episodes=4, eval_episodes=2))
+    assert isinstance(failure, Failure)
+    assert (failure.task, failure.label, failure.seeds, failure.epoch) == (
+        "ps_envs/LQR3-v0",
+        Label("Diverger"),
+        (3, 4),
+        1,
+    )
+    assert failure.error == (
+        "ValueError: every return of the batch is non-finite (all episodes diverged)"
+    )
