@@ -26,19 +26,19 @@ __version__ = "0.2.0"
 class ScoreScale:
     """Fixed returns that map a task's returns to normalized scores, the same in every run.
 
-    ``score = (J - zero) / (one - zero)``, with ``J`` the final mean-policy return of a run: on
-    the LQR tasks the exact expected discounted return (``expected_return``), elsewhere the
-    undiscounted mean-policy return (``mean_return``).
+    ``score = (J - zero) / (one - zero)``, with ``J`` the discounted return (the task's protocol
+    discount, :attr:`TaskInfo.discount`) of a run's final mean policy: on the LQR tasks the exact
+    expected discounted return (``expected_return``), elsewhere ``mean_discounted`` (the mean
+    over the evaluation episodes).
     """
 
     zero: float
-    """The return of the W = 0 policy: the mean policy of every solver's initial search
-    distribution (``benchmarks/score_scales.py``)."""
+    """The discounted return of the W = 0 policy: the mean policy of every solver's initial
+    search distribution (``benchmarks/score_scales.py``)."""
     one: float | None
-    """The reference return: LQR, the exact optimum J*; the other tasks, the best final
-    mean-policy return (a label's seed mean of ``mean_return`` at its last epoch) over the
-    committed 0.2.0 runs, ``docs/results`` (full preset) and its ``tuned``, ``crn`` and ``ars``
-    directories (None: not set)."""
+    """The reference discounted return: LQR, the exact optimum J*; the other tasks, an external
+    reference computed from the task alone, without any solver of the board
+    (``benchmarks/references.py``) (None: not set)."""
     source: str
     """Where the two numbers come from."""
 
@@ -71,21 +71,24 @@ LQR_HORIZON = 50
 """Episode length of every LQR ID (its ``max_episode_steps``) and of the LQR envs' exact
 optimality methods."""
 
-_ZERO = "zero: benchmarks/score_scales.py"
-_ONE = "one: the best final mean-policy return of the committed 0.2.0 runs"
+_ZERO = "zero: the W = 0 policy's discounted return, benchmarks/score_scales.py"
 _LQR = "zero: exact expected return of u = 0; one: the exact optimum J* (discount 0.9, 50 steps)"
 _LQR_RETURNS = {3: (-32.829925418158446, -4.867091623918826), 5: (-38.79900276691452,
     -6.764458220019842), 7: (-44.76808011567059, -8.661824816120857)}  # fmt: skip
+_DP = (
+    "finite-horizon DP over 200 steps on a 240 x 201 (theta, theta_dot) grid and 31 torques, "
+    "its greedy policy run closed-loop in the env"
+)
 
 
-def _measured(zero: float, zero_se: float | None, one: float, reached: str) -> ScoreScale:
+def _external(zero: float, zero_se: float | None, one: float, how: str) -> ScoreScale:
     """The scale of a task without an exact optimum (``zero_se`` None: one episode, exact)."""
     episodes = (
         "one episode"
         if zero_se is None
         else f"mean of 100,000 episodes, seeds 0-99999; standard error {zero_se}"
     )
-    return ScoreScale(zero, one, f"{_ZERO} ({episodes}); {_ONE}: {reached}")
+    return ScoreScale(zero, one, f"{_ZERO} ({episodes}); one: {how} (benchmarks/references.py)")
 
 
 TASKS: dict[str, TaskInfo] = {
@@ -93,32 +96,32 @@ TASKS: dict[str, TaskInfo] = {
     for t in (
         TaskInfo(
             "ps_envs/Pendulum-v0", 200, 1.0, "pendulum swing-up, random start",
-            scale=_measured(-1218.0518310090054, 1.13, -189.8670514750258,
-                "PGPE+CRN in docs/results/crn"),
+            scale=_external(-1218.0518310090054, 1.13, -136.61288899771972,
+                f"{_DP}, mean of 5,000 episodes, seeds 0-4999; standard error 1.06"),
         ),
         TaskInfo(
             "ps_envs/PendulumFixed-v0", 200, 1.0, "pendulum swing-up, hanging start", True,
-            scale=_measured(-1973.9208802178748, None, -312.62511160276483,
-                "CMA-ES in docs/results, CMA-ES in docs/results/tuned, "
-                "CMA-ES+CRN in docs/results/crn"),
+            scale=_external(-1973.9208802178748, None, -304.35872493517115,
+                f"{_DP}, one episode"),
         ),
         TaskInfo(
             "ps_envs/CartPole-v0", 300, 0.95, "three-action pole balancing (pole only)",
-            scale=_measured(-1.0, 0, 0.0,
-                "REPS[diagonal] in docs/results/tuned, CMA-ES+CRN in docs/results/crn, "
-                "ARS in docs/results/ars"),
+            scale=_external(-0.8375344268023123, 0.000139, 0.0,
+                "the supremum (every reward is -1 or 0), attained by a bang-bang rule "
+                "in 5,000 of 5,000 episodes"),
         ),
         TaskInfo(
             "ps_envs/ShipSteering-v0", 400, 0.99, "ship through a gate (small field)", True,
-            scale=_measured(-183.0, None, -88.0,
-                "CMA-ES in docs/results, CMA-ES in docs/results/tuned, "
-                "CMA-ES+CRN in docs/results/crn, ARS in docs/results/ars"),
+            scale=_external(-99.99999999999994, None, -58.705032886611114,
+                "the best open-loop turn programme of a bang-bang search (full turn for 6 "
+                "steps, then none: the gate at step 89, undiscounted -88; the straight-line "
+                "bound allows at best step 87, -86)"),
         ),
         TaskInfo(
             "ps_envs/Segway-v0", 300, 0.97, "segway balancing", True,
-            scale=_measured(-10184.659011742158, None, -276.2646842439945,
-                "CMA-ES in docs/results, CMA-ES in docs/results/tuned, "
-                "CMA-ES+CRN in docs/results/crn"),
+            scale=_external(-4640.091115995215, None, -176.97366779264354,
+                "the best linear state feedback (the protocol's policy class) found by "
+                "Nelder-Mead from the discrete LQR gain of the linearization about upright"),
         ),
         *(
             TaskInfo(

@@ -61,6 +61,8 @@ class Stats:
     """LQR gap, shape (seeds, epochs) (None off LQR)."""
     diagnostics: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
     """:data:`DIAGNOSTICS` name -> shape (seeds, epochs), NaN where a row lacks the value."""
+    mean_discounted: np.ndarray | None = None
+    """Final discounted mean-policy return per seed (``mean_discounted``; None: not given)."""
 
     @property
     def final(self) -> np.ndarray:
@@ -151,6 +153,7 @@ def final_stats(rows: Sequence[Row]) -> dict[Key, Stats]:
             _column(runs, "mean_return")[:, -1],
             _column(runs, "gap") if has_exact_optimum(key[0]) else None,
             {name: _column(runs, name) for name in DIAGNOSTICS},
+            _column(runs, "mean_discounted")[:, -1],
         )
     return out
 
