@@ -28,7 +28,7 @@ def test_lqr_score_is_the_exact_return_between_zero_and_j_star():
 
 
 def test_a_task_without_a_reference_has_no_score(monkeypatch):
-    row = as_rows([{"task": PF, "label": "DMD", "seed": 0, "epoch": 1, "mean_return": -500.0}])
+    row = as_rows([{"task": PF, "label": "DMD", "seed": 0, "epoch": 1, "mean_discounted": -500.0}])
     if ps_envs.TASKS[PF].scale.one is None:
         assert across.normalized(row[0]) is None
     scale = ps_envs.ScoreScale(-2000.0, -200.0, "test")

@@ -1,10 +1,11 @@
 """One verdict across tasks: normalized scores, their aggregates and the sample efficiency.
 
 A row's normalized score is ``(J - zero) / (one - zero)`` with the task's fixed
-:class:`ps_envs.ScoreScale` (0: the W = 0 policy, 1: the reference return) and ``J`` the
-mean-policy return of the row: on the LQR tasks its exact expected discounted return
-(``expected_return``; where that is None, e.g. a bound acts, the sampled ``mean_discounted``),
-elsewhere the undiscounted ``mean_return``. Non-finite returns score ``-inf``. The aggregates
+:class:`ps_envs.ScoreScale` (0: the W = 0 policy, 1: the external reference return) and ``J``
+the discounted mean-policy return of the row (the task's protocol discount, as ``zero`` and
+``one``): on the LQR tasks its exact expected discounted return (``expected_return``; where
+that is None, e.g. a bound acts, the sampled ``mean_discounted``), elsewhere the sampled
+``mean_discounted``. Non-finite returns score ``-inf``. The aggregates
 (:mod:`.aggregate`) take per label the ``(seeds, tasks)`` matrix of final scores over the tasks
 that have a full scale, for the labels with the same seeds on every one of them.
 """
@@ -48,10 +49,10 @@ def normalized(row: Row) -> float | None:
     if scale is None:
         return None
     rec = row.record
-    if has_exact_optimum(row.task):
-        j = rec.mean_discounted if rec.expected_return is None else rec.expected_return
+    if has_exact_optimum(row.task) and rec.expected_return is not None:
+        j = rec.expected_return
     else:
-        j = rec.mean_return
+        j = rec.mean_discounted
     assert scale.one is not None
     x = (j - scale.zero) / (scale.one - scale.zero)
     return x if math.isfinite(x) else -math.inf
