@@ -50,11 +50,11 @@ TASK_IDS = (PENDULUM, PENDULUM_FIXED, CARTPOLE, SHIP, SEGWAY)
 class Config:
     """Sizes of the references (defaults: the committed values)."""
 
-    theta_points: int = 240
+    theta_points: int = 360
     """Pendulum DP: grid points of theta over [-pi, pi) (periodic)."""
-    rate_points: int = 201
+    rate_points: int = 301
     """Pendulum DP: grid points of theta_dot over [-8, 8] (both ends included)."""
-    torques: int = 31
+    torques: int = 41
     """Pendulum DP: torques over [-2, 2] (both ends included)."""
     episodes: int = 5000
     """Closed-loop episodes of the DP policy from the random start (seeds first_seed, ...)."""

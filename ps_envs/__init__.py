@@ -76,7 +76,7 @@ _LQR = "zero: exact expected return of u = 0; one: the exact optimum J* (discoun
 _LQR_RETURNS = {3: (-32.829925418158446, -4.867091623918826), 5: (-38.79900276691452,
     -6.764458220019842), 7: (-44.76808011567059, -8.661824816120857)}  # fmt: skip
 _DP = (
-    "finite-horizon DP over 200 steps on a 240 x 201 (theta, theta_dot) grid and 31 torques, "
+    "finite-horizon DP over 200 steps on a 360 x 301 (theta, theta_dot) grid and 41 torques, "
     "its greedy policy run closed-loop in the env"
 )
 
@@ -96,12 +96,12 @@ TASKS: dict[str, TaskInfo] = {
     for t in (
         TaskInfo(
             "ps_envs/Pendulum-v0", 200, 1.0, "pendulum swing-up, random start",
-            scale=_external(-1218.0518310090054, 1.13, -136.61288899771972,
-                f"{_DP}, mean of 5,000 episodes, seeds 0-4999; standard error 1.06"),
+            scale=_external(-1218.0518310090054, 1.13, -136.2067324443962,
+                f"{_DP}, mean of 5,000 episodes, seeds 0-4999; standard error 1.05"),
         ),
         TaskInfo(
             "ps_envs/PendulumFixed-v0", 200, 1.0, "pendulum swing-up, hanging start", True,
-            scale=_external(-1973.9208802178748, None, -304.35872493517115,
+            scale=_external(-1973.9208802178748, None, -300.84931775176295,
                 f"{_DP}, one episode"),
         ),
         TaskInfo(

@@ -59,10 +59,11 @@ def test_dp_values_at_the_top_are_zero_when_holding_is_free():
 # --- pendulum: the coarse DP against the committed references -------------------------------
 
 COARSE = refs.Config(theta_points=120, rate_points=101, torques=15, episodes=2000)
-"""A 120 x 101 x 15 grid: the DP policy of 240 x 201 x 31 (the committed one) loses about 5 on
-this grid (measured: hanging start -309.6 vs -304.4)."""
-GRID_TOLERANCE = 10.0
-"""The coarse grid's loss may be up to this much (twice the measured 5)."""
+"""A 120 x 101 x 15 grid. Its DP policy is worse than that of the committed 360 x 301 x 41 grid
+(measured: hanging start -309.6 vs -300.8; random start, seeds 0-1999, -138.5 vs -136.2 over
+seeds 0-4999)."""
+GRID_TOLERANCE = 15.0
+"""How much worse the coarse grid's policy may be: the measured 8.7, with a margin."""
 
 
 def test_hanging_start_coarse_dp_is_near_the_committed_reference():

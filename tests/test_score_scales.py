@@ -86,7 +86,7 @@ def _best_from_the_json():
     return best
 
 
-SLACK = {"ps_envs/Pendulum-v0": 4 * 1.06, "ps_envs/Segway-v0": 1e-6}
+SLACK = {"ps_envs/Pendulum-v0": 4 * 1.05, "ps_envs/Segway-v0": 1e-6}
 """How far a committed run may beat the external reference: the random-start pendulum's rows
 average 100 episodes of other seeds (4 standard errors of the reference's 5,000-episode mean);
 the segway's reference is a local search that stops at return differences of about 1e-7 (the
