@@ -196,17 +196,29 @@ def _evidence(found: Sequence[Comparison], what: str, opposite: str) -> str:
     )
 
 
+CAP = 100_000
+"""Seed counts above this are printed as "more than 100,000"."""
+
+
 def _power(found: Sequence[Comparison], kind: str, units: str, effect: float) -> str:
-    """The line's power sentence: detectable effects and the seeds its effect of interest needs."""
+    """The line's power sentence: detectable effects and the seeds its effect of interest needs.
+
+    The seeds are those of the hardest comparison (``all``: every one must show it) or the
+    easiest (``any``), named.
+    """
     d = [c.detectable for c in found if np.isfinite(c.detectable)]
-    needed = [c.needed for c in found if c.needed is not None]
+    needed = [c for c in found if c.needed is not None]
     if not d:
         return "80% power: not computable (no finite spread)"
     span = f"{min(d):.3g}" if min(d) == max(d) else f"{min(d):.3g} to {max(d):.3g}"
     text = f"80% power at these seeds: detects {span} {units}"
     if needed:
-        worst = max(needed) if kind == "all" else min(needed)
-        text += f"; {effect:g} {units} would need {worst} seeds per label"
+        pick = max if kind == "all" else min
+        c = pick(needed, key=lambda x: x.needed or 0)
+        assert c.needed is not None
+        n = f"{c.needed:,}" if c.needed <= CAP else f"more than {CAP:,}"
+        where = c.task if c.measure == TREND else f"{task_title(c.task)} {c.first} - {c.second}"
+        text += f"; {effect:g} {units} would need {n} seeds per label ({where})"
     return text
 
 
