@@ -61,7 +61,7 @@ def test_tiny_run_writes_results_tables_and_plots(tmp_path):
         values = [float(line.split("|")[3].split("[")[0]) for line in ranked]
         assert len(values) == 2
         assert values == sorted(values, reverse=order)
-    assert "| rank | solver | final gap (95% CI) | final return (95% CI) |" in text
+    assert "| rank | solver | final gap, geometric mean (95% CI) | final gap, mean |" in text
 
 
 def test_kill_and_resume_equals_uninterrupted_run(tmp_path):
