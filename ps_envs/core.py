@@ -23,7 +23,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ps_envs.checks import check_int, shown
-from ps_envs.seeding import np_randoms
+from ps_envs.seeding import PCG64Batch
 
 __all__ = [
     "NOISE_BLOCK",
@@ -292,6 +292,10 @@ class _Streams:
     reset and step gets are those of one ``rng.random(k)`` call per reserve (a generator's
     doubles come in the same sequence whatever the calls' sizes); only the generator's state in
     between is ahead.
+
+    A vector env's seeded generators are pending (``None`` in ``rngs``, :meth:`seed`): their
+    streams are drawn in batch (:class:`ps_envs.seeding.PCG64Batch`), exactly what is reserved,
+    and :meth:`make` makes one's ``Generator`` in the state the rule above would have it in.
     """
 
     def __init__(self, task: Task, n: int):
@@ -310,13 +314,38 @@ class _Streams:
         self._base = np.arange(n) * self.width  # flat index of each row's first number
         self._start_cols = np.arange(self.k)
         self._cols = np.arange(self.m)
+        self.pending = np.zeros(n, dtype=bool)  # generators not made: streams in ``pcg``
+        self.pcg = PCG64Batch(n, eager=self.row > 0)
+        # a pending stream stands at ``pos``: its row holds the numbers before ``pos`` only
 
     def forget(self, envs: list[int]) -> None:
         """Drops the numbers read ahead for ``envs``: their generators were replaced."""
         self.pos[envs] = self.end[envs] = 0
+        self.pending[envs] = False
 
-    def _reserve(self, rngs: Sequence[np.random.Generator], envs: np.ndarray, size: int) -> None:
+    def seed(self, envs: list[int], seeds: list[int]) -> None:
+        """Gives ``envs`` pending generators ``seeding.np_random(s)[0]`` of their ``seeds``."""
+        self.forget(envs)
+        self.pcg.seed(envs, seeds)
+        self.pending[envs] = True
+
+    def make(self, i: int) -> np.random.Generator:
+        """Env ``i``'s pending generator, made in its state (it draws the numbers held ahead)."""
+        rng = self.pcg.generator(i)
+        p, e = int(self.pos[i]), int(self.end[i])
+        if e > p:
+            rng.random(out=self._rows[i][p:e])
+        self.pending[i] = False
+        return rng
+
+    def _reserve(
+        self, rngs: Sequence[np.random.Generator | None], envs: np.ndarray, size: int
+    ) -> None:
         """Makes ``size`` numbers available from ``pos`` in the rows of ``envs``."""
+        pending = self.pending[envs]
+        if pending.any():
+            self._reserve_pending(envs[pending], size)
+            envs = envs[~pending]
         short = envs[self.pos[envs] + size > self.end[envs]]
         if not len(short):
             return
@@ -325,17 +354,31 @@ class _Streams:
         if len(new):
             heads = self._heads if size == self.row else [r[:size] for r in self._rows]
             for i in new.tolist():
-                rngs[i].random(out=heads[i])
+                rng = rngs[i]
+                assert rng is not None
+                rng.random(out=heads[i])
             self.pos[new], self.end[new] = 0, size
         for i in short[~fresh].tolist():  # continuing streams: keep the rest, read ahead
-            row = self._rows[i]
+            rng, row = rngs[i], self._rows[i]
+            assert rng is not None
             p, e = int(self.pos[i]), int(self.end[i])
             kept = e - p
             row[:kept] = row[p:e]
-            rngs[i].random(out=row[kept:])
+            rng.random(out=row[kept:])
             self.pos[i], self.end[i] = 0, self.width
 
-    def start(self, rngs: Sequence[np.random.Generator], envs: np.ndarray) -> np.ndarray:
+    def _reserve_pending(self, envs: np.ndarray, size: int) -> None:
+        """:meth:`_reserve` for pending generators: the bookkeeping, and just ``size`` numbers."""
+        p, e = self.pos[envs], self.end[envs]
+        short = p + size > e
+        if short.any():  # as _reserve: a new one holds ``size``, a continuing one reads ahead
+            rows = envs[short]
+            self.end[rows] = np.where(e[short] == 0, size, self.width)
+            self.pos[rows] = 0
+        at = (self._base[envs] + self.pos[envs])[:, None] + np.arange(size)
+        self._flat[at] = self.pcg.random(envs, size)
+
+    def start(self, rngs: Sequence[np.random.Generator | None], envs: np.ndarray) -> np.ndarray:
         """Reserves the start-state numbers and the first noise block of ``envs`` (indices).
 
         Returns:
@@ -352,7 +395,7 @@ class _Streams:
         return u
 
     def noise(
-        self, rngs: Sequence[np.random.Generator], running: np.ndarray | None
+        self, rngs: Sequence[np.random.Generator | None], running: np.ndarray | None
     ) -> np.ndarray | None:
         """One step's noise of every env; only the ``running`` ones (None: all) use theirs up.
 
@@ -679,14 +722,22 @@ class ControlVectorEnv(VectorEnv):
         self.steps = np.zeros(self.num_envs, dtype=np.int64)
         self.prev_done = np.zeros(self.num_envs, dtype=bool)
         self._terminated = np.zeros(self.num_envs, dtype=bool)  # last step's flags
-        self._rngs: list[np.random.Generator] = []  # sub-env i's generator (from the 1st reset)
+        self._rngs: list[np.random.Generator | None] = []  # sub-env i's (None: pending)
         self._seeds: list[int] = []
         self._streams = _Streams(task, self.num_envs)
 
     @property  # type: ignore[misc]  # as SyncVectorEnv: a tuple, read-only
     def np_random(self) -> tuple[np.random.Generator, ...]:  # type: ignore[override]
-        """The sub-envs' generators, as ``SyncVectorEnv.np_random`` (empty before a reset)."""
-        return tuple(self._rngs)
+        """The sub-envs' generators, as ``SyncVectorEnv.np_random`` (empty before a reset).
+
+        A seeded sub-env's generator is made here, the first time it is asked for, in the state
+        its draws so far have left it in.
+        """
+        made = [
+            rng if rng is not None else self._streams.make(i) for i, rng in enumerate(self._rngs)
+        ]
+        self._rngs = list(made)
+        return tuple(made)
 
     @property
     def np_random_seed(self) -> tuple[int, ...]:  # type: ignore[override]
@@ -740,18 +791,7 @@ class ControlVectorEnv(VectorEnv):
         given = None
         if "state" in options:
             given = self.task.parse_state(options["state"], self.num_envs)[mask]
-        first = not self._rngs
-        reseed = {i: s for i, s in enumerate(seeds) if s is not None and (first or mask[i])}
-        made = dict(zip(reseed, np_randoms(list(reseed.values())), strict=True))  # batched
-        if first:  # a sub-env seeded by None draws fresh entropy
-            drawn = [
-                (made[i], s) if s is not None else seeding.np_random() for i, s in enumerate(seeds)
-            ]
-            self._rngs, self._seeds = [r for r, _ in drawn], [e for _, e in drawn]
-        else:
-            for i, rng in made.items():
-                self._rngs[i], self._seeds[i] = rng, reseed[i]
-        self._streams.forget(list(range(self.num_envs)) if first else list(made))
+        self._seed(seeds, mask)
         new = self._start(mask)
         if given is not None:
             new = given
@@ -764,6 +804,28 @@ class ControlVectorEnv(VectorEnv):
         self._terminated[mask] = False
         self._applied(None, None, mask)
         return self.task.observe(self.state), {}
+
+    def _seed(self, seeds: list[int | None], mask: np.ndarray) -> None:
+        """Reseeds the reset sub-envs given a seed (all sub-envs at the first reset).
+
+        A seeded sub-env's generator is pending (made when :attr:`np_random` is read); one
+        seeded by None at the first reset draws fresh entropy.
+        """
+        first = not self._rngs
+        if first:
+            self._rngs, self._seeds = [None] * self.num_envs, [0] * self.num_envs
+        if first or np.count_nonzero(mask) == self.num_envs:
+            reseed = [i for i, s in enumerate(seeds) if s is not None]
+        else:
+            reseed = [i for i in np.flatnonzero(mask).tolist() if seeds[i] is not None]
+        chosen = [int(seeds[i]) for i in reseed]  # type: ignore[arg-type]  # not None
+        self._streams.seed(reseed, chosen)
+        for i, s in zip(reseed, chosen, strict=True):
+            self._rngs[i], self._seeds[i] = None, s
+        if first and len(reseed) < self.num_envs:
+            for i in sorted(set(range(self.num_envs)) - set(reseed)):
+                self._rngs[i], self._seeds[i] = seeding.np_random()
+            self._streams.forget(sorted(set(range(self.num_envs)) - set(reseed)))
 
     def _start(self, mask: np.ndarray) -> np.ndarray:
         """Draws the start states (and first noise blocks) of the ``mask`` sub-envs."""

@@ -7,6 +7,12 @@ per rollout, so :func:`np_randoms` runs both hashes for all seeds at once in uin
 arithmetic (the algorithm of ``numpy/random/bit_generator.pyx``; its hash constants advance
 independently of the data) and hands each PCG64 its precomputed words. ``tests/test_seeding.py``
 checks states, draws and spawns against numpy's for seeds of 1 to 10 words.
+
+Most sub-envs never need a generator object at all: a seeded one draws a few doubles per
+episode. :class:`PCG64Batch` holds many seeded PCG64 states as uint64 arrays and draws their
+doubles in batch (``pcg64.h``'s 128-bit LCG and XSL-RR output; ``random()`` is
+``(next >> 11) * 2**-53``); it makes a stream's ``Generator`` only when asked, in the state the
+batch has it at. ``tests/test_seeding.py`` checks its draws, states and spawns against numpy's.
 """
 
 from __future__ import annotations
@@ -17,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.random.bit_generator import ISpawnableSeedSequence
 
-__all__ = ["np_randoms"]
+__all__ = ["PCG64Batch", "np_randoms"]
 
 POOL = 4  # uint32 words: numpy's DEFAULT_POOL_SIZE
 INIT_A, MULT_A = 0x43B0D7E5, 0x931E8875  # hashmix of the entropy (mix_entropy)
@@ -154,3 +160,105 @@ def np_randoms(seeds: Sequence[int]) -> list[np.random.Generator]:
         np.random.Generator(np.random.PCG64(_SeedSequence(s, row)))
         for s, row in zip(seeds, words, strict=True)
     ]
+
+
+_M64 = (1 << 64) - 1
+PCG_MULT = 0x2360ED051FC65DA44385DF649FCCF645  # pcg64.h: PCG_DEFAULT_MULTIPLIER_128
+_U32 = np.uint64(0xFFFFFFFF)
+_MULT_HI, _MULT_LO = np.uint64(PCG_MULT >> 64), np.uint64(PCG_MULT & _M64)
+_MULT_LO_HALVES = (np.uint64((PCG_MULT & _M64) >> 32), np.uint64(PCG_MULT & 0xFFFFFFFF))
+_SHIFT = {k: np.uint64(k) for k in (1, 11, 32, 58, 63, 64)}
+
+
+def _mulhi(x: np.ndarray, c_halves: tuple[np.uint64, np.uint64]) -> np.ndarray:
+    """The high 64 bits of the 128-bit products ``x * c`` (uint64 ``x``, constant ``c``)."""
+    x1, x0 = x >> _SHIFT[32], x & _U32
+    c1, c0 = c_halves
+    p01, p10 = x0 * c1, x1 * c0
+    mid = ((x0 * c0) >> _SHIFT[32]) + (p01 & _U32) + (p10 & _U32)
+    return x1 * c1 + (p01 >> _SHIFT[32]) + (p10 >> _SHIFT[32]) + (mid >> _SHIFT[32])
+
+
+class PCG64Batch:
+    """The PCG64 streams of ``n`` seeded generators, drawn in batch; generators made if asked.
+
+    Stream ``i`` is that of ``seeding.np_random(seeds[i])[0]`` (``Generator(PCG64(
+    SeedSequence(s)))``): :meth:`random` gives the doubles its ``random`` calls would, and
+    :meth:`generator` makes that Generator in the state the stream has reached.
+
+    Args:
+        n: number of streams (none seeded yet).
+        eager: compute the PCG64 states at :meth:`seed` (False: a stream that never draws
+            costs nothing until its generator is asked for).
+    """
+
+    def __init__(self, n: int, eager: bool = True):
+        self.eager = eager
+        self.seeds: list[int] = [0] * n
+        self.words = np.zeros((n, POOL), dtype=np.uint64)  # PCG64's seed words per stream
+        self.hi, self.lo = np.zeros(n, dtype=np.uint64), np.zeros(n, dtype=np.uint64)  # state
+        self.inc_hi, self.inc_lo = np.zeros(n, dtype=np.uint64), np.zeros(n, dtype=np.uint64)
+        self.known = np.zeros(n, dtype=bool)  # words and state computed
+
+    def seed(self, streams: Sequence[int] | np.ndarray, seeds: Sequence[int]) -> None:
+        """Restarts ``streams`` from ``SeedSequence(s)`` of their ``seeds`` (Python ints >= 0)."""
+        streams = np.asarray(streams, dtype=np.int64)
+        for i, s in zip(streams.tolist(), seeds, strict=True):
+            self.seeds[i] = s
+        self.known[streams] = False
+        if self.eager and len(streams):
+            self._start(streams)
+
+    def _start(self, streams: np.ndarray) -> None:
+        """PCG64's seeding of ``streams`` from their words (``pcg_setseq_128_srandom_r``)."""
+        words = _all_seed_words([self.seeds[i] for i in streams.tolist()])
+        self.words[streams] = words
+        w = [words[:, j] for j in range(POOL)]  # state = w0:w1, initseq = w2:w3
+        inc_hi = (w[2] << _SHIFT[1]) | (w[3] >> _SHIFT[63])  # inc = initseq << 1 | 1
+        inc_lo = (w[3] << _SHIFT[1]) | np.uint64(1)
+        self.inc_hi[streams], self.inc_lo[streams] = inc_hi, inc_lo
+        hi, lo = self._step(np.zeros_like(inc_hi), np.zeros_like(inc_lo), inc_hi, inc_lo)
+        lo2 = lo + w[1]  # state += initstate
+        hi, lo = hi + w[0] + (lo2 < lo), lo2
+        self.hi[streams], self.lo[streams] = self._step(hi, lo, inc_hi, inc_lo)
+        self.known[streams] = True
+
+    @staticmethod
+    def _step(
+        hi: np.ndarray, lo: np.ndarray, inc_hi: np.ndarray, inc_lo: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One LCG step: ``state * PCG_MULT + inc`` mod 2**128."""
+        new_hi = _mulhi(lo, _MULT_LO_HALVES) + lo * _MULT_HI + hi * _MULT_LO
+        new_lo = lo * _MULT_LO
+        out_lo = new_lo + inc_lo
+        return new_hi + inc_hi + (out_lo < new_lo), out_lo
+
+    def random(self, streams: np.ndarray, size: int) -> np.ndarray:
+        """The next ``size`` doubles of each of ``streams``: ``(len(streams), size)`` float64.
+
+        As ``rng.random(size)`` of each one's Generator (its stream advances by ``size``).
+        """
+        unknown = streams[~self.known[streams]]
+        if len(unknown):
+            self._start(unknown)
+        hi, lo = self.hi[streams], self.lo[streams]
+        inc_hi, inc_lo = self.inc_hi[streams], self.inc_lo[streams]
+        out = np.empty((size, len(streams)), dtype=np.uint64)
+        for t in range(size):  # step, then the XSL-RR output of the new state
+            hi, lo = self._step(hi, lo, inc_hi, inc_lo)
+            x, rot = hi ^ lo, hi >> _SHIFT[58]
+            out[t] = (x >> rot) | (x << ((_SHIFT[64] - rot) & _SHIFT[63]))
+        self.hi[streams], self.lo[streams] = hi, lo
+        return (out.T >> _SHIFT[11]).astype(np.float64) * 2.0**-53
+
+    def generator(self, i: int) -> np.random.Generator:
+        """Stream ``i``'s ``Generator``, in the state its stream has reached (a new object)."""
+        if not self.known[i]:
+            return np_randoms([self.seeds[i]])[0]  # it has not drawn
+        rng = np.random.Generator(np.random.PCG64(_SeedSequence(self.seeds[i], self.words[i])))
+        state = {
+            "state": (int(self.hi[i]) << 64) | int(self.lo[i]),
+            "inc": (int(self.inc_hi[i]) << 64) | int(self.inc_lo[i]),
+        }
+        rng.bit_generator.state = {**rng.bit_generator.state, "state": state}
+        return rng

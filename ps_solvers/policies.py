@@ -27,9 +27,9 @@ class IdentityFeatures:
         """Number of features (= ``dim``)."""
         return self.dim
 
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        """Features of a batch of observations ``(M, dim)`` -> ``(M, dim)`` float64."""
-        return np.asarray(obs, dtype=np.float64)
+    def __call__(self, obs: np.ndarray, dtype: type = np.float64) -> np.ndarray:
+        """Features of a batch of observations ``(M, dim)`` -> ``(M, dim)`` float64 (a copy)."""
+        return np.array(obs, dtype=dtype)
 
 
 @dataclass(frozen=True)
@@ -50,6 +50,7 @@ class FourierFeatures:
     order: int
     _scaled: np.ndarray = field(init=False, repr=False, compare=False)
     _offset: np.ndarray = field(init=False, repr=False, compare=False)
+    _levels: tuple[np.ndarray, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         low = np.asarray(self.low, dtype=np.float64)
@@ -65,25 +66,35 @@ class FourierFeatures:
         span = high - low
         scaled = np.pi * freqs / span  # (F, k)
         object.__setattr__(self, "_scaled", np.ascontiguousarray(scaled.T, dtype=np.float32))
-        object.__setattr__(self, "_offset", (scaled @ low).astype(np.float32))
+        object.__setattr__(self, "_offset", (scaled @ low).astype(np.float32)[:, None])
+        # dimension j's factors pi c_j / span_j, c_j = 0..order (feature c's is that of c_j)
+        k, levels = len(low), np.arange(self.order + 1)
+        stride = [(self.order + 1) ** (k - 1 - j) for j in range(k)]  # product order: c_0 first
+        factors = tuple(self._scaled[j, levels * stride[j]][:, None] for j in range(k))
+        object.__setattr__(self, "_levels", factors)
 
     @property
     def n_features(self) -> int:
         """Number of features, ``(order + 1)^k``."""
         return self._scaled.shape[1]
 
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        """Features of a batch of observations ``(M, k)`` -> ``(M, n_features)`` float32.
+    def __call__(self, obs: np.ndarray, dtype: type = np.float32) -> np.ndarray:
+        """Features of a batch of observations ``(M, k)`` -> ``(M, n_features)``, C order.
 
         Computed in float32, the observations' own precision, elementwise in a fixed order
-        (dimension by dimension), so that a row's features do not depend on the batch it is in.
+        (``((s_0 f_0 + s_1 f_1) + ...) - offset``, then ``cos``), so that a row's features do
+        not depend on the batch it is in; returned as ``dtype`` (float32, or float64 exactly).
+        Each product ``s_j f_j`` takes only ``order + 1`` values per row: they are computed once
+        and summed by broadcasting, features along the rows (long inner loops).
         """
         obs = np.asarray(obs, dtype=np.float32)
-        angles = obs[:, :1] * self._scaled[0]
+        n = len(obs)
+        angles = self._levels[0] * obs[:, 0]  # (order + 1, M)
         for j in range(1, obs.shape[1]):
-            angles += obs[:, j : j + 1] * self._scaled[j]
+            angles = (angles[:, None, :] + self._levels[j] * obs[:, j]).reshape(-1, n)
         angles -= self._offset
-        return np.cos(angles, out=angles)
+        np.cos(angles, out=angles)
+        return angles.T.astype(dtype, order="C")
 
 
 Features = IdentityFeatures | FourierFeatures
@@ -121,7 +132,7 @@ class LinearPolicy:
         One matrix-vector product per row (``matmul`` over the stack), so a row's result does
         not depend on the batch it is in.
         """
-        phi = self.features(obs).astype(np.float64)
+        phi = self.features(obs, np.float64)
         return np.matmul(weights, phi[:, :, None])[:, :, 0]
 
     def act(self, weights: np.ndarray, obs: np.ndarray) -> np.ndarray:

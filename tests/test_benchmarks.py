@@ -1,6 +1,7 @@
-"""The throughput, solver-speed and LQR-gap benchmark scripts run end to end on tiny budgets."""
+"""The throughput, solver-speed, protocol-speed and LQR-gap benchmark scripts run end to end on
+tiny budgets."""
 
-from benchmarks import lqr_gaps, solver_speed, throughput
+from benchmarks import lqr_gaps, protocol_speed, solver_speed, throughput
 
 
 def test_throughput_rows(capsys):
@@ -83,3 +84,17 @@ def test_report_diff_reads_top_three_and_verdicts_of_both_report_forms():
     assert "| 1 | plain | HOLDS | HOLDS | no |" in text
     assert "| 2 | plain | DOES NOT HOLD | HOLDS | **yes** |" in text
     assert "| 2 | other | - | DOES NOT HOLD | - |" in text
+
+
+def test_protocol_speed_worker_times_the_kernel_inside_the_protocol():
+    out = protocol_speed.worker("ps_envs/PendulumFixed-v0", "DMD", 1, 1, kernel=True)
+    assert 0 < out["dynamics"] and 0 < out["features"]
+    assert out["dynamics"] + out["features"] < out["instrumented"]
+
+
+def test_protocol_speed_table_of_one_task(capsys):
+    (row,) = protocol_speed.main(
+        ["--tasks", "ps_envs/LQR3-v0", "--seeds", "1", "--epochs", "1", "--repeats", "1"]
+    )
+    assert row["task"] == "ps_envs/LQR3-v0" and row["protocol"] > 0 and row["overhead"] > 1
+    assert "| LQR3-v0 |" in capsys.readouterr().out

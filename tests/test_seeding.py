@@ -17,7 +17,7 @@ from gymnasium.vector import AutoresetMode
 
 import ps_envs  # noqa: F401  (registers the IDs)
 from ps_envs.core import NOISE_BLOCK, READ_AHEAD
-from ps_envs.seeding import np_randoms
+from ps_envs.seeding import PCG64Batch, np_randoms
 
 IDS = sorted(k for k in gym.registry if k.startswith("ps_envs/"))
 MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED]
@@ -312,3 +312,69 @@ def test_reseeded_sub_envs_get_fresh_generators():
             "pool_size": 4,
             "n_children_spawned": 0,
         }
+
+
+def test_batched_pcg64_streams_draw_as_numpy_generators():
+    """``PCG64Batch`` (uint64 array arithmetic) against numpy's ``Generator(PCG64)``: the
+    doubles of ``random`` calls of several sizes, on all streams and on some, then the state,
+    later draws (64- and 32-bit) and spawns of the generators it makes, for the edge seeds."""
+    batch = PCG64Batch(len(_EDGE_SEEDS))
+    streams = np.arange(len(_EDGE_SEEDS))
+    batch.seed(streams, _EDGE_SEEDS)
+    refs = [seeding.np_random(s)[0] for s in _EDGE_SEEDS]
+    for size, some in ((3, streams), (0, streams), (33, streams[::3]), (1, streams[1::2])):
+        drawn = batch.random(some, size)
+        assert drawn.shape == (len(some), size)
+        for i, row in zip(some, drawn, strict=True):
+            np.testing.assert_array_equal(row, refs[i].random(size))
+    for i in streams:
+        _assert_same_generator(batch.generator(int(i)), refs[i])
+
+
+def test_batched_pcg64_reseeds_some_streams():
+    """Reseeding some streams restarts them; the others continue."""
+    batch = PCG64Batch(3)
+    batch.seed([0, 1, 2], [4, 5, 6])
+    batch.random(np.arange(3), 5)
+    batch.seed([1], [2**70])
+    drawn = batch.random(np.arange(3), 2)
+    np.testing.assert_array_equal(drawn[1], seeding.np_random(2**70)[0].random(2))
+    np.testing.assert_array_equal(drawn[2], seeding.np_random(6)[0].random(7)[5:])
+
+
+def test_lazy_batched_pcg64_makes_generators_of_the_seeds():
+    """With ``eager=False`` nothing is computed until a stream draws or its generator is made."""
+    batch = PCG64Batch(2, eager=False)
+    batch.seed([0, 1], [9, 2**64 + 3])
+    assert not batch.known.any()
+    _assert_same_generator(batch.generator(1), seeding.np_random(2**64 + 3)[0])
+    np.testing.assert_array_equal(
+        batch.random(np.array([0]), 4)[0], seeding.np_random(9)[0].random(4)
+    )
+
+
+@pytest.mark.parametrize("env_id", ["ps_envs/CartPole-v0", "ps_envs/LQR3-v0"])
+def test_generators_made_late_are_where_the_single_envs_are(env_id):
+    """A vector env makes a sub-env's generator only when ``np_random`` is read; made after a
+    seeded reset and steps into a second noise block, it is in its single env's state."""
+    n = 6
+    env = gym.make_vec(
+        env_id, n, vectorization_mode="vector_entry_point", autoreset_mode="Disabled"
+    )
+    singles = [gym.make(env_id).unwrapped for _ in range(n)]
+    env.reset(seed=11)
+    for i, single in enumerate(singles):
+        single.reset(seed=11 + i)
+    rng = np.random.default_rng(3)
+    for _ in range(NOISE_BLOCK + 3):
+        running = ~env.unwrapped.prev_done
+        actions = _random_actions(env, rng)
+        if "CartPole" in env_id:  # keeps the pole up, into the second block
+            state = env.unwrapped.state
+            actions = np.where(state[:, 0] + 0.3 * state[:, 1] > 0, 2, 0)
+        env.step(actions)
+        for i in np.flatnonzero(running):
+            singles[i].step(actions[i])
+    assert (~env.unwrapped.prev_done).any()
+    for mine, single in zip(env.unwrapped.np_random, singles, strict=True):
+        _assert_same_generator(mine, single.np_random)
