@@ -8,11 +8,12 @@ Per task, in a fresh process each (numpy single-threaded):
   policy's features, timed call by call in a second, instrumented run; protocol / kernel is the
   protocol's overhead.
 
-With ``--baseline REV`` the same is measured at commit ``REV`` (checked out in a temporary
-``git worktree``, removed at the end), interleaved with this checkout's runs task by task, and
-the table gives the medians over ``repeats`` rounds and their ratio (this checkout / REV).
+With ``--baseline REV ...`` the protocol is also timed at each commit ``REV`` (checked out in a
+temporary ``git worktree``, removed at the end; its kernel too with ``--baseline-kernel``),
+interleaved with this checkout's runs task by task, and the table gives the medians over
+``repeats`` rounds and the median ratio per round (this checkout / REV).
 
-    OMP_NUM_THREADS=1 python benchmarks/protocol_speed.py --baseline 30e6e10
+    python benchmarks/protocol_speed.py --baseline 3f14654 30e6e10
 """
 
 from __future__ import annotations
@@ -59,10 +60,12 @@ class Config:
     """Epochs per run."""
     repeats: int = 3
     """Rounds over the tasks; the table gives medians."""
-    baseline: str | None = None
-    """A git revision to compare against (None: this checkout only)."""
+    baselines: tuple[str, ...] = ()
+    """Git revisions to compare against (none: this checkout only)."""
     kernel: bool = True
     """Also time the dynamics and features (a second, instrumented run per measurement)."""
+    baseline_kernel: bool = False
+    """Time the baselines' dynamics and features too."""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -132,12 +135,12 @@ def worker(task: str, solver: str, seeds: int, epochs: int, kernel: bool) -> dic
 # The driver: subprocesses per (round, task, checkout), interleaved
 
 
-def measure(root: Path, task: str, cfg: Config) -> dict[str, float]:
+def measure(root: Path, task: str, cfg: Config, kernel: bool) -> dict[str, float]:
     """One worker run in a fresh process with ``root`` first on the import path."""
     env = {**os.environ, "PYTHONPATH": str(root), "OMP_NUM_THREADS": "1"}
     args = [sys.executable, str(Path(__file__).resolve()), "--worker", task]
     args += ["--solver", cfg.solver, "--seeds", str(cfg.seeds), "--epochs", str(cfg.epochs)]
-    args += [] if cfg.kernel else ["--no-kernel"]
+    args += [] if kernel else ["--no-kernel"]
     done = subprocess.run(args, env=env, capture_output=True, text=True, check=True, cwd=root)
     result: dict[str, float] = json.loads(done.stdout.strip().splitlines()[-1])
     return result
@@ -160,24 +163,29 @@ def _median(rows: list[dict[str, float]], key: str) -> float:
     return float(np.median([r[key] for r in rows]))
 
 
-def summarize(task: str, mine: list[dict[str, float]], base: list[dict[str, float]]) -> dict:
+def _ratio(mine: list[dict[str, float]], base: list[dict[str, float]]) -> float:
+    """The median over the rounds of this checkout's protocol time over the baseline's."""
+    return float(
+        np.median([m["protocol"] / b["protocol"] for m, b in zip(mine, base, strict=True)])
+    )
+
+
+def _overhead(rows: list[dict[str, float]]) -> float:
+    """The median over the rounds of the instrumented protocol time over its kernel's."""
+    return float(np.median([r["instrumented"] / (r["dynamics"] + r["features"]) for r in rows]))
+
+
+def summarize(task: str, mine: list[dict[str, float]], bases: dict[str, list[dict]]) -> dict:
     """The medians of one task's rounds, and the ratios of the table."""
     row: dict[str, Any] = {"task": task, "protocol": _median(mine, "protocol")}
     if "dynamics" in mine[0]:
-        kernel = [r["dynamics"] + r["features"] for r in mine]
         row |= {"dynamics": _median(mine, "dynamics"), "features": _median(mine, "features")}
-        row["overhead"] = float(
-            np.median([r["instrumented"] / k for r, k in zip(mine, kernel, strict=True)])
-        )
-    if base:
-        row["baseline"] = _median(base, "protocol")
-        row["ratio"] = float(
-            np.median([m["protocol"] / b["protocol"] for m, b in zip(mine, base, strict=True)])
-        )
+        row["overhead"] = _overhead(mine)
+    for rev, base in bases.items():
+        row[f"{rev}"] = _median(base, "protocol")
+        row[f"ratio {rev}"] = _ratio(mine, base)
         if "dynamics" in base[0]:
-            kernel = [r["dynamics"] + r["features"] for r in base]
-            ratios = [r["instrumented"] / k for r, k in zip(base, kernel, strict=True)]
-            row["baseline_overhead"] = float(np.median(ratios))
+            row[f"overhead {rev}"] = _overhead(base)
     return row
 
 
@@ -186,9 +194,9 @@ def table(rows: list[dict], cfg: Config) -> str:
     cols = [("task", "task", "{}"), ("protocol", "protocol (s)", "{:.2f}")]
     cols += [("dynamics", "dynamics (s)", "{:.2f}"), ("features", "features (s)", "{:.2f}")]
     cols += [("overhead", "protocol / kernel", "{:.2f}")]
-    if cfg.baseline:
-        cols += [("baseline", f"{cfg.baseline} (s)", "{:.2f}"), ("ratio", "ratio", "{:.2f}")]
-        cols += [("baseline_overhead", f"{cfg.baseline} protocol / kernel", "{:.2f}")]
+    for rev in cfg.baselines:
+        cols += [(rev, f"{rev} (s)", "{:.2f}"), (f"ratio {rev}", f"ratio to {rev}", "{:.2f}")]
+        cols += [(f"overhead {rev}", f"{rev} protocol / kernel", "{:.2f}")]
     cols = [c for c in cols if c[0] in rows[0]]
     lines = ["| " + " | ".join(c[1] for c in cols) + " |", "|" + "---|" * len(cols)]
     for row in rows:
@@ -198,19 +206,25 @@ def table(rows: list[dict], cfg: Config) -> str:
 
 
 def run(cfg: Config) -> list[dict]:
-    """Measures every task ``repeats`` times (with the baseline interleaved); the table rows."""
+    """Measures every task ``repeats`` times, the baselines interleaved; the table rows.
+
+    Each round runs the checkouts of a task one after another, in an order rotated by one per
+    round.
+    """
     with contextlib.ExitStack() as stack:
-        base_root = stack.enter_context(worktree(cfg.baseline)) if cfg.baseline else None
-        mine: dict[str, list] = {t: [] for t in cfg.tasks}
-        base: dict[str, list] = {t: [] for t in cfg.tasks}
+        roots = {rev: stack.enter_context(worktree(rev)) for rev in cfg.baselines}
+        labels = ["", *cfg.baselines]  # "": this checkout
+        times: dict[str, dict[str, list]] = {rev: {t: [] for t in cfg.tasks} for rev in labels}
         for k in range(cfg.repeats):
             for task in cfg.tasks:
-                order = [ROOT, base_root] if k % 2 == 0 else [base_root, ROOT]
-                for root in order:
-                    if root is not None:
-                        (mine if root == ROOT else base)[task].append(measure(root, task, cfg))
+                for rev in labels[k % len(labels) :] + labels[: k % len(labels)]:
+                    kernel = cfg.kernel and (not rev or cfg.baseline_kernel)
+                    root = roots[rev] if rev else ROOT
+                    times[rev][task].append(measure(root, task, cfg, kernel))
                 print(f"round {k + 1}/{cfg.repeats}: {task}", file=sys.stderr, flush=True)
-    return [summarize(t, mine[t], base[t]) for t in cfg.tasks]
+    return [
+        summarize(t, times[""][t], {rev: times[rev][t] for rev in cfg.baselines}) for t in cfg.tasks
+    ]
 
 
 def main(argv: Sequence[str] | None = None) -> list[dict]:
@@ -221,14 +235,16 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
     parser.add_argument("--seeds", type=int, default=Config.seeds)
     parser.add_argument("--epochs", type=int, default=Config.epochs)
     parser.add_argument("--repeats", type=int, default=Config.repeats)
-    parser.add_argument("--baseline", default=Config.baseline, help="a git revision")
+    parser.add_argument("--baseline", nargs="*", default=list(Config.baselines), help="revisions")
     parser.add_argument("--no-kernel", dest="kernel", action="store_false")
+    parser.add_argument("--baseline-kernel", action="store_true")
     parser.add_argument("--worker", help=argparse.SUPPRESS)  # one measurement, JSON on stdout
     a = parser.parse_args(argv)
     if a.worker:
         print(json.dumps(worker(a.worker, a.solver, a.seeds, a.epochs, a.kernel)))
         return []
-    cfg = Config(tuple(a.tasks), a.solver, a.seeds, a.epochs, a.repeats, a.baseline, a.kernel)
+    cfg = Config(tuple(a.tasks), a.solver, a.seeds, a.epochs, a.repeats, tuple(a.baseline))
+    cfg.kernel, cfg.baseline_kernel = a.kernel, a.baseline_kernel
     rows = run(cfg)
     print(f"{cfg.solver}, {cfg.seeds} seeds x {cfg.epochs} epochs, medians of {cfg.repeats}:")
     print(table(rows, cfg))

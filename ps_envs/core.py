@@ -9,6 +9,7 @@ classes only name the task in ``task_class``.
 from __future__ import annotations
 
 import abc
+import functools
 import inspect
 import reprlib
 from collections.abc import Sequence
@@ -203,8 +204,27 @@ class Task(abc.ABC):
         if np.count_nonzero(finite) < finite.size:  # cheaper than finite.all() per step
             rows = None if batch is None else ~finite.reshape(len(a), -1).all(axis=1)
             raise ValueError(f"action must be finite, got{_show(a, rows)}")
+        bounds = self._action_bounds
+        if bounds is None and a.dtype.kind == "f":  # unbounded: clipping changes nothing
+            return a.astype(space.dtype)
+        low, high = (space.low, space.high) if bounds is None else bounds
         # clip first, then cast: no overflow for huge values, same result as cast-then-clip
-        return np.clip(a, space.low, space.high).astype(space.dtype)
+        return np.clip(a, low, high).astype(space.dtype)
+
+    @functools.cached_property
+    def _action_bounds(self) -> tuple[Any, Any] | None:
+        """The Box action bounds for ``np.clip``: None if all infinite, floats if uniform.
+
+        (The same clip, without broadcasting the bounds over each row.)
+        """
+        space = self.action_space
+        assert isinstance(space, spaces.Box)
+        low, high = np.asarray(space.low, np.float64), np.asarray(space.high, np.float64)
+        if np.isneginf(low).all() and np.isposinf(high).all():
+            return None
+        if (low == low.flat[0]).all() and (high == high.flat[0]).all():
+            return float(low.flat[0]), float(high.flat[0])
+        return space.low, space.high
 
     def parse_state(self, value: Any, n: int) -> np.ndarray:
         """Validates ``options["state"]``: ``(state_dim,)`` (broadcast) or ``(n, state_dim)``.
@@ -456,8 +476,8 @@ def _seed_list(seed: Any, n: int) -> list[int | None]:
             "If seeds are passed as a list the length must match "
             f"num_envs={n} but got length={len(seed)}."
         )
-    if all(type(s) is int and s >= 0 for s in seed):  # the usual list: kept as it is
-        return list(seed)
+    if isinstance(seed, list) and set(map(type, seed)) == {int} and min(seed) >= 0:
+        return list(seed)  # the usual list (Python ints >= 0): kept as it is
     return [None if s is None else _check_seed(s, f" (seed[{i}])") for i, s in enumerate(seed)]
 
 
@@ -811,14 +831,19 @@ class ControlVectorEnv(VectorEnv):
         A seeded sub-env's generator is pending (made when :attr:`np_random` is read); one
         seeded by None at the first reset draws fresh entropy.
         """
+        n = self.num_envs
         first = not self._rngs
+        every = first or np.count_nonzero(mask) == n
+        if every and None not in seeds:  # the usual seeded reset: every sub-env
+            chosen: list[int] = seeds  # type: ignore[assignment]  # no None
+            self._streams.seed(list(range(n)), chosen)
+            self._rngs, self._seeds = [None] * n, list(chosen)
+            return
         if first:
-            self._rngs, self._seeds = [None] * self.num_envs, [0] * self.num_envs
-        if first or np.count_nonzero(mask) == self.num_envs:
-            reseed = [i for i, s in enumerate(seeds) if s is not None]
-        else:
-            reseed = [i for i in np.flatnonzero(mask).tolist() if seeds[i] is not None]
-        chosen = [int(seeds[i]) for i in reseed]  # type: ignore[arg-type]  # not None
+            self._rngs, self._seeds = [None] * n, [0] * n
+        rows = range(n) if every else np.flatnonzero(mask).tolist()
+        reseed = [i for i in rows if seeds[i] is not None]
+        chosen = [seeds[i] for i in reseed]  # type: ignore[misc]  # not None
         self._streams.seed(reseed, chosen)
         for i, s in zip(reseed, chosen, strict=True):
             self._rngs[i], self._seeds[i] = None, s

@@ -203,8 +203,11 @@ class PCG64Batch:
     def seed(self, streams: Sequence[int] | np.ndarray, seeds: Sequence[int]) -> None:
         """Restarts ``streams`` from ``SeedSequence(s)`` of their ``seeds`` (Python ints >= 0)."""
         streams = np.asarray(streams, dtype=np.int64)
-        for i, s in zip(streams.tolist(), seeds, strict=True):
-            self.seeds[i] = s
+        if len(streams) == len(self.seeds) and (streams == np.arange(len(streams))).all():
+            self.seeds = list(seeds)
+        else:
+            for i, s in zip(streams.tolist(), seeds, strict=True):
+                self.seeds[i] = s
         self.known[streams] = False
         if self.eager and len(streams):
             self._start(streams)

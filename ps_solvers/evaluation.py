@@ -154,7 +154,7 @@ def _check_seed(seed: Any, m: int) -> int | list[int] | None:
             f"seed must be an int, None or {m} non-negative ints (one per parameter vector), "
             f"got {seed!r}"
         )
-    return [int(s) for s in values]
+    return values.tolist()  # Python ints
 
 
 def _reset(venv: gym.vector.VectorEnv, seed: int | list[int] | None) -> np.ndarray:
