@@ -202,3 +202,23 @@ def test_ship_transition_equals_the_plain_sub_step_loop(small):
         for a, b in zip(got, want, strict=True):
             np.testing.assert_array_equal(a, b)
     assert want[2].any() and (want[1] == task.params.reward_gate).any() or not small
+
+
+@pytest.mark.parametrize(
+    "env_id", [k for k in IDS if isinstance(gym.spec(k).make().action_space, gym.spaces.Box)]
+)
+def test_action_validation_equals_clip_then_cast(env_id):
+    """Box actions (float64, float32, integers; inside, at and beyond the bounds, signed zeros)
+    come out as ``np.clip`` with the space's bound arrays, then the cast, gives them."""
+    env = gym.make_vec(env_id, 7, vectorization_mode="vector_entry_point")
+    task, space = env.unwrapped.task, env.single_action_space
+    low, high = np.maximum(space.low, -1e6), np.minimum(space.high, 1e6)
+    rng = np.random.default_rng(4)
+    a = rng.uniform(2 * low - 1, 2 * high + 1, (7, *space.shape))
+    a[0], a[1], a[2], a[3] = low, high, -0.0, 0.0
+    a[4] = 1e30
+    for given in (a, a.astype(np.float32), np.round(a[:, :]).clip(-1e9, 1e9).astype(np.int64)):
+        expected = np.clip(given, space.low, space.high).astype(space.dtype)
+        got = task.validate_action(given, 7)
+        assert got.dtype == expected.dtype
+        np.testing.assert_array_equal(got.view(np.uint8), expected.view(np.uint8))
