@@ -158,7 +158,21 @@ def test_diverged_lqr_runs_cannot_make_claim_3_hold_from_a_mean():
     assert np.mean(gaps["DMD"]) - np.mean(gaps["ADMD-1"]) > 1e10  # a mean "advantage"
     c3 = claims.evaluate_claims(rows)[2]
     assert c3.verdict == "INCONCLUSIVE"
-    assert all(x.measure == claims.TREND for x in c3.comparisons)
+    assert {x.measure for x in c3.comparisons} == {claims.ADVANTAGE, claims.TREND}
+
+
+def test_a_shrinking_deficit_is_no_growing_advantage():
+    """DMD at round-off on LQR3 (log10 gap -16), ADMD behind it on every LQR but less so on
+    LQR7: the "advantage" -14, -8, -1 decades grows, yet there is none; DOES NOT HOLD."""
+    log_gaps = {}
+    for t, dmd in zip(LQRS, (-16.0, -10.0, -3.0), strict=True):
+        log_gaps |= {(t, s): -2.0 + 0.01 * NOISE for s in SOLVERS}
+        log_gaps[(t, "DMD")] = dmd + 0.01 * NOISE
+    rows = _rows({(t, s): np.zeros(10) for t in LQRS for s in SOLVERS}, log_gaps)
+    c3 = claims.evaluate_claims(rows)[2]
+    trend = [x for x in c3.comparisons if x.measure == claims.TREND]
+    assert all(x.p < 0.05 for x in trend)  # the trend alone would hold
+    assert c3.verdict == "DOES NOT HOLD"
 
 
 def test_claims_need_ten_seeds_and_say_so_in_words():

@@ -118,7 +118,7 @@ def test_summary_table_gives_each_claim_under_each_reading():
     statement = "PGPE is worse than REPS and ADMD on the pendulums and ship steering."
     assert f"#### 4. {statement} **{NOT_RANK}**" in rank
     # rank claim 3: advantage log10(DMD gap / 0.5) = 0.778, 0.602, 0.301 decades: shrinking
-    assert "shrinkage in 2" in rank and "LQR3 +0.778, LQR5 +0.602, LQR7 +0.301" in rank
+    assert "the opposite for 2" in rank and "LQR3 +0.778, LQR5 +0.602, LQR7 +0.301" in rank
 
 
 def test_thesis_table_reading_needs_the_reference_rows():

@@ -74,7 +74,8 @@ SOURCE_TASKS = (PEND_FIXED, PEND, SHIP)
 """The tasks on which the source compared PGPE, REPS and ADMD (claims 4 and 5)."""
 LQRS = ("ps_envs/LQR3-v0", "ps_envs/LQR5-v0", "ps_envs/LQR7-v0")
 ADMDS = ("ADMD-1", "ADMD-2")
-SCORE, AUC, TREND = "final score", "score AUC", "log10-gap advantage, LQR7 - LQR3"
+SCORE, AUC = "final score", "score AUC"
+ADVANTAGE, TREND = "log10-gap advantage on LQR7", "log10-gap advantage, LQR7 - LQR3"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -86,9 +87,10 @@ class Comparison:
     second: str
     measure: str
     """:data:`SCORE` (final normalized score), :data:`AUC` (its mean over epochs) or
-    :data:`TREND` (claim 3: the linear contrast of the log10-gap advantage over DMD)."""
+    :data:`ADVANTAGE` and :data:`TREND` (claim 3: the log10-gap advantage over DMD on LQR7 and
+    its linear contrast over the dimensions)."""
     estimate: float
-    """Hodges-Lehmann shift first - second (TREND: the contrast, decades)."""
+    """Hodges-Lehmann shift first - second (claim 3: the contrast, decades)."""
     low: float
     high: float
     """Its two-sided 95% interval (not adjusted for the line's several comparisons)."""
@@ -107,7 +109,7 @@ class Comparison:
     """Seeds per label at which the detectable effect is the line's margin (None: nothing
     varies, or it cannot be said)."""
     probability: float | None = None
-    """P(first > second) over the pairs of seeds (None for TREND)."""
+    """P(first > second) over the pairs of seeds (None for claim 3's contrasts)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -361,13 +363,15 @@ def _claim2(f: Finals) -> tuple[Line, ...]:
 
 def _claim3(f: Finals) -> tuple[Line, ...]:
     hypothesis = (
-        "for some ADMD variant, the advantage over DMD in mean log10 final gap grows from LQR3 "
-        "to LQR7"
+        "for some ADMD variant, the advantage over DMD in mean log10 final gap exists on LQR7 "
+        "and grows from LQR3 to LQR7"
     )
     how = (
-        "Welch's test of the linear trend contrast (adv7 - adv3, adv_d = mean log10 gap of DMD "
-        "minus the variant's on LQR d; equally spaced dimensions, so LQR5 has weight 0), "
-        "one-sided (H1: > 0); Holm over the two variants; opposite: the advantage shrinks"
+        "two one-sided Welch tests per variant (adv_d = mean log10 gap of DMD minus the "
+        "variant's on LQR d): the advantage on LQR7 (H1: adv7 > 0) and the linear trend "
+        "contrast (H1: adv7 - adv3 > 0; equally spaced dimensions, so LQR5 has weight 0); a "
+        "variant shows it when both do (its p: the larger), Holm over the two variants; "
+        "opposite: a deficit on LQR7 or a shrinking advantage (the smaller p, doubled)"
     )
     g = f[TREND]
     variants = [a for a in ADMDS if all(a in g.get(t, {}) and "DMD" in g[t] for t in LQRS)]
@@ -376,33 +380,42 @@ def _claim3(f: Finals) -> tuple[Line, ...]:
     few = _few(g, [(t, a, "DMD") for t in LQRS for a in variants])
     if few:
         return (Line("source", hypothesis, how, FEW_SEEDS, few),)
-    found, contrasts = [], []
+    seven, three = g[LQRS[2]], g[LQRS[0]]
+    parts: dict[str, list[tuple[str, Contrast]]] = {}
     for a in variants:
-        c: Contrast = welch_contrast(
-            [g[LQRS[2]]["DMD"], g[LQRS[2]][a], g[LQRS[0]]["DMD"], g[LQRS[0]][a]], [1, -1, -1, 1]
-        )
-        contrasts.append(c)
-    p = [c.p("greater") for c in contrasts]
-    q = [c.p("less") for c in contrasts]
-    for a, c, pi, hp, qi, hq in zip(variants, contrasts, p, holm(p), q, holm(q), strict=True):
-        mde = c.detectable(len(variants))
+        parts[a] = [
+            (ADVANTAGE, welch_contrast([seven["DMD"], seven[a]], [1, -1])),
+            (
+                TREND,
+                welch_contrast([seven["DMD"], seven[a], three["DMD"], three[a]], [1, -1, -1, 1]),
+            ),
+        ]
+    p = [max(c.p("greater") for _, c in parts[a]) for a in variants]
+    q = [min(1.0, 2 * min(c.p("less") for _, c in parts[a])) for a in variants]
+    found = []
+    for a, hp, hq in zip(variants, holm(p), holm(q), strict=True):
         n = min(len(g[t][s]) for t in LQRS for s in (a, "DMD"))
-        lo, hi = c.interval()
-        found.append(
-            Comparison(
-                "LQR3-LQR7", a, "DMD", TREND, c.value, lo, hi, pi, hp, qi, hq, mde,
-                seeds_needed(n, mde, TREND_EFFECT),
-            )
-        )  # fmt: skip
-    verdict = _decide(
-        "any", np.array([x.p_holm for x in found]), np.array([x.opposite_holm for x in found])
-    )
+        for measure, c in parts[a]:
+            mde = c.detectable(len(variants))
+            lo, hi = c.interval()
+            found.append(
+                Comparison(
+                    LQRS[2] if measure == ADVANTAGE else "LQR3-LQR7", a, "DMD", measure,
+                    c.value, lo, hi, c.p("greater"), hp, c.p("less"), hq, mde,
+                    seeds_needed(n, mde, TREND_EFFECT),
+                )
+            )  # fmt: skip
+    verdict = _decide("any", np.array(list(holm(p))), np.array(list(holm(q))))
     adv = "; ".join(
         f"{a}: "
         + ", ".join(f"{short_name(t)} {np.mean(g[t]['DMD']) - np.mean(g[t][a]):+.3g}" for t in LQRS)
         for a in variants
     )
-    evidence = f"{_evidence(found, 'growth', 'shrinkage')}; advantages in decades: {adv}"
+    k, j = sum(x < ALPHA for x in holm(p)), sum(x < ALPHA for x in holm(q))
+    evidence = (
+        f"shown for {k} of {len(variants)} variants, the opposite for {j} (Holm-adjusted p < "
+        f"{ALPHA}); advantages in decades: {adv}"
+    )
     power = _power(found, "any", "decades", TREND_EFFECT)
     return (Line("source", hypothesis, how, verdict, evidence, power, tuple(found)),)
 

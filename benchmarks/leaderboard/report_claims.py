@@ -28,7 +28,7 @@ CLAIMS_INTRO = (
     f"shifted scores for non-inferiority and equivalence with the margin {MARGIN}), the effect "
     "the Hodges-Lehmann shift (median of the pairwise differences, first minus second) with its "
     "distribution-free 95% interval, and P(first > second) over the pairs of seeds; claim 3 is "
-    "Welch's test of a trend contrast on log10 gaps (effect of interest "
+    "two Welch tests on log10 gaps, of the advantage on LQR7 and of its trend (effect of interest "
     f"{TREND_EFFECT} decades). The p-values of a line are Holm-adjusted together; alpha "
     f"{ALPHA}. Outcomes: **HOLDS** (the test rejects its null), **DOES NOT HOLD** (the data "
     "show the opposite: a significant deficit where better was claimed, a difference beyond the "
