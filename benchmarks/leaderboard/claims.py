@@ -350,15 +350,22 @@ def _claim2(f: Finals) -> tuple[Line, ...]:
                     mde, needed, superiority_probability(x, y),
                 )
             )  # fmt: skip
-    verdict = _decide("any", np.array(list(holm(p_variant))), np.array(list(holm(q_variant))))
-    k = sum(x < ALPHA for x in holm(p_variant))
-    j = sum(x < ALPHA for x in holm(q_variant))
-    evidence = (
-        f"shown for {k} of {len(variants)} variants, the opposite for {j} (Holm-adjusted p < "
-        f"{ALPHA})"
-    )
+    verdict, evidence = _by_variant(p_variant, q_variant)
     power = _power(found, "any", "normalized-score units", MARGIN)
     return (Line("source", hypothesis, how, verdict, evidence, power, tuple(found)),)
+
+
+def _by_variant(p: list[float], q: list[float]) -> tuple[str, str]:
+    """An ``any`` line's outcome and evidence from its per-variant p-values (Holm over them).
+
+    ``p``: each variant's p of the hypothesis, ``q``: of its opposite.
+    """
+    hp, hq = holm(p), holm(q)
+    k, j = sum(x < ALPHA for x in hp), sum(x < ALPHA for x in hq)
+    evidence = (
+        f"shown for {k} of {len(p)} variants, the opposite for {j} (Holm-adjusted p < {ALPHA})"
+    )
+    return _decide("any", hp, hq), evidence
 
 
 def _claim3(f: Finals) -> tuple[Line, ...]:
@@ -405,17 +412,13 @@ def _claim3(f: Finals) -> tuple[Line, ...]:
                     seeds_needed(n, mde, TREND_EFFECT),
                 )
             )  # fmt: skip
-    verdict = _decide("any", np.array(list(holm(p))), np.array(list(holm(q))))
+    verdict, shown = _by_variant(p, q)
     adv = "; ".join(
         f"{a}: "
         + ", ".join(f"{short_name(t)} {np.mean(g[t]['DMD']) - np.mean(g[t][a]):+.3g}" for t in LQRS)
         for a in variants
     )
-    k, j = sum(x < ALPHA for x in holm(p)), sum(x < ALPHA for x in holm(q))
-    evidence = (
-        f"shown for {k} of {len(variants)} variants, the opposite for {j} (Holm-adjusted p < "
-        f"{ALPHA}); advantages in decades: {adv}"
-    )
+    evidence = f"{shown}; advantages in decades: {adv}"
     power = _power(found, "any", "decades", TREND_EFFECT)
     return (Line("source", hypothesis, how, verdict, evidence, power, tuple(found)),)
 
