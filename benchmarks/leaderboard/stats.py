@@ -19,11 +19,11 @@ Intervals of a mean over seeds are bootstrap percentile intervals (:func:`bootst
 ``scipy.stats.bootstrap``): they never leave the range of the data, unlike a Student-t interval
 on the heavy tails of LQR returns and gaps. :func:`ci95` (Student-t) remains for the sweep.
 
-:func:`welch_p` is the test of :mod:`.claims`: Welch's t-test
-(``scipy.stats.ttest_ind(equal_var=False)``). When both groups have zero variance the test is
-undefined; the difference is then decided exactly (p = 0 if the means differ in the tested
-direction, else p = 1). :func:`difference` gives the effect size with its Welch interval and
-:func:`holm` the Holm adjustment of a claim's several p-values.
+:mod:`.claims` tests with the rank tests of :func:`shift_p` (with a margin, TOST:
+:func:`equivalence_p`), the effect :func:`shift_estimate`, Welch's contrast
+(:func:`welch_contrast`) for claim 3, the power :func:`detectable_shift` and the Holm adjustment
+:func:`holm`. :func:`difference` gives a difference of means with its Welch interval (the CRN
+section).
 """
 
 from __future__ import annotations
@@ -164,18 +164,6 @@ def final_stats(rows: Sequence[Row]) -> dict[Key, Stats]:
             {name: _column(runs, name) for name in DIAGNOSTICS},
         )
     return out
-
-
-def welch_p(a: np.ndarray, b: np.ndarray, alternative: str) -> float:
-    """Welch t-test p-value for mean(a) vs mean(b) (``alternative`` as in scipy)."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    if len(a) < 2 or len(b) < 2:
-        return float("nan")
-    if np.ptp(a) == 0 and np.ptp(b) == 0:
-        d = a[0] - b[0]
-        hit = {"two-sided": d != 0, "greater": d > 0, "less": d < 0}[alternative]
-        return 0.0 if hit else 1.0
-    return float(stats.ttest_ind(a, b, equal_var=False, alternative=alternative).pvalue)
 
 
 def difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
