@@ -1,4 +1,6 @@
-"""Solvers from outside the registry: ``module:attribute`` or ``path/to/file.py:attribute``.
+"""Solvers from outside the registry: ``module:attr``, ``path/to/file.py:attr``, ``nevergrad:NAME``.
+
+``nevergrad:NAME`` is any optimizer of Nevergrad's registry (:mod:`ps_solvers.nevergrad_adapter`).
 
 The attribute is a solver object (meeting :mod:`ps_solvers.contracts`) or a zero-argument
 factory of one (a class, a function). ``ps-solve --solver`` and the leaderboard's ``--solver``
@@ -20,6 +22,7 @@ import typing
 from collections.abc import Mapping
 from typing import Any
 
+from ps_solvers import nevergrad_adapter
 from ps_solvers.contracts import SOLVER_REQUIRED, check_solver
 
 __all__ = ["checked_value", "is_plugin", "load_solver", "parse_setting", "with_settings"]
@@ -57,15 +60,23 @@ def load_solver(spec: str) -> Any:
 
     The attribute may be dotted (``module:Class.factory``). A solver object is taken as it is;
     anything else callable is called with no arguments and must return one.
+    ``nevergrad:NAME`` is the optimizer ``NAME`` of Nevergrad's registry
+    (:class:`ps_solvers.nevergrad_adapter.Nevergrad`).
 
     Raises:
         ValueError: a spec without ``:``, a module that does not import, a missing attribute,
             a factory that fails, or a result lacking part of the solver contract (the one
-            line names what is missing).
+            line names what is missing); ``nevergrad:NAME`` without Nevergrad installed or
+            with a name not in its registry.
     """
     module_name, sep, attribute = spec.rpartition(":")
     if not sep or not module_name or not attribute:
         raise ValueError(f"--solver {spec!r}: expected MODULE:ATTRIBUTE or FILE.py:ATTRIBUTE")
+    if module_name == nevergrad_adapter.PREFIX:
+        try:
+            return nevergrad_adapter.Nevergrad(attribute)
+        except (ImportError, ValueError) as err:
+            raise ValueError(f"--solver {spec}: {err}") from err
     try:
         obj = _module(module_name)
     except Exception as err:

@@ -13,7 +13,7 @@ from benchmarks.leaderboard.across import LEVELS, curves, episodes_to, summarize
 from benchmarks.leaderboard.model import Entry, Experiment, Failure, Label, Row, task_title
 from benchmarks.leaderboard.plots import diagnostics_name, plot_all, plot_diagnostics, png_name
 from benchmarks.leaderboard.presets.base import ReportSpec
-from benchmarks.leaderboard.provenance import git_commit, versions
+from benchmarks.leaderboard.provenance import git_commit, origin_text, versions
 from benchmarks.leaderboard.report_claims import plain_section, readings_section
 from benchmarks.leaderboard.report_crn import crn_section
 from benchmarks.leaderboard.stats import (
@@ -23,6 +23,7 @@ from benchmarks.leaderboard.stats import (
     final_stats,
     task_table,
 )
+from benchmarks.leaderboard.store import recorded_plugins
 from benchmarks.leaderboard.text import num
 from ps_solvers.registry import default_hyperparameters
 
@@ -156,6 +157,7 @@ def _header(exp: Experiment, meta: dict[str, Any]) -> list[str]:
         f"- wall time: {_wall(meta['invocations'])}; compute time (sum over jobs, all "
         f"invocations): {meta['compute']:.1f} s",
         f"- packages: {packages}; git commit: {meta['commit']}",
+        *[f"- plug-in {origin_text(k, v)}" for k, v in meta.get("plugins", {}).items()],
         "",
         "Ranked by the final mean policy, the policy a user would deploy: the mean over seeds of",
         "its discounted return (`mean_discounted`, the protocol's discount: what the solvers",
@@ -302,6 +304,7 @@ def write_report(
         "compute": sum(j[2] for j in jobs),
         "versions": versions(),
         "commit": git_commit(),
+        "plugins": recorded_plugins(out, exp),
         "title": f"preset `{exp.preset}`" if title is None else title,
     }
     tables = {t: task_table(st, t) for t in tasks if any(k[0] == t for k in st)}

@@ -27,7 +27,7 @@ import typing
 from typing import Any
 
 from benchmarks.leaderboard.model import Entry, Experiment, Failure, Label, Row
-from benchmarks.leaderboard.provenance import versions
+from benchmarks.leaderboard.provenance import plugin_origins, versions
 from ps_solvers.io import atomic_open, write_json_atomic
 from ps_solvers.runner import EpochRecord
 
@@ -220,7 +220,30 @@ def _check_same(out: str, old: dict[str, Any], record: dict[str, Any]) -> list[d
         )
     if old.get("versions") != record["versions"]:
         print(f"warning: package versions differ from {os.path.join(out, RUN)}", file=sys.stderr)
+    _check_plugins(out, old.get("plugins", {}), record.get("plugins", {}))
     return added
+
+
+def _check_plugins(out: str, old: dict[str, Any], new: dict[str, Any]) -> None:
+    """Raises ValueError if a plug-in's file changed since ``out``'s run recorded it.
+
+    Its rows would mix two versions of the solver. Another version of a distribution it
+    imports only warns, as for the packages of the run.
+    """
+    for source in sorted(set(old) & set(new)):
+        then, now = old[source], new[source]
+        if then.get("sha256") != now.get("sha256"):
+            raise ValueError(
+                f"--solver {source}: its file changed since {os.path.join(out, RUN)} recorded "
+                f"it (sha256 {str(then.get('sha256'))[:12]} then, {str(now.get('sha256'))[:12]} "
+                "now); its rows would mix two versions: restore it or use another --out"
+            )
+        if then.get("packages") != now.get("packages"):
+            print(
+                f"warning: the packages --solver {source} imports differ from "
+                f"{os.path.join(out, RUN)}: {then.get('packages')} then, {now.get('packages')} now",
+                file=sys.stderr,
+            )
 
 
 def _addition(entries: list[dict[str, Any]], invocations: int) -> dict[str, Any]:
@@ -235,6 +258,8 @@ def _add_entries(out: str, old: dict[str, Any], record: dict[str, Any], added: l
     """``run.json`` with the new experiment and the addition recorded (``additions``)."""
     step = _addition(added, len(old.get("invocations", [])))
     doc = {**old, "experiment": record["experiment"]}
+    if "plugins" in record:
+        doc["plugins"] = {**record["plugins"], **old.get("plugins", {})}
     write_json(os.path.join(out, RUN), {**doc, "additions": [*old.get("additions", []), step]})
     labels = sorted({e["label"] for e in added})
     print(f"adding {len(added)} entries ({', '.join(labels)}) to the run in {out}")
@@ -376,6 +401,20 @@ def _from_published(out: str, experiment: Experiment, record: dict[str, Any]) ->
     write_json(os.path.join(out, RUN), doc)
 
 
+def recorded_plugins(out: str, experiment: Experiment) -> dict[str, dict[str, Any]]:
+    """The plug-ins' origins as ``out``'s ``run.json`` recorded them.
+
+    Computed now for a plug-in it does not record (e.g. a directory without ``run.json``).
+    """
+    found = plugin_origins(e.source for e in experiment.entries)
+    try:
+        with open(os.path.join(out, RUN)) as f:
+            recorded = json.load(f).get("plugins", {})
+    except (OSError, ValueError):
+        recorded = {}
+    return {s: recorded.get(s, origin) for s, origin in found.items()}
+
+
 def prepare_dir(out: str, experiment: Experiment, resume: bool) -> list[Row]:
     """Creates or reopens ``out``; returns the rows already there.
 
@@ -392,6 +431,9 @@ def prepare_dir(out: str, experiment: Experiment, resume: bool) -> list[Row]:
     os.makedirs(out, exist_ok=True)
     run_path, results = os.path.join(out, RUN), os.path.join(out, RESULTS)
     record = {"experiment": experiment_json(experiment), "versions": versions()}
+    origins = plugin_origins(e.source for e in experiment.entries)
+    if origins:
+        record["plugins"] = origins
     published = os.path.join(out, PUBLISHED)
     if resume and not os.path.exists(results) and os.path.exists(published):
         if not os.path.exists(run_path):  # published rows alone: they must fit the options
@@ -408,6 +450,9 @@ def prepare_dir(out: str, experiment: Experiment, resume: bool) -> list[Row]:
         added = _check_same(out, old, record)
         if added:
             _add_entries(out, old, record, added)
+        elif set(record.get("plugins", {})) - set(old.get("plugins", {})):
+            merged = {**record["plugins"], **old.get("plugins", {})}
+            write_json(run_path, {**old, "plugins": merged})  # a run from before provenance
         return read_rows(results, repair=True)
     if os.path.exists(results) and os.path.getsize(results) > 0:
         raise ValueError(f"{out} holds {RESULTS} but no {RUN}; refusing to touch it")
