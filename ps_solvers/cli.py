@@ -50,7 +50,12 @@ from ps_solvers.base import Solver
 from ps_solvers.contracts import hyperparameters_of
 from ps_solvers.io import write_json_atomic
 from ps_solvers.plugins import is_plugin, load_solver, parse_setting, with_settings
-from ps_solvers.protocol import EPISODES_PER_ITERATION, ITERATIONS_PER_EPOCH, default_discount
+from ps_solvers.protocol import (
+    EPISODES_PER_ITERATION,
+    ITERATIONS_PER_EPOCH,
+    POLICIES,
+    default_discount,
+)
 from ps_solvers.registry import (
     SOLVERS,
     default_hyperparameters,
@@ -216,6 +221,14 @@ def _parser() -> argparse.ArgumentParser:
         "state and noise (an extension; evaluations stay independent)",
     )
     parser.add_argument(
+        "--policy",
+        choices=list(POLICIES),
+        default="fourier",
+        help="the policy class: the source's (fourier: Fourier features, identity on Segway and "
+        "LQR), or ours: rbf (Gaussian RBF features), mlp (a tanh network, 8 hidden units) "
+        "(default: %(default)s)",
+    )
+    parser.add_argument(
         "--out",
         help="write the Result as JSON here (missing folders are created; a run that stops early "
         "writes its finished epochs)",
@@ -275,8 +288,9 @@ def _check_arguments(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _document(args: argparse.Namespace, env_kwargs: dict[str, Any], result: Result) -> Any:
-    """The ``--out`` JSON: ``result.to_dict()`` with the env kwargs and the nonfinite mode."""
-    return {**result.to_dict(), "env_kwargs": env_kwargs, "nonfinite": args.nonfinite}
+    """The ``--out`` JSON: ``result.to_dict()`` with the env kwargs, nonfinite mode and policy."""
+    doc = {**result.to_dict(), "env_kwargs": env_kwargs, "nonfinite": args.nonfinite}
+    return {**doc, "policy": args.policy}
 
 
 def _partial(
@@ -344,6 +358,7 @@ def _run(args: argparse.Namespace, env_kwargs: dict[str, Any], solver: Solver) -
             progress=args.progress,
             callback=on_epoch,
             crn=args.crn,
+            policy=args.policy,
         )
     except KeyboardInterrupt:
         where = stopped("interrupted")

@@ -38,6 +38,7 @@ from ps_solvers.protocol import (
     ITERATIONS_PER_EPOCH,
     default_discount,
     default_policy,
+    policy_for,
 )
 from ps_solvers.validation import shown
 
@@ -157,7 +158,10 @@ def optimize_many(
         episodes: samples (= episodes) per iteration.
         eval_episodes: episodes of each of the two evaluations after every epoch.
         gamma: discount to maximize (default :func:`ps_solvers.protocol.default_discount`).
-        policy: the policy (default :func:`ps_solvers.protocol.default_policy`).
+        policy: the policy object, or the name of a policy class of
+            :data:`ps_solvers.protocol.POLICIES` (``"fourier"``, ``"rbf"``, ``"mlp"``, built by
+            :func:`ps_solvers.protocol.policy_for`); default the source's,
+            :func:`ps_solvers.protocol.default_policy`.
         target: stop a run once its ``eval_return`` reaches this value.
         env_kwargs: keyword arguments for the env (e.g. ``dim`` for ``ps_envs/LQR-v0``).
         nonfinite: for a non-finite training return (a diverged episode, see
@@ -175,11 +179,11 @@ def optimize_many(
     Raises:
         TypeError: a solver or policy lacking a required part of its contract
             (:mod:`ps_solvers.contracts`, docs/extending.md).
-        ValueError: for non-positive budgets, an empty ``seeds``, an unknown ``nonfinite`` or a
-            ``crn`` that is not a bool.
+        ValueError: for non-positive budgets, an empty ``seeds``, an unknown ``nonfinite``, a
+            ``crn`` that is not a bool, or an unknown policy name.
     """
     check_solver(solver)
-    if policy is not None:
+    if policy is not None and not isinstance(policy, str):
         check_policy(policy)
     _check_arguments(epochs, iterations_per_epoch, episodes, eval_episodes, seeds, nonfinite)
     if not isinstance(crn, (bool, np.bool_)):
@@ -277,7 +281,10 @@ class _Task:
     ) -> _Task:
         """Reads the policy spaces from a probe env closed by ``stack``."""
         probe = stack.enter_context(contextlib.closing(gym.make(env_id, **env_kwargs)))
-        policy = default_policy(env_id, probe) if policy is None else policy
+        if policy is None:
+            policy = default_policy(env_id, probe)
+        elif isinstance(policy, str):
+            policy = policy_for(env_id, policy, probe)
         return cls(
             env_id=env_id,
             env_kwargs=env_kwargs,

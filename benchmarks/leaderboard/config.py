@@ -6,7 +6,7 @@ import dataclasses
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import tyro
 
@@ -56,6 +56,10 @@ class Config:
     the value a Python literal); it appears in their label, e.g. ARS[alpha=0.02]."""
     seeds: FromPreset = None
     """Number of seeds per (task, label), seeds FIRST..FIRST+N-1 (tuned: of the final stage)."""
+    policy: Literal["fourier", "rbf", "mlp"] = "fourier"
+    """The policy class of every run: the source's (fourier: Fourier features, identity on
+    Segway and LQR) or ours, rbf (Gaussian RBF features) or mlp (a tanh network, 8 hidden
+    units) (ps_solvers.protocol.policy_for; part of the numbers)."""
     first_seed: int = 0
     """The first seed of the final stage (e.g. 100 for the confirmation seed set 100..124)."""
     epochs: FromPreset = None

@@ -56,6 +56,7 @@ def run_job(job: Job) -> Outcome:
             nonfinite="worst",  # a diverged episode ranks last instead of aborting the whole job
             callback=seen,
             crn=job.crn,
+            policy=job.policy,
         )
     except Exception as err:
         epoch = min(done[0] + 1, job.epochs)

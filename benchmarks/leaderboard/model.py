@@ -206,6 +206,8 @@ class Job:
     eval_episodes: int
     crn: bool = False
     """Train under common random numbers (:func:`ps_solvers.runner.optimize_many`)."""
+    policy: str = "fourier"
+    """The policy class (:data:`ps_solvers.protocol.POLICIES`)."""
 
     def runs(self) -> tuple[Run, ...]:
         """The runs this job computes."""
@@ -247,12 +249,15 @@ class Experiment:
     """Recorded from :data:`ps_solvers.protocol.ITERATIONS_PER_EPOCH` (the runner's default)."""
     crn: bool = False
     """Training under common random numbers (its labels end in ``+CRN``)."""
+    policy: str = "fourier"
+    """The policy class of every run (:data:`ps_solvers.protocol.POLICIES`; ``"fourier"``: the
+    source's, :func:`ps_solvers.protocol.default_policy`)."""
 
     def jobs(self) -> list[Job]:
         """The jobs, longest episodes first (stable: otherwise in entry order)."""
-        per, crn = self.seeds_per_job, self.crn
+        per, crn, budget = self.seeds_per_job, self.crn, (self.episodes, self.eval_episodes)
         jobs = [
-            Job(e, self.seeds[i : i + per], self.epochs, self.episodes, self.eval_episodes, crn)
+            Job(e, self.seeds[i : i + per], self.epochs, *budget, crn, self.policy)
             for e in self.entries
             for i in range(0, len(self.seeds), per)
         ]

@@ -153,7 +153,12 @@ def _header(exp: Experiment, meta: dict[str, Any]) -> list[str]:
         f"- seeds: {len(seeds)} ({seeds[0]}..{seeds[-1]}), {exp.seeds_per_job} per batched job; "
         f"epochs: {exp.epochs} of {exp.iterations_per_epoch} iterations x {exp.episodes} "
         f"episodes; evaluation: {exp.eval_episodes} episodes (sampled) + {exp.eval_episodes} "
-        "(mean policy) after every epoch",
+        "(mean policy) after every epoch"
+        + (
+            ""
+            if exp.policy == "fourier"
+            else f"; policy class: {exp.policy} (ours, not the source's)"
+        ),
         f"- wall time: {_wall(meta['invocations'])}; compute time (sum over jobs, all "
         f"invocations): {meta['compute']:.1f} s",
         f"- packages: {packages}; git commit: {meta['commit']}",

@@ -87,8 +87,8 @@ def row_from_json(doc: dict[str, Any]) -> Row:
 def experiment_json(exp: Experiment) -> dict[str, Any]:
     """The JSON form of an experiment stored in ``run.json`` (the entries under ``runs``).
 
-    ``crn`` and a plug-in entry's ``source`` are recorded only when set, so directories written
-    before they existed resume.
+    ``crn``, a policy other than the source's and a plug-in entry's ``source`` are recorded only
+    when set, so directories written before they existed resume.
     """
 
     def entry(e: Entry) -> dict[str, Any]:
@@ -101,6 +101,8 @@ def experiment_json(exp: Experiment) -> dict[str, Any]:
     doc["iterations_per_epoch"] = exp.iterations_per_epoch
     if exp.crn:
         doc["crn"] = True
+    if exp.policy != "fourier":
+        doc["policy"] = exp.policy
     return json.loads(json.dumps(doc))
 
 

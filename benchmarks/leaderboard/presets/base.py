@@ -102,6 +102,7 @@ class Preset(abc.ABC):
                 ("--solvers", bool(cfg.solvers)),
                 ("--seeds", cfg.seeds is not None),
                 ("--first-seed", cfg.first_seed != 0),
+                ("--policy", cfg.policy != "fourier"),
                 ("--epochs", cfg.epochs is not None),
                 ("--episodes", cfg.episodes != EPISODES_PER_ITERATION),
                 ("--eval-episodes", cfg.eval_episodes != EPISODES_PER_ITERATION),
@@ -153,6 +154,7 @@ def experiment(
         episodes=cfg.episodes,
         eval_episodes=cfg.eval_episodes,
         crn=crn,
+        policy=cfg.policy,
     )
 
 
