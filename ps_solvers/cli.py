@@ -216,9 +216,15 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--crn",
-        action="store_true",
-        help="train under common random numbers: each iteration's population shares one start "
-        "state and noise (an extension; evaluations stay independent)",
+        nargs="?",
+        type=int,
+        const=1,
+        default=0,
+        metavar="M",
+        help="train under common random numbers (an extension; evaluations stay independent): "
+        "--crn, each iteration's population shares one start state and noise; --crn M (M >= 2 "
+        "dividing --episodes), episodes // M candidates each rolled out on the same M starts, "
+        "told the mean of its M returns",
     )
     parser.add_argument(
         "--policy",

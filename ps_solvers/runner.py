@@ -109,15 +109,20 @@ class Result:
     optimal_return: float | None
     """Exact optimal expected discounted return J* over the episodes' horizon, with the run's
     discount (None where no record can have a ``gap``; :attr:`gap_note` says why)."""
-    crn: bool = False
-    """Whether the training batches shared their randomness (``optimize(..., crn=True)``)."""
+    crn: int = 0
+    """Shared starts per iteration of common random numbers (``optimize(..., crn=m)``): 0 none,
+    1 one episode seed for the whole population (``crn=True``), m each candidate on m."""
     gap_note: str | None = None
     """Why records have no ``gap`` (and which), e.g. ``"no gap: the task has no exact optimum"``
     or a bound of the env that acts on the mean policy's episodes; None: every record has one."""
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-serializable dict of the fields (history entries: :meth:`EpochRecord.to_dict`)."""
+        """A JSON-serializable dict of the fields (history entries: :meth:`EpochRecord.to_dict`).
+
+        ``crn`` is ``false`` / ``true`` for no or one shared start, else the number of starts.
+        """
         d = asdict(self)
+        d["crn"] = self.crn if self.crn > 1 else bool(self.crn)  # as before multi-start CRN
         d["history"] = [rec.to_dict() for rec in self.history]
         d["mean"] = self.mean.tolist()
         return d
@@ -143,7 +148,7 @@ def optimize_many(
     nonfinite: str = "raise",
     progress: bool = False,
     callback: Callable[[int, EpochRecord], None] | None = None,
-    crn: bool = False,
+    crn: bool | int = False,
 ) -> list[Result]:
     """Runs ``solver`` once per seed on ``env_id``, all seeds batched in one vector env.
 
@@ -169,9 +174,13 @@ def optimize_many(
             ``"worst"`` (the run's lowest finite return). Evaluation means keep ``-inf``.
         progress: show a tqdm bar over epochs.
         callback: called as ``callback(run_index, record)`` after every epoch of every run.
-        crn: train under common random numbers: each run's population of an iteration gets
-            one episode seed, so its episodes share their start state and noise
-            (docs/solvers.md). Evaluations are unaffected.
+        crn: train under common random numbers (docs/solvers.md): ``True`` or ``1``, each
+            run's population of an iteration gets one episode seed, so its episodes share their
+            start state and noise; an int ``m >= 2``, each iteration draws ``m`` episode seeds
+            and the population is ``episodes // m`` candidates (``m`` must divide
+            ``episodes``), each rolled out on all ``m``, its training return the mean of its
+            ``m`` discounted returns. ``False`` or ``0``: independent episodes. Evaluations
+            are unaffected.
 
     Returns:
         One :class:`Result` per seed, in order.
@@ -180,14 +189,14 @@ def optimize_many(
         TypeError: a solver or policy lacking a required part of its contract
             (:mod:`ps_solvers.contracts`, docs/extending.md).
         ValueError: for non-positive budgets, an empty ``seeds``, an unknown ``nonfinite``, a
-            ``crn`` that is not a bool, or an unknown policy name.
+            ``crn`` that is not a bool or an int >= 0 dividing ``episodes``, or an unknown
+            policy name.
     """
     check_solver(solver)
     if policy is not None and not isinstance(policy, str):
         check_policy(policy)
     _check_arguments(epochs, iterations_per_epoch, episodes, eval_episodes, seeds, nonfinite)
-    if not isinstance(crn, (bool, np.bool_)):
-        raise ValueError(f"crn must be True or False, got {shown(crn)}")
+    starts = crn_starts(crn, episodes)
     start = time.perf_counter()
     with contextlib.ExitStack() as stack:  # the probe env, the batch envs and the bar
         task = _Task.make(env_id, dict(env_kwargs or {}), gamma, policy, stack)
@@ -196,10 +205,11 @@ def optimize_many(
         desc = f"{solver.name} on {env_id}"
         bar = stack.enter_context(tqdm(total=epochs, desc=desc, unit="epoch", disable=not progress))
         budget = epochs * iterations_per_epoch * episodes
-        runs = _Runs.start(solver, seeds, task.policy.n_params, episodes, budget)
+        population = episodes // max(starts, 1)
+        runs = _Runs.start(solver, seeds, task.policy.n_params, population, budget)
         for epoch in range(1, epochs + 1):
             for _ in range(iterations_per_epoch):
-                train = _train(solver, runs, task, envs.train, episodes, nonfinite, crn)
+                train = _train(solver, runs, task, envs.train, episodes, nonfinite, starts)
             evals = _evaluate(solver, runs, task, envs, eval_episodes)
             used = episodes * iterations_per_epoch * epoch
             for i in list(runs.running):
@@ -210,7 +220,7 @@ def optimize_many(
             bar.update(1)
             if not runs.running:
                 break
-    return _results(solver, task, exact, seeds, runs, time.perf_counter() - start, bool(crn))
+    return _results(solver, task, exact, seeds, runs, time.perf_counter() - start, starts)
 
 
 def optimize(solver: Solver, env_id: str, *, seed: int = 0, **kwargs: Any) -> Result:
@@ -480,23 +490,55 @@ def _train(
     venv: gym.vector.VectorEnv,
     episodes: int,
     nonfinite: str,
-    crn: bool,
+    crn: int,
 ) -> list[np.ndarray]:
     """One iteration of every running run: ask, roll out together, tell; the returns per run.
 
-    Each run draws ``episodes`` episode seeds; with ``crn`` its whole population gets the first.
+    Each run draws ``episodes`` episode seeds. With ``crn = m >= 1`` it asks ``episodes // m``
+    candidates and rolls each out on the first ``m`` seeds (candidate by candidate: rows
+    ``c m .. c m + m - 1`` are candidate ``c`` on seeds ``0 .. m - 1``); a candidate's return
+    is the mean of its ``m`` (after ``nonfinite``). ``m = 1`` is the whole population on the
+    first seed.
     """
+    m = max(crn, 1)
     for i in runs.running:
-        runs.last[i] = solver.ask(runs.states[i], runs.rngs[i], episodes)
+        runs.last[i] = solver.ask(runs.states[i], runs.rngs[i], episodes // m)
     seeds = runs.draw(episodes)
+    thetas = runs.last
     if crn:
-        seeds = [np.repeat(s[:1], episodes) for s in seeds]
-    train = np.split(runs.rollout(task, venv, runs.last, seeds).discounted, len(runs.last))
+        seeds = [np.tile(s[:crn], episodes // crn) for s in seeds]
+    if crn > 1:
+        thetas = [np.repeat(x, crn, axis=0) for x in runs.last]
+    train = np.split(runs.rollout(task, venv, thetas, seeds).discounted, len(runs.last))
     if nonfinite == "worst":
         train = [_worst_for_nonfinite(r) for r in train]
+    if crn > 1:
+        train = [r.reshape(-1, crn).mean(axis=1) for r in train]
     for i in runs.running:
         runs.states[i] = solver.tell(runs.states[i], runs.last[i], train[i])
     return train
+
+
+def crn_starts(crn: bool | int, episodes: int) -> int:
+    """The shared starts per iteration of ``crn`` (0: none): ``True`` is 1, ``False`` 0.
+
+    Raises:
+        ValueError: ``crn`` not a bool or an int >= 0, or an ``m >= 2`` that does not divide
+            ``episodes`` (the population is ``episodes // m`` candidates of ``m`` episodes).
+    """
+    if isinstance(crn, (bool, np.bool_)):
+        return int(crn)
+    if not isinstance(crn, (int, np.integer)) or crn < 0:
+        raise ValueError(
+            f"crn must be True, False or a number of shared starts >= 1, got {shown(crn)}"
+        )
+    if crn > 1 and episodes % crn:
+        raise ValueError(
+            f"crn={int(crn)} needs episodes divisible by {int(crn)} (got {episodes}): each of "
+            f"episodes // crn candidates is rolled out on the {int(crn)} shared starts; "
+            f"divisors of {episodes}: {[d for d in range(1, episodes + 1) if episodes % d == 0]}"
+        )
+    return int(crn)
 
 
 def _worst_for_nonfinite(returns: np.ndarray) -> np.ndarray:
@@ -584,7 +626,7 @@ def _results(
     seeds: Sequence[int],
     runs: _Runs,
     wall: float,
-    crn: bool,
+    crn: int,
 ) -> list[Result]:
     """One :class:`Result` per run."""
     hyper = hyperparameters_of(solver)

@@ -14,8 +14,10 @@ from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.config import parse
 from benchmarks.leaderboard.model import Label
 from benchmarks.leaderboard.presets import crn, registry, tuned
-from ps_solvers import optimize, optimize_many
+from ps_solvers import make_solver, optimize, optimize_many
 from ps_solvers.cli import main as ps_solve
+from ps_solvers.evaluation import evaluate, make_batch_env
+from ps_solvers.protocol import default_discount, default_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE = str(ROOT / "benchmarks" / "hyperparameters.json")
@@ -49,7 +51,7 @@ def test_crn_leaves_the_evaluation_episodes_unchanged():
         assert [getattr(a, k) for k in keys] == [getattr(b, k) for k in keys]
         assert a.train_return != b.train_return  # the training batches did change
     assert runs[1].crn and not runs[0].crn
-    with pytest.raises(ValueError, match="crn must be True or False"):
+    with pytest.raises(ValueError, match="crn must be True, False or a number of shared starts"):
         optimize(Recorder(), "ps_envs/LQR3-v0", crn="yes", epochs=1)
 
 
@@ -120,3 +122,86 @@ def test_bad_crn_and_compare_options_are_refused(tmp_path, extra, capsys):
     assert main(argv) == 2
     assert not os.path.exists(tmp_path / "x" / store.RESULTS)
     assert "error:" in capsys.readouterr().err
+
+
+# --- several shared starts: crn=m (issue: multi-start CRN) ---
+
+
+def test_crn_true_and_crn_1_are_the_same_run_bit_for_bit():
+    kw = {"epochs": 2, "episodes": 6, "eval_episodes": 4, "seed": 2}
+    a = optimize(make_solver("CMA-ES"), "ps_envs/Pendulum-v0", crn=True, **kw)
+    b = optimize(make_solver("CMA-ES"), "ps_envs/Pendulum-v0", crn=1, **kw)
+    assert [r.to_dict() for r in a.history][0].keys() == [r.to_dict() for r in b.history][0].keys()
+    keys = ("train_return", "eval_return", "mean_return", "mean_discounted")
+    assert [[getattr(r, k) for k in keys] for r in a.history] == [
+        [getattr(r, k) for k in keys] for r in b.history
+    ]
+    assert np.array_equal(a.mean, b.mean) and a.crn == b.crn == 1
+
+
+@pytest.mark.parametrize("m", [2, 4])
+def test_crn_m_rolls_each_candidate_out_on_the_same_m_starts_and_tells_their_mean(m):
+    """Candidate c's episodes are rows c m .. c m + m - 1 on the iteration's first m seeds."""
+    env_id, episodes = "ps_envs/Pendulum-v0", 8
+    kw = {"epochs": 2, "episodes": episodes, "eval_episodes": 3, "iterations_per_epoch": 1}
+    same = Recorder(same=True)  # every candidate the mean: equal told returns iff equal starts
+    optimize_many(same, env_id, [0], crn=m, **kw)
+    assert [len(t) for t in same.told] == [episodes // m] * 2
+    assert all(np.all(t == t[0]) for t in same.told)  # every candidate on the same m starts
+    assert same.told[0][0] != same.told[1][0]  # and other starts in the next iteration
+    # by hand: the first iteration's m seeds, each candidate's m returns, their mean
+    spread = Recorder()  # REPS's own samples: candidates differ
+    optimize_many(spread, env_id, [0], crn=m, **kw)
+    from ps_solvers.runner import _SEED_BOUND, _episode_seeds
+
+    starts = _episode_seeds(0).integers(_SEED_BOUND, size=episodes)[:m]
+    inner, policy = make_solver("REPS"), default_policy(env_id)
+    state = inner.init(policy.n_params)
+    thetas = inner.ask(state, np.random.default_rng(0), episodes // m)
+    venv = make_batch_env(env_id, episodes)
+    rows, seeds = np.repeat(thetas, m, axis=0), np.tile(starts, episodes // m).tolist()
+    got = evaluate(venv, policy, rows, gamma=default_discount(env_id), seed=seeds)
+    venv.close()
+    np.testing.assert_array_equal(spread.told[0], got.discounted.reshape(-1, m).mean(axis=1))
+
+
+def test_crn_m_tells_the_population_size_to_init_and_refuses_a_non_divisor():
+    seen = {}
+
+    class Sized(Recorder):
+        def init(self, dim, population):
+            seen["population"] = population
+            return super().init(dim)
+
+    optimize(Sized(), "ps_envs/LQR3-v0", crn=4, epochs=1, episodes=8, eval_episodes=2)
+    assert seen["population"] == 2
+    with pytest.raises(ValueError, match=r"crn=3 needs episodes divisible by 3 \(got 100\)"):
+        optimize(Recorder(), "ps_envs/LQR3-v0", crn=3, epochs=1)
+    with pytest.raises(ValueError, match="crn must be True, False or a number of shared starts"):
+        optimize(Recorder(), "ps_envs/LQR3-v0", crn=-1, epochs=1)
+
+
+def test_multi_start_crn_labels_cli_and_record(tmp_path, capsys):
+    assert str(Label("CMA-ES", crn=4)) == "CMA-ES+CRN4" and str(Label("CMA-ES", crn=True)) == (
+        "CMA-ES+CRN"
+    )
+    for text in ("CMA-ES+CRN4", "DMD[rank,eta=0.5]+CRN12", "CMA-ES+CRN"):
+        assert str(Label.parse(text)) == text
+    assert Label.parse("CMA-ES+CRN4").crn == 4 and Label.parse("CMA-ES+CRN").crn == 1
+    with pytest.raises(ValueError, match=r"ends in \+CRN or \+CRNM"):
+        Label("Mine+CRN4").check()
+    out = tmp_path / "run"
+    argv = ["--out", str(out), "--tasks", "LQR3", "--solvers", "CMA-ES", *TINY]
+    assert main([*argv, "--crn", "4"]) == 2  # 4 does not divide the 6 episodes
+    assert "--crn: crn=4 needs episodes divisible by 4 (got 6)" in capsys.readouterr().err
+    assert not out.exists()
+    assert main([*argv, "--crn", "2"]) == 0
+    rows = store.read_rows(os.path.join(out, store.RESULTS))
+    assert {str(r.label) for r in rows} == {"CMA-ES+CRN2"}
+    assert json.loads((out / store.RUN).read_text())["experiment"]["crn"] == 2
+    assert parse(["--out", "x", "--crn"]).crn == 1 and parse(["--out", "x", "--crn", "4"]).crn == 4
+    assert parse(["--out", "x", "--crn", "--quiet"]).crn == 1
+    r = tmp_path / "r.json"
+    solve = ["ps_envs/LQR3-v0", "--solver", "DMD", "--epochs", "1", "--episodes", "4"]
+    assert ps_solve([*solve, "--crn", "2", "--out", str(r)]) == 0
+    assert json.loads(r.read_text())["crn"] == 2

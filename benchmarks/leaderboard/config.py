@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -91,10 +92,11 @@ class Config:
     """Seeds per grid value of --sweep."""
     sweep_epochs: int = 20
     """Epochs per run of --sweep."""
-    crn: bool = False
-    """Train under common random numbers: per iteration, each seed's population shares its start
-    states and noise (evaluations stay independent); labels read e.g. CMA-ES+CRN. The crn preset
-    sets it."""
+    crn: Annotated[int, _shown("0: off", "[M]")] = 0
+    """Train under common random numbers (evaluations stay independent): --crn, per iteration
+    each seed's population shares its start state and noise (labels CMA-ES+CRN); --crn M (M >= 2
+    dividing --episodes), episodes // M candidates each rolled out on the same M starts and told
+    the mean of its M returns (labels CMA-ES+CRN4). The crn preset sets --crn."""
     compare: Annotated[str | None, _shown("none", "DIR")] = None
     """A leaderboard directory whose rows the report compares with (not part of the numbers):
     for the tuned preset, the full preset's (the claims' thesis-table reading); for the crn
@@ -112,6 +114,19 @@ class Config:
     worker's) as it fails (not part of the numbers)."""
 
 
+def _bare_crn(argv: Sequence[str]) -> list[str]:
+    """``argv`` with a bare ``--crn`` (no number after it) written ``--crn 1``."""
+    out = list(argv)
+    for i in reversed(range(len(out))):
+        if out[i] == "--crn" and (i + 1 == len(out) or out[i + 1].startswith("-")):
+            out.insert(i + 1, "1")
+    return out
+
+
 def parse(argv: Sequence[str] | None) -> Config:
-    """A :class:`Config` from command-line arguments (exits 0 after --help, 2 on bad syntax)."""
-    return tyro.cli(Config, args=argv, prog=PROG, config=(tyro.conf.FlagCreatePairsOff,))
+    """A :class:`Config` from command-line arguments (exits 0 after --help, 2 on bad syntax).
+
+    ``--crn`` alone is ``--crn 1`` (one shared start).
+    """
+    args = _bare_crn(sys.argv[1:] if argv is None else argv)
+    return tyro.cli(Config, args=args, prog=PROG, config=(tyro.conf.FlagCreatePairsOff,))

@@ -16,10 +16,14 @@ from ps_solvers.protocol import ITERATIONS_PER_EPOCH
 from ps_solvers.runner import EpochRecord
 
 CRN_SUFFIX = "+CRN"
-"""Ends the label of every entry trained under common random numbers."""
+"""Ends the label of every entry trained under common random numbers (``+CRN4``: on 4 shared
+starts per iteration, :func:`ps_solvers.runner.optimize_many`'s ``crn=4``)."""
 NEVER = "never"
 """How a label writes the value None (e.g. ADMD's ``restart=never``)."""
-_LABEL = re.compile(r"(?P<solver>[^\[\]|]+?)(\[(?P<items>[^\[\]]*)\])?(?P<crn>\+CRN)?")
+_LABEL = re.compile(
+    r"(?P<solver>[^\[\]|]+?)(\[(?P<items>[^\[\]]*)\])?(?P<crn>\+CRN(?P<m>[2-9]|[1-9]\d+)?)?"
+)
+_CRN_END = re.compile(r"\+CRN\d*$")
 NAME_FORBIDS = ("[", "]", "|")
 """Characters a solver's name may not hold: ``[`` and ``]`` delimit a label's items, ``|`` a
 Markdown table's cells (anything else, a comma included, is fine: ``1,lambda-ES``)."""
@@ -54,7 +58,8 @@ class Label:
 
     Written ``SOLVER[READING,KEY=VALUE,...]+CRN``, each part optional but the solver: ``DMD``,
     ``DMD[rank]``, ``ADMD-1[init_cov=0.5]``, ``DMD[rank,eta=0.5,covariance=diagonal]``,
-    ``CMA-ES+CRN``. Numbers print with ``:g`` and None as ``never``.
+    ``CMA-ES+CRN``, ``CMA-ES+CRN4`` (4 shared starts). Numbers print with ``:g`` and None as
+    ``never``.
     """
 
     solver: str
@@ -62,8 +67,9 @@ class Label:
     """``full``, ``diagonal``, ``rank`` (the tuned preset's readings of the source), or None."""
     overrides: tuple[tuple[str, Any], ...] = ()
     """Hyperparameters set by the label's grid point, in order."""
-    crn: bool = False
-    """Trained under common random numbers."""
+    crn: int = 0
+    """Shared starts of common random numbers in training: 0 (False) none, 1 (True) one,
+    m >= 2 each candidate on m (``ps_solvers.runner.optimize_many``'s ``crn``)."""
 
     @classmethod
     def of(
@@ -71,7 +77,7 @@ class Label:
         solver: str,
         reading: str | None = None,
         overrides: Mapping[str, Any] | None = None,
-        crn: bool = False,
+        crn: bool | int = False,
     ) -> Label:
         """A label from an overrides mapping (kept in its order)."""
         return cls(solver, reading or None, tuple((overrides or {}).items()), crn)
@@ -81,7 +87,7 @@ class Label:
             f"{k}={value_text(v)}" for k, v in self.overrides
         ]
         text = f"{self.solver}[{','.join(items)}]" if items else self.solver
-        return text + CRN_SUFFIX * self.crn
+        return text + (CRN_SUFFIX if self.crn else "") + (f"{int(self.crn)}" * (self.crn > 1))
 
     @classmethod
     def parse(cls, text: str) -> Label:
@@ -99,7 +105,8 @@ class Label:
         if any(not sep or not key for key, sep, _ in pairs):
             raise ValueError(f"not a leaderboard label: {text!r} (an item without KEY=VALUE)")
         overrides = tuple((key, _parse_value(value)) for key, _, value in pairs)
-        return cls(m["solver"], reading, overrides, m["crn"] is not None)
+        crn = 0 if m["crn"] is None else 1 if m["m"] is None else int(m["m"])
+        return cls(m["solver"], reading, overrides, crn)
 
     def check(self) -> None:
         """Raises ValueError unless ``str`` writes this label so that :meth:`parse` reads it back.
@@ -111,13 +118,14 @@ class Label:
         """
         name = self.solver
         bad = [c for c in NAME_FORBIDS if c in name]
-        if bad or name != name.strip() or name.endswith(CRN_SUFFIX) or not name.isprintable():
+        crn_end = _CRN_END.search(name) is not None
+        if bad or name != name.strip() or crn_end or not name.isprintable():
             why = f"it holds {' '.join(bad)}" if bad else "blanks or control characters"
-            why = f"it ends in {CRN_SUFFIX}" if name.endswith(CRN_SUFFIX) else why
+            why = f"it ends in {CRN_SUFFIX} or {CRN_SUFFIX}M" if crn_end else why
             raise ValueError(
                 f"the solver name {name!r} cannot be a leaderboard label ({why}); a name may "
                 f"hold any printable character but {' '.join(NAME_FORBIDS)} and may not end in "
-                f"{CRN_SUFFIX}: rename it"
+                f"{CRN_SUFFIX} or {CRN_SUFFIX}M: rename it"
             )
         for key, value in self.overrides:
             if not _writable(value):
@@ -140,7 +148,7 @@ class Label:
 
     def without_crn(self) -> Label:
         """The same label trained without common random numbers."""
-        return dataclasses.replace(self, crn=False)
+        return dataclasses.replace(self, crn=0)
 
 
 def task_id(name: str) -> str:
@@ -204,8 +212,8 @@ class Job:
     epochs: int
     episodes: int
     eval_episodes: int
-    crn: bool = False
-    """Train under common random numbers (:func:`ps_solvers.runner.optimize_many`)."""
+    crn: int = 0
+    """Shared starts of common random numbers (:func:`ps_solvers.runner.optimize_many`)."""
     policy: str = "fourier"
     """The policy class (:data:`ps_solvers.protocol.POLICIES`)."""
 
@@ -247,8 +255,9 @@ class Experiment:
     eval_episodes: int
     iterations_per_epoch: int = ITERATIONS_PER_EPOCH
     """Recorded from :data:`ps_solvers.protocol.ITERATIONS_PER_EPOCH` (the runner's default)."""
-    crn: bool = False
-    """Training under common random numbers (its labels end in ``+CRN``)."""
+    crn: int = 0
+    """Shared starts of common random numbers in training (0 none; its labels end in ``+CRN``,
+    or ``+CRN4`` for 4 starts)."""
     policy: str = "fourier"
     """The policy class of every run (:data:`ps_solvers.protocol.POLICIES`; ``"fourier"``: the
     source's, :func:`ps_solvers.protocol.default_policy`)."""

@@ -65,8 +65,9 @@ def _preferred(label: str) -> tuple[int, int, int]:
     except ValueError:
         lab = None
     if lab is not None and lab.solver in BUILT_IN and lab.reading in VARIANTS:
-        style = VARIANTS.index(lab.reading) + 4 * lab.crn
+        style = VARIANTS.index(lab.reading) + 4 * bool(lab.crn)
         marker = 0 if not lab.overrides else 1 + _stable(label) % (n - 1)
+        marker = marker if lab.crn < 2 else 1 + (marker + lab.crn) % (n - 1)  # +CRN4 vs +CRN
         return BUILT_IN.index(lab.solver), style % n, marker
     h = _stable(label)
     return len(BUILT_IN) + h % (n - len(BUILT_IN)), (h // 2) % n, (h // 16) % n

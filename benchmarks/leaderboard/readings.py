@@ -64,7 +64,7 @@ RANK = Reading(
 )
 TUNED_CRN = Reading(
     "tuned + CRN",
-    lambda lab: lab.crn,
+    lambda lab: bool(lab.crn),
     "`S+CRN` and `S[reading]+CRN` (each solver once per task, with its best tuned reading) read "
     "as `S`",
 )

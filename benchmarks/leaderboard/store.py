@@ -100,7 +100,7 @@ def experiment_json(exp: Experiment) -> dict[str, Any]:
     doc |= {"episodes": exp.episodes, "eval_episodes": exp.eval_episodes}
     doc["iterations_per_epoch"] = exp.iterations_per_epoch
     if exp.crn:
-        doc["crn"] = True
+        doc["crn"] = True if exp.crn == 1 else exp.crn  # one start: as before multi-start CRN
     if exp.policy != "fourier":
         doc["policy"] = exp.policy
     return json.loads(json.dumps(doc))

@@ -21,6 +21,7 @@ from benchmarks.leaderboard.readings import Reading
 from benchmarks.leaderboard.table import Table
 from ps_solvers.protocol import EPISODES_PER_ITERATION
 from ps_solvers.registry import SOLVERS
+from ps_solvers.runner import crn_starts
 
 
 @dataclasses.dataclass
@@ -133,18 +134,23 @@ def experiment(
     entries: Sequence[Entry],
     seeds: tuple[int, ...],
     epochs: int,
-    crn: bool = False,
+    crn: bool | int = False,
 ) -> Experiment:
     """The experiment of a stage; every budget checked here (the one home of the checks).
 
     Raises:
-        ValueError: a budget below 1, or no entries.
+        ValueError: a budget below 1, no entries, or a ``crn`` of shared starts that does
+            not divide the episodes per iteration.
     """
     per_job = len(seeds) if cfg.seeds_per_job is None else cfg.seeds_per_job
     check_budgets(seeds=len(seeds), epochs=epochs, seeds_per_job=per_job)
     check_budgets(episodes=cfg.episodes, eval_episodes=cfg.eval_episodes, jobs=cfg.jobs)
     if not entries:
         raise ValueError("no runs selected (check --tasks / --solvers against the preset)")
+    try:
+        crn = crn_starts(crn, cfg.episodes)
+    except ValueError as err:
+        raise ValueError(f"--crn: {err}") from None
     return Experiment(
         preset=name,
         entries=tuple(entries),
