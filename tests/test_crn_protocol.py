@@ -110,6 +110,15 @@ def test_crn_preset_takes_the_best_reading_by_tuning_score():
     assert crn.best_reading(_section(tie)["tasks"]["ps_envs/LQR3-v0"], "DMD").name == "full"
     with pytest.raises(ValueError, match="run --preset tuned first"):
         registry.plan(cfg, doc.with_doc({**doc.doc, "tuned": {"tasks": {}}}))
+    two = registry.plan(
+        parse([*argv, *TINY, "--crn", "2"]),
+        doc.with_doc({**doc.doc, "tuned": _section(scores)}),
+    )  # --crn M: the same entries on M shared starts
+    assert two.crn == 2 and [str(e.label) for e in two.entries] == [
+        "DMD[diagonal]+CRN2",
+        "CMA-ES+CRN2",
+    ]
+    assert [e.hp for e in two.entries] == [e.hp for e in exp.entries]
     # the tie rule above relies on this order of the readings the preset chooses among
     assert [r.name for r in tuned.READINGS if r.solver == "DMD"] == ["full", "diagonal", "rank"]
 

@@ -5,7 +5,9 @@ have one) whose tuning score in the table's ``tuned`` section is highest, with t
 tuned values (ties go to the earlier reading in :data:`.tuned.READINGS`). The choice reads only
 the tuning seeds' scores, never the final seeds'. The labels are the tuned preset's plus
 ``+CRN`` (e.g. ``DMD[rank]+CRN``), so the report can set each beside the same label trained
-without CRN (``--compare`` with the tuned preset's directory).
+without CRN (``--compare`` with the tuned preset's directory). ``--crn M`` shares M starts per
+iteration instead of one (labels ``+CRN4``); the tuned values stay those chosen for 100
+independent episodes (they are not re-tuned for the smaller population).
 """
 
 from __future__ import annotations
@@ -64,7 +66,7 @@ def entries(cfg: Config, table: Table) -> list[Entry]:
         for solver in sorted(solvers, key=[r.solver for r in READINGS].index):
             r = best_reading(section, solver)
             values = section[str(r.label)]["values"]
-            label = dataclasses.replace(r.label, crn=True)
+            label = dataclasses.replace(r.label, crn=max(cfg.crn, 1))
             out.append(Entry(task, label, table.hyperparameters(task, solver, values)))
     return out
 
@@ -85,7 +87,10 @@ class CRN(Preset):
 
         def plan(ctx: Context) -> Experiment:
             seeds, epochs = final_budget(ctx.cfg, SEEDS, EPOCHS)
-            return experiment(self.name, ctx.cfg, entries(ctx.cfg, ctx.table), seeds, epochs, True)
+            starts = max(ctx.cfg.crn, 1)  # --crn M: M shared starts; else one
+            return experiment(
+                self.name, ctx.cfg, entries(ctx.cfg, ctx.table), seeds, epochs, starts
+            )
 
         return (Stage("final", "", plan),)
 
