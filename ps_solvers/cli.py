@@ -59,6 +59,7 @@ from ps_solvers.protocol import (
 from ps_solvers.registry import (
     SOLVERS,
     default_hyperparameters,
+    did_you_mean,
     hyperparameter_docs,
     make_solver,
     parse_assignments,
@@ -69,13 +70,15 @@ __all__ = ["main"]
 
 
 _HEADER = (
-    f"{'epoch':>5} {'episodes':>8} {'sampled_ret':>14} {'mean_ret':>14} {'log_std':>7} "
-    f"{'ess':>6} {'kl_step':>8} {'time_s':>8} {'lqr_gap':>10}"
+    f"{'epoch':>5} {'episodes':>8} {'eval_return':>14} {'mean_return':>14} {'log_std':>7} "
+    f"{'ess':>6} {'kl_step':>8} {'wall_time':>9} {'gap':>10}"
 )
+"""The table's columns, named as the ``--out`` JSON's fields (``history[i]``)."""
 
 
-_NONFINITE = {"error": "raise", "worst": "worst"}
-"""``--nonfinite`` choices and the ``optimize(..., nonfinite=...)`` mode of each."""
+_NONFINITE = {"raise": "raise", "error": "raise", "worst": "worst"}
+"""``--nonfinite`` choices and the ``optimize(..., nonfinite=...)`` mode of each (``raise`` is
+the API's name, ``error`` its older alias here)."""
 
 
 _EXIT_STATUS = (
@@ -92,7 +95,7 @@ def _row(rec: EpochRecord) -> str:
     kl_step = "-" if d.kl_step is None else f"{d.kl_step:.2e}"
     return (
         f"{rec.epoch:5d} {rec.episodes:8d} {rec.eval_return:14.6g} {rec.mean_return:14.6g} "
-        f"{log_std:>7} {ess:>6} {kl_step:>8} {rec.wall_time:8.2f} {gap}"
+        f"{log_std:>7} {ess:>6} {kl_step:>8} {rec.wall_time:9.2f} {gap}"
     )
 
 
@@ -210,9 +213,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--nonfinite",
         choices=list(_NONFINITE),
-        default="error",
-        help="a diverged episode (non-finite return) stops the run (error) or is scored as the "
-        "batch's lowest finite return (worst, the leaderboard's mode) (default: %(default)s)",
+        default="raise",
+        help="a diverged episode (non-finite return) stops the run (raise, as optimize's "
+        "nonfinite='raise'; error is an alias) or is scored as the batch's lowest finite "
+        "return (worst, the leaderboard's mode) (default: %(default)s)",
     )
     parser.add_argument(
         "--crn",
@@ -326,7 +330,7 @@ def _partial(
 
 def _explain(error: Exception, args: argparse.Namespace) -> str:
     """The message of a run's error; a diverged episode names ``--nonfinite``."""
-    if args.nonfinite == "error" and "non-finite returns" in str(error):
+    if _NONFINITE[args.nonfinite] == "raise" and "non-finite returns" in str(error):
         return (
             f"the policy diverged ({error}); to go on, use --nonfinite worst (a diverged episode "
             "scores the batch's lowest finite return)"
@@ -396,8 +400,9 @@ def _solver(name: str, settings: list[str]) -> Any:
         return with_settings(load_solver(name), dict(parse_setting(s) for s in settings))
     if name not in SOLVERS:
         raise ValueError(
-            f"argument --solver: invalid choice: {name!r} (choose from "
-            f"{', '.join(map(repr, SOLVERS))}, or MODULE:ATTRIBUTE)"
+            f"argument --solver: invalid choice: {name!r}{did_you_mean(name, tuple(SOLVERS))} "
+            f"(choose from {', '.join(map(repr, SOLVERS))}, or MODULE:ATTRIBUTE, "
+            "FILE.py:ATTRIBUTE, nevergrad:NAME)"
         )
     return make_solver(name, **parse_assignments(name, settings))
 

@@ -80,8 +80,12 @@ def load_solver(spec: str) -> Any:
     try:
         obj = _module(module_name)
     except Exception as err:
+        hint = ""
+        if isinstance(err, ModuleNotFoundError) and not module_name.endswith(".py"):
+            path = module_name.replace(".", os.sep) + ".py"
+            hint = f" (a file? write --solver {path}:{attribute}, the FILE.py:ATTRIBUTE form)"
         raise ValueError(
-            f"--solver {spec}: cannot import {module_name}: {type(err).__name__}: {err}"
+            f"--solver {spec}: cannot import {module_name}: {type(err).__name__}: {err}{hint}"
         ) from err
     for part in attribute.split("."):
         if not hasattr(obj, part):

@@ -21,6 +21,7 @@ docstring; :func:`hyperparameter_docs` reads it from there (for ``ps-solve --hel
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import functools
 import inspect
 import re
@@ -64,9 +65,17 @@ _SPECS: dict[str, _Spec] = {
 }
 
 
+def did_you_mean(name: str, names: list[str] | tuple[str, ...]) -> str:
+    """``" (did you mean 'DMD'?)"`` for a near miss of ``names`` (case first, then spelling)."""
+    lowered = {n.lower(): n for n in names}
+    close = difflib.get_close_matches(name.lower(), list(lowered), n=1, cutoff=0.6)
+    return f" (did you mean {lowered[close[0]]!r}?)" if close else ""
+
+
 def _spec(name: str) -> _Spec:
     if name not in _SPECS:
-        raise ValueError(f"unknown solver {name!r}; allowed: {', '.join(_SPECS)}")
+        hint = did_you_mean(name, tuple(_SPECS))
+        raise ValueError(f"unknown solver {name!r}{hint}; allowed: {', '.join(_SPECS)}")
     return _SPECS[name]
 
 

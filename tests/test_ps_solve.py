@@ -64,7 +64,7 @@ def test_a_diverged_run_writes_its_finished_epochs_as_a_shorter_run_would(diverg
     at = _diverged_at(diverged)
     assert [rec["epoch"] for rec in partial["history"]] == list(range(1, at))
     assert partial["stop"].startswith("error: the policy diverged (non-finite returns")
-    assert partial["mean"] is None and partial["nonfinite"] == "error"
+    assert partial["mean"] is None and partial["nonfinite"] == "raise"
     path = tmp_path / "short.json"
     assert ps_solve([*DIVERGING, "--epochs", str(at - 1), "--out", str(path)]) == 0
     full = _read(path)

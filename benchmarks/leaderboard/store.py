@@ -347,8 +347,14 @@ def _unpublish(out: str) -> None:
     """``out/results.jsonl`` from ``out/results.jsonl.gz`` when only the latter is there."""
     with gzip.open(os.path.join(out, PUBLISHED), "rb") as z:
         docs = [row for line in z for row in _unpacked(json.loads(line))]
+    text = "".join(json.dumps(d) + "\n" for d in docs).encode()
     with atomic_open(os.path.join(out, RESULTS), "wb") as f:
-        f.write("".join(json.dumps(d) + "\n" for d in docs).encode())
+        f.write(text)
+    print(
+        f"unpacked {PUBLISHED} into {os.path.join(out, RESULTS)} ({len(docs)} rows, "
+        f"{len(text) / 1e6:.0f} MB), the file runs append to; the report publishes it again",
+        file=sys.stderr,
+    )
 
 
 def record_invocation(
