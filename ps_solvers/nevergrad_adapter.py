@@ -22,9 +22,13 @@ How the contract maps onto Nevergrad's ask/tell (an extension of ours, not the s
 * **mean** is Nevergrad's recommendation (``optimizer.recommend()``): for TBPSA its current
   mean, for the CMA family the best candidate evaluated so far (``es.result.xbest``), for
   OnePlusOne the pessimistic best. It is the "mean policy" the leaderboard scores.
-* **sample** (the evaluation policies, never told) asks ``n`` candidates of a copy of the
-  optimizer whose ``RandomState`` is seeded from ``rng``: the candidates it would try next. The
-  optimizer itself is untouched.
+* **sample** (the evaluation policies, never told) is the last training population (the
+  candidates of the last ask, as told), repeated cyclically to ``n`` rows, or the start
+  N(0, sigma0^2 I) drawn from ``rng`` before the first ask. Nevergrad has no way to draw from
+  its search distribution without changing the optimizer, and a deep copy of it costs seconds
+  per epoch (1.5 s for TBPSA, 2.2 s for CMA at dimension 81 after 10,000 evaluations), so the
+  sampled return of an ``NG-`` label measures the population it last evaluated, on fresh
+  evaluation episodes.
 
 The state is the optimizer object and is **mutable** (Nevergrad's optimizers are): ``tell``
 returns the same object, updated. Unlike the built-in solvers' states it must not be reused after
@@ -33,7 +37,6 @@ a later ``tell``.
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import difflib
 import math
@@ -100,6 +103,8 @@ class NevergradState:
     budget: int | None
     optimizer: Any = None
     asked: list[Any] = dataclasses.field(default_factory=list)
+    last: np.ndarray | None = None
+    """The values of the last population told (what :meth:`Nevergrad.sample` returns)."""
 
 
 class Nevergrad:
@@ -154,7 +159,7 @@ class Nevergrad:
             warnings.simplefilter("ignore", ng.errors.LossTooLargeWarning)
             for candidate, ret in zip(asked, returns, strict=True):
                 state.optimizer.tell(candidate, -float(ret))
-        state.asked = []
+        state.asked, state.last = [], samples.copy()
         return state
 
     def mean(self, state: NevergradState) -> np.ndarray:
@@ -164,15 +169,11 @@ class Nevergrad:
         return np.array(state.optimizer.recommend().value, dtype=np.float64).reshape(state.dim)
 
     def sample(self, state: NevergradState, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` candidates a copy of the optimizer would ask next (seeded from ``rng``)."""
+        """The last population told, cyclically to ``n`` rows (before any: N(0, sigma0^2 I))."""
         n = check_n(n)
-        if state.optimizer is None:
+        if state.last is None:
             return self.params.sigma0 * rng.standard_normal((n, state.dim))
-        twin = copy.deepcopy(state.optimizer)
-        twin.parametrization.random_state = _random_state(rng)
-        return np.array([twin.ask().value for _ in range(n)], dtype=np.float64).reshape(
-            n, state.dim
-        )
+        return np.resize(state.last, (n, state.dim))
 
     def _build(self, state: NevergradState, rng: np.random.Generator, n: int) -> Any:
         ng = _ng()

@@ -98,8 +98,9 @@ def test_nevergrad_ask_tell_is_nevergrads_own_loop_on_the_negated_returns():
         for c in cands:
             hand.tell(c, -f(c.value))
     assert np.array_equal(solver.mean(state), hand.recommend().value)
-    # sample leaves the optimizer as it was: the next ask is the hand loop's next ask
-    solver.sample(state, np.random.default_rng(0), 5)
+    # sample is the last population told (cyclically) and leaves the optimizer as it was
+    np.testing.assert_array_equal(solver.sample(state, np.random.default_rng(0), 5), xs[:5])
+    np.testing.assert_array_equal(solver.sample(state, np.random.default_rng(0), 12)[10:], xs[:2])
     assert np.array_equal(solver.ask(state, rng, n)[0], hand.ask().value)
 
 
