@@ -214,3 +214,33 @@ def test_multi_start_crn_labels_cli_and_record(tmp_path, capsys):
     solve = ["ps_envs/LQR3-v0", "--solver", "DMD", "--epochs", "1", "--episodes", "4"]
     assert ps_solve([*solve, "--crn", "2", "--out", str(r)]) == 0
     assert json.loads(r.read_text())["crn"] == 2
+
+
+def test_crn_starts_preset_tunes_starts_and_step_then_runs_the_choice(tmp_path):
+    from benchmarks.leaderboard.presets import crn_starts
+    from benchmarks.leaderboard.presets.tuned import scores
+
+    out = tmp_path / "run"
+    argv = ["--out", str(out), "--preset", "crn-starts", "--tasks", "LQR3"]
+    argv += ["--solvers", "DMD", "CMA-ES", "--tune-seeds", "1", "--tune-epochs", "1"]
+    argv += ["--seeds", "2", "--epochs", "1", "--episodes", "20", "--eval-episodes", "4"]
+    assert main([*argv, "--jobs", "1", "--quiet"]) == 0
+    tune = store.read_rows(os.path.join(out, crn_starts.STAGE, store.RESULTS))
+    labels = {str(r.label) for r in tune}
+    assert len(labels) == 5 * 4 + 5  # DMD: starts x step factors; CMA-ES: starts
+    assert {"CMA-ES+CRN", "CMA-ES+CRN10"} <= labels
+    found = scores(tune)["ps_envs/LQR3-v0"]
+    chosen = json.loads((out / crn_starts.CHOICE).read_text())["ps_envs/LQR3-v0"]
+    for final_label, e in chosen.items():
+        solver = Label.parse(final_label).solver
+        group = {Label.parse(r["label"]): r["score"] for r in e["results"]}
+        assert group == {k: v for k, v in found.items() if k.solver == solver}
+        best = max(v for v in group.values())
+        assert e["score"] == best and Label.parse(final_label).crn == e["starts"]
+    rows = store.read_rows(os.path.join(out, store.RESULTS))
+    finals = {str(r.label) for r in rows}
+    assert finals == set(chosen) and all("+CRN" in f for f in finals)
+    dmd = next(k for k in chosen if k.startswith("DMD"))
+    run = json.loads((out / store.RUN).read_text())["experiment"]["runs"]
+    assert next(r for r in run if r["label"] == dmd)["hp"]["eta"] == chosen[dmd]["values"]["eta"]
+    assert main([*argv, "--crn", "2", "--jobs", "1", "--quiet"]) == 2  # it chooses the starts

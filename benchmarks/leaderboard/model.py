@@ -263,10 +263,14 @@ class Experiment:
     source's, :func:`ps_solvers.protocol.default_policy`)."""
 
     def jobs(self) -> list[Job]:
-        """The jobs, longest episodes first (stable: otherwise in entry order)."""
-        per, crn, budget = self.seeds_per_job, self.crn, (self.episodes, self.eval_episodes)
+        """The jobs, longest episodes first (stable: otherwise in entry order).
+
+        A job trains with its label's CRN (``+CRN4``: 4 shared starts); every preset but
+        ``crn-starts`` gives all its labels the experiment's.
+        """
+        per, budget = self.seeds_per_job, (self.episodes, self.eval_episodes)
         jobs = [
-            Job(e, self.seeds[i : i + per], self.epochs, *budget, crn, self.policy)
+            Job(e, self.seeds[i : i + per], self.epochs, *budget, e.label.crn, self.policy)
             for e in self.entries
             for i in range(0, len(self.seeds), per)
         ]

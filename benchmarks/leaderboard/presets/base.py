@@ -149,6 +149,8 @@ def experiment(
         raise ValueError("no runs selected (check --tasks / --solvers against the preset)")
     try:
         crn = crn_starts(crn, cfg.episodes)
+        for e in entries:
+            crn_starts(e.label.crn, cfg.episodes)
     except ValueError as err:
         raise ValueError(f"--crn: {err}") from None
     return Experiment(

@@ -9,12 +9,15 @@ from benchmarks.leaderboard.config import Config
 from benchmarks.leaderboard.model import Experiment
 from benchmarks.leaderboard.presets.base import Context, Preset
 from benchmarks.leaderboard.presets.crn import CRN
+from benchmarks.leaderboard.presets.crn_starts import CRNStarts
 from benchmarks.leaderboard.presets.standard import ABLATIONS, FULL, QUICK
 from benchmarks.leaderboard.presets.sweep import Sweep
 from benchmarks.leaderboard.presets.tuned import Tuned
 from benchmarks.leaderboard.table import Table
 
-PRESETS: dict[str, Preset] = {p.name: p for p in (QUICK, FULL, *ABLATIONS, Tuned(), CRN())}
+PRESETS: dict[str, Preset] = {
+    p.name: p for p in (QUICK, FULL, *ABLATIONS, Tuned(), CRN(), CRNStarts())
+}
 """The presets ``--preset`` names."""
 SWEEP = Sweep()
 """``--sweep``: replaces the named preset (after that preset's checks)."""
