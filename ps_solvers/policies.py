@@ -190,6 +190,16 @@ class RBFFeatures:
 Features = IdentityFeatures | FourierFeatures | RBFFeatures
 
 
+def _checked(thetas: np.ndarray, n_params: int) -> np.ndarray:
+    """``thetas`` as a float64 ``(M, n_params)`` array; ValueError naming the shape otherwise."""
+    thetas = np.asarray(thetas, dtype=np.float64)
+    if thetas.ndim != 2 or thetas.shape[1] != n_params:
+        raise ValueError(
+            f"parameters must have shape (M, {n_params}) for this policy, got {thetas.shape}"
+        )
+    return thetas
+
+
 @dataclass(frozen=True)
 class LinearPolicy:
     """Continuous policy ``a = W phi(s)`` with ``W = theta.reshape(n_out, n_features)``."""
@@ -208,12 +218,7 @@ class LinearPolicy:
         Raises:
             ValueError: if ``thetas`` is not ``(M, n_params)``.
         """
-        thetas = np.asarray(thetas, dtype=np.float64)
-        if thetas.ndim != 2 or thetas.shape[1] != self.n_params:
-            raise ValueError(
-                f"parameters must have shape (M, {self.n_params}) for this policy, "
-                f"got {thetas.shape}"
-            )
+        thetas = _checked(thetas, self.n_params)
         return thetas.reshape(len(thetas), self.n_out, self.features.n_features)
 
     def scores(self, weights: np.ndarray, obs: np.ndarray) -> np.ndarray:
@@ -310,12 +315,7 @@ class MLPPolicy:
         Raises:
             ValueError: if ``thetas`` is not ``(M, n_params)``.
         """
-        thetas = np.asarray(thetas, dtype=np.float64)
-        if thetas.ndim != 2 or thetas.shape[1] != self.n_params:
-            raise ValueError(
-                f"parameters must have shape (M, {self.n_params}) for this policy, "
-                f"got {thetas.shape}"
-            )
+        thetas = _checked(thetas, self.n_params)
         return thetas + self._base
 
     def scores(self, weights: np.ndarray, obs: np.ndarray) -> np.ndarray:

@@ -81,6 +81,23 @@ def default_discount(env_id: str) -> float:
     return 1.0 if info is None else info.discount
 
 
+def _spaces(env_id: str, env: gym.Env | None) -> tuple[spaces.Box, spaces.Space]:
+    """The observation and action spaces of ``env`` (made and closed if None).
+
+    Raises:
+        ValueError: an observation space that is not a 1-d ``Box``.
+    """
+    probe = gym.make(env_id) if env is None else env
+    try:
+        obs_space, act_space = probe.observation_space, probe.action_space
+    finally:
+        if env is None:
+            probe.close()
+    if not (isinstance(obs_space, spaces.Box) and len(obs_space.shape) == 1):
+        raise ValueError(f"{env_id}: need a 1-d Box observation space, got {obs_space}")
+    return obs_space, act_space
+
+
 def default_policy(env_id: str, env: gym.Env | None = None) -> LinearPolicy:
     """The protocol's policy for ``env_id`` (see the module table).
 
@@ -95,14 +112,7 @@ def default_policy(env_id: str, env: gym.Env | None = None) -> LinearPolicy:
     if env_id in _FOURIER:
         features, discrete = _FOURIER[env_id]
         return DiscretePolicy(features, 3) if discrete else LinearPolicy(features, 1)
-    probe = gym.make(env_id) if env is None else env
-    try:
-        obs_space, act_space = probe.observation_space, probe.action_space
-    finally:
-        if env is None:
-            probe.close()
-    if not (isinstance(obs_space, spaces.Box) and len(obs_space.shape) == 1):
-        raise ValueError(f"{env_id}: need a 1-d Box observation space, got {obs_space}")
+    obs_space, act_space = _spaces(env_id, env)
     identity = IdentityFeatures(obs_space.shape[0])
     if isinstance(act_space, spaces.Discrete):
         return DiscretePolicy(identity, int(act_space.n))
@@ -146,14 +156,7 @@ def policy_for(env_id: str, kind: str = "fourier", env: gym.Env | None = None) -
         raise ValueError(f"unknown policy {kind!r}; allowed: {', '.join(POLICIES)}")
     if kind == "fourier":
         return default_policy(env_id, env)
-    probe = gym.make(env_id) if env is None else env
-    try:
-        obs_space, act_space = probe.observation_space, probe.action_space
-    finally:
-        if env is None:
-            probe.close()
-    if not (isinstance(obs_space, spaces.Box) and len(obs_space.shape) == 1):
-        raise ValueError(f"{env_id}: need a 1-d Box observation space, got {obs_space}")
+    obs_space, act_space = _spaces(env_id, env)
     discrete = isinstance(act_space, spaces.Discrete)
     if isinstance(act_space, spaces.Discrete):
         n_out = int(act_space.n)
