@@ -33,6 +33,7 @@ __all__ = [
     "ControlVectorEnv",
     "Task",
     "draws_step_noise",
+    "native_vector_class",
     "uniform",
     "wrap_angle",
 ]
@@ -974,6 +975,18 @@ class ControlVectorEnv(VectorEnv):
         return self.task.draw(self.state[i], RENDER_SIZE)
 
 
+def native_vector_class(env_id: str) -> type[ControlVectorEnv] | None:
+    """The :class:`ControlVectorEnv` subclass of ``env_id``'s ``vector_entry_point``, or None.
+
+    Raises:
+        gymnasium.error.Error: if ``env_id`` is not registered.
+    """
+    creator: Any = gym.spec(env_id).vector_entry_point
+    if isinstance(creator, str):
+        creator = load_env_creator(creator)
+    return creator if isinstance(creator, type) and issubclass(creator, ControlVectorEnv) else None
+
+
 def draws_step_noise(env_id: str, **kwargs: Any) -> bool | None:
     """Whether the native vector env of ``env_id`` made with ``kwargs`` draws step noise.
 
@@ -992,12 +1005,9 @@ def draws_step_noise(env_id: str, **kwargs: Any) -> bool | None:
         gymnasium.error.Error: if ``env_id`` is not registered.
         ValueError: an invalid task argument.
     """
-    spec = gym.spec(env_id)
-    creator: Any = spec.vector_entry_point
-    if isinstance(creator, str):
-        creator = load_env_creator(creator)
-    if not (isinstance(creator, type) and issubclass(creator, ControlVectorEnv)):
+    creator = native_vector_class(env_id)
+    if creator is None:
         return None
-    given = {**spec.kwargs, **kwargs}
+    given = {**gym.spec(env_id).kwargs, **kwargs}
     task_kwargs = {k: v for k, v in given.items() if k in creator._task_args}
     return _make_task(creator, task_kwargs).noisy

@@ -8,10 +8,9 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.envs.registration import load_env_creator
 from gymnasium.vector import AutoresetMode
 
-from ps_envs.core import ControlVectorEnv
+from ps_envs.core import native_vector_class
 
 __all__ = ["EpisodeReturns", "evaluate", "make_batch_env"]
 
@@ -53,10 +52,7 @@ def make_batch_env(env_id: str, num_envs: int, **kwargs: Any) -> gym.vector.Vect
 
 def _native(env_id: str) -> bool:
     """Whether the ``vector_entry_point`` of ``env_id`` is a :class:`ControlVectorEnv`."""
-    creator: Any = gym.spec(env_id).vector_entry_point
-    if isinstance(creator, str):
-        creator = load_env_creator(creator)
-    return isinstance(creator, type) and issubclass(creator, ControlVectorEnv)
+    return native_vector_class(env_id) is not None
 
 
 class _Actor:

@@ -206,7 +206,11 @@ def test_cli_writes_json_and_rejects_bad_input(tmp_path, capsys):
     assert data["solver"] == "REPS" and len(data["history"]) == 2
     assert data["hyperparameters"]["epsilon"] == 0.5
     header = capsys.readouterr().out.splitlines()[0].split()
-    assert header[4:7] == ["log_std", "ess", "kl_step"] and header[-1] == "lqr_gap"
+    assert header[4:7] == ["log_std", "ess", "kl_step"] and header[-1] == "gap"
+    # the columns are named as the JSON record's fields
+    record = data["history"][0]
+    named = [c for c in header if c not in ("log_std", "ess", "kl_step")]
+    assert all(c in record for c in named), named
     assert data["history"][0]["ess_z"] is None and data["history"][0]["ess"] > 1  # REPS: no z
     assert cli_main(["ps_envs/LQR3-v0", "--solver", "REPS", "--set", "eps=1"]) == 2
     assert "unknown hyperparameter 'eps'" in capsys.readouterr().err

@@ -3,9 +3,9 @@
 Layout: ``{"description": str, "tasks": {task ID: {solver: {"values": {name: value}, "source":
 str, "note": str, "sweep": {...}}}}, "tuned": {"description": str, "tasks": {task ID: {label:
 {"solver": str, "values": {...}, ...}}}}}``; ``tuned`` (optional) is written by
-``--preset tuned`` (:mod:`.tune`), its labels are ``solver[reading]``. ``values`` are checked
-against the solver's typed hyperparameters (ints are accepted for floats; ``null`` only where
-the type allows None, e.g. ADMD's ``restart``).
+``--preset tuned`` (:mod:`.presets.tuned`), its labels are ``solver[reading]``. ``values`` are
+checked against the solver's typed hyperparameters (ints are accepted for floats; ``null`` only
+where the type allows None, e.g. ADMD's ``restart``).
 """
 
 from __future__ import annotations
