@@ -64,7 +64,8 @@ nav:
       - The leaderboard's code: leaderboard.md
       - Full run: results/README.md
       - "Full run: report": results/leaderboard.md
-      - "Confirmation seeds (not finished)": results/confirm/README.md
+      - Confirmation seeds: results/confirm/README.md
+      - "Confirmation seeds: report": results/confirm/leaderboard.md
       - Tuned run: results/tuned/README.md
       - "Tuned run: report": results/tuned/leaderboard.md
       - "Tuned run: tuning": results/tuned/tuning.md
