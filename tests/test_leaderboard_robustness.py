@@ -284,3 +284,25 @@ def test_stopping_the_pool_kills_workers_that_ignore_sigterm(monkeypatch, tmp_pa
     for pid in left:
         os.kill(pid, signal.SIGKILL)  # clean up before failing
     assert not stopper.is_alive() and not left
+
+
+def test_a_workers_sigterm_inside_a_finalizer_exits_quietly_a_moment_later():
+    """SystemExit raised in a __del__ is printed and swallowed; the handler defers instead."""
+    code = (
+        "import gc, signal, sys, time\n"
+        "from benchmarks.leaderboard.threads import init_worker\n"
+        "init_worker()\n"
+        "class Slow:\n"
+        "    def __del__(self):\n"
+        "        signal.raise_signal(signal.SIGTERM)  # arrives inside the finalizer\n"
+        "        print('finalizer done', flush=True)\n"
+        "x = Slow(); del x; gc.collect()\n"
+        "time.sleep(5)\n"
+        "print('not reached', flush=True)\n"
+    )
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 128 + signal.SIGTERM
+    assert res.stdout == "finalizer done\n" and res.stderr == ""

@@ -37,6 +37,10 @@ def init_worker() -> None:
     signal.signal(signal.SIGTERM, _exit)
 
 
+RETRY = 0.01
+"""Seconds after which a SIGTERM that arrived inside a finalizer exits (see :func:`_exit`)."""
+
+
 def _exit(signum: int, frame: FrameType | None) -> None:
     # Later SIGTERMs are ignored: one arriving while the exit handlers run (e.g. tqdm's monitor
     # thread's) would raise SystemExit inside them and print a traceback to the shared stderr.
@@ -46,4 +50,19 @@ def _exit(signum: int, frame: FrameType | None) -> None:
     # "Exception ignored ... Traceback" (seen when the pool stops after a worker was killed).
     if multiprocessing.util.is_exiting():
         return
+    # Inside a finalizer (e.g. tqdm's __del__ run by the garbage collector) SystemExit would be
+    # printed as "Exception ignored ... Traceback" and swallowed: exit RETRY seconds later.
+    if _in_finalizer(frame):
+        signal.signal(signal.SIGALRM, lambda _, later: _exit(signum, later))
+        signal.setitimer(signal.ITIMER_REAL, RETRY)
+        return
     sys.exit(128 + signum)
+
+
+def _in_finalizer(frame: FrameType | None) -> bool:
+    """Whether ``frame`` or a frame it was called from is a ``__del__`` method's."""
+    while frame is not None:
+        if frame.f_code.co_name == "__del__":
+            return True
+        frame = frame.f_back
+    return False
