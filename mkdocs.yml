@@ -73,6 +73,10 @@ nav:
       - "CRN run: report": results/crn/leaderboard.md
       - ARS next to the full run: results/ars/README.md
       - "ARS: report": results/ars/leaderboard.md
+      - "Policy classes (not finished)": results/policies/README.md
+      - "Policy classes: rbf report": results/policies/rbf/leaderboard.md
+      - "Nevergrad (not finished)": results/nevergrad/README.md
+      - "Multi-start CRN (not finished)": results/crn-starts/README.md
   - API reference:
       - ps_envs: api/ps_envs.md
       - ps_solvers: api/ps_solvers.md
