@@ -16,6 +16,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from ps_solvers import nevergrad_adapter
+
 PACKAGES = ("numpy", "gymnasium", "scipy", "cma", "policy-search-gym")
 _REPO = str(Path(__file__).resolve().parents[2])
 
@@ -84,7 +86,7 @@ def plugin_origin(source: str) -> dict[str, Any]:
     one, its own distribution and those it imports. ``nevergrad:NAME``: Nevergrad's version.
     """
     module_name = source.rpartition(":")[0]
-    if module_name == "nevergrad":
+    if module_name == nevergrad_adapter.PREFIX:
         return {"module": "nevergrad", "packages": _distributions({"nevergrad"})}
     if module_name.endswith(".py"):
         path = os.path.abspath(module_name)

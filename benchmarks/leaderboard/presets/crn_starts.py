@@ -20,7 +20,6 @@ label trained without CRN (``--compare`` with the tuned preset's directory).
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -37,7 +36,7 @@ from benchmarks.leaderboard.presets.base import (
     final_budget,
 )
 from benchmarks.leaderboard.presets.standard import CRN_REPORT
-from benchmarks.leaderboard.presets.tuned import EPOCHS, SEEDS, scores, tuning_seeds
+from benchmarks.leaderboard.presets.tuned import EPOCHS, SEEDS, _finite, scores, tuning_seeds
 from benchmarks.leaderboard.scoring import TUNING_CRITERION
 from benchmarks.leaderboard.table import Table
 
@@ -104,10 +103,6 @@ def choose(group: Sequence[Point], found: dict[Label, float]) -> Point:
     return group[max(order, key=lambda i: found[group[i].label])]
 
 
-def _finite(x: float) -> float | None:
-    return x if math.isfinite(x) else None
-
-
 def choices(cfg: Config, table: Table, rows: Sequence[Row]) -> dict[str, dict[str, Any]]:
     """Per task and final label: the chosen starts and values, and every point's score."""
     found = scores(rows)
@@ -117,7 +112,7 @@ def choices(cfg: Config, table: Table, rows: Sequence[Row]) -> dict[str, dict[st
         top = choose(group, found[task])
         out.setdefault(task, {})[str(top.final.label)] = {
             "starts": top.starts,
-            "values": dict(top.step and [top.step] or []),
+            "values": {} if top.step is None else dict([top.step]),
             "score": _finite(found[task][top.label]),
             "results": [
                 {"label": str(p.label), "score": _finite(found[task][p.label])} for p in group
