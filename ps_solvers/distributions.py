@@ -1,7 +1,8 @@
 """Search distributions: a full-covariance Gaussian and a Gaussian mixture, in plain numpy.
 
-All exponentiated weights are handled in log space (``scipy.special.logsumexp``), so returns of
-any finite magnitude (1e24 from unstable LQR gains) never overflow.
+All exponentiated weights are handled in log space (SciPy's ``logsumexp``, bit for bit:
+:mod:`ps_solvers.logsumexp`), so returns of any finite magnitude (1e24 from unstable LQR gains)
+never overflow.
 
 Weighted fit (:func:`weighted_fit`): from log-weights ``l_m`` the self-normalized weights are
 ``w_m = exp(l_m - logsumexp(l))`` and the fit is the weighted mean and the *unbiased*
@@ -33,8 +34,8 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import logsumexp
 
+from ps_solvers.logsumexp import logsumexp
 from ps_solvers.weights import effective_sample_size, normalized_weights
 
 FLOOR_REL = 1e-2  # fraction of the samples' per-coordinate variance added to degenerate fits

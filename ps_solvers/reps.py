@@ -32,11 +32,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import minimize
-from scipy.special import logsumexp
 
 from ps_solvers.base import Algorithm, AskTell
 from ps_solvers.diagnostics import Diagnostics, step_diagnostics
 from ps_solvers.distributions import COVARIANCES, Gaussian, weighted_fit
+from ps_solvers.logsumexp import logsumexp
 from ps_solvers.validation import require_choice, require_positive_fields
 from ps_solvers.weights import log_weights_ess
 
@@ -67,8 +67,9 @@ def reps_dual(log_eta: float, a: np.ndarray, epsilon: float) -> tuple[float, flo
     """Dual g(eta) - r_max and its derivative with respect to log eta, for ``a = r - r_max``."""
     eta = float(np.exp(np.ravel(log_eta)[0]))
     z = a / eta
-    lse = logsumexp(z) - np.log(a.size)
-    w = np.exp(z - logsumexp(z))
+    total = logsumexp(z)
+    lse = total - np.log(a.size)
+    w = np.exp(z - total)
     value = eta * epsilon + eta * lse  # Eq. (dual)
     grad = epsilon + lse - w @ z  # Eq. (grad)
     return float(value), float(eta * grad)  # chain rule d/d(log eta)

@@ -27,8 +27,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.special import logsumexp, ndtri
+from scipy.special import ndtri
 from scipy.stats import rankdata
+
+from ps_solvers.logsumexp import logsumexp
 
 RETURNS = ("raw", "standardized", "rank")
 """Allowed values of the ``returns`` hyperparameter."""
