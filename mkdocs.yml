@@ -73,8 +73,9 @@ nav:
       - "CRN run: report": results/crn/leaderboard.md
       - ARS next to the full run: results/ars/README.md
       - "ARS: report": results/ars/leaderboard.md
-      - "Policy classes (not finished)": results/policies/README.md
+      - "Policy classes": results/policies/README.md
       - "Policy classes: rbf report": results/policies/rbf/leaderboard.md
+      - "Policy classes: mlp report": results/policies/mlp/leaderboard.md
       - "Nevergrad (not finished)": results/nevergrad/README.md
       - "Multi-start CRN (not finished)": results/crn-starts/README.md
   - API reference:
