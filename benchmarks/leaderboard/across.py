@@ -20,7 +20,8 @@ import numpy as np
 
 import ps_envs
 from benchmarks.leaderboard import aggregate
-from benchmarks.leaderboard.model import CRN_SUFFIX, Label, Row, has_exact_optimum
+from benchmarks.leaderboard.model import CRN_SUFFIX, Label, Row
+from benchmarks.leaderboard.scoring import Metric
 
 REFERENCE = "CMA-ES"
 """The solver every other label is compared with (probability of improvement): the label
@@ -50,9 +51,7 @@ def normalized(row: Row) -> float | None:
     scale = scale_of(row.task)
     if scale is None:
         return None
-    rec = row.record
-    exact = rec.expected_return if has_exact_optimum(row.task) else None
-    j = rec.mean_discounted if exact is None else exact
+    j = Metric.of(row.task).value(row.record)
     assert scale.one is not None
     x = (j - scale.zero) / (scale.one - scale.zero)
     return x if math.isfinite(x) else -math.inf

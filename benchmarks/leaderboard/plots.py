@@ -18,7 +18,8 @@ from typing import Any
 import matplotlib
 import numpy as np
 
-from benchmarks.leaderboard.model import Label, has_exact_optimum, task_title
+from benchmarks.leaderboard.model import Label, task_title
+from benchmarks.leaderboard.scoring import Metric
 from benchmarks.leaderboard.stats import BAND_RESAMPLES, Key, Stats, bootstrap_interval
 
 matplotlib.use("Agg")
@@ -113,13 +114,14 @@ def band(label: str, x: np.ndarray, exp10: bool = False) -> Series:
 
 
 def curves(st: dict[Key, Stats], task: str) -> list[Series]:
-    """The learning curves of ``task``: mean-policy discounted return; LQR: geometric-mean gap."""
-    found = [(lab, s) for (t, lab), s in sorted(st.items()) if t == task]
-    if has_exact_optimum(task):
-        return [
-            band(str(lab), s.log_gaps, exp10=True) for lab, s in found if s.log_gaps is not None
-        ]
-    return [band(str(lab), s.policy_curve) for lab, s in found]
+    """The learning curves of ``task``, as :meth:`.scoring.Metric.curve` reads them."""
+    metric = Metric.of(task)
+    out = []
+    for (t, lab), s in sorted(st.items()):
+        drawn = metric.curve(s.policy_curve, s.gaps) if t == task else None
+        if drawn is not None:
+            out.append(band(str(lab), *drawn))
+    return out
 
 
 def _draw(ax: Any, series: list[Series], styles: dict[str, dict], log: bool = False) -> None:
@@ -176,7 +178,7 @@ def _outside_legend(fig: Any, ax: Any, out: str, name: str) -> None:
 def plot_all(out: str, st: dict[Key, Stats], tasks: list[str]) -> dict[str, str]:
     """One PNG per task and a grid of all tasks (``overview.png``); task -> its y axis."""
     styles = line_styles([str(lab) for _, lab in st])
-    drawn = {task: (curves(st, task), has_exact_optimum(task)) for task in tasks}
+    drawn = {task: (curves(st, task), Metric.of(task).exact) for task in tasks}
     shown = {}
     for task, (series, lqr) in drawn.items():
         fig, ax = plt.subplots(figsize=(6, 4))

@@ -16,6 +16,7 @@ from benchmarks.leaderboard.presets.base import ReportSpec
 from benchmarks.leaderboard.provenance import git_commit, origin_text, versions
 from benchmarks.leaderboard.report_claims import plain_section, readings_section
 from benchmarks.leaderboard.report_crn import crn_section
+from benchmarks.leaderboard.scoring import Metric
 from benchmarks.leaderboard.stats import (
     BAND_RESAMPLES,
     BOOTSTRAP_SEED,
@@ -50,7 +51,7 @@ def _band(of: str = "that mean") -> str:
 
 def _curve_caption(task: str, table: list[dict], shown: str) -> str:
     seeds = _seeds(table)
-    if table[0]["lqr"]:
+    if Metric.of(task).exact:
         what = (
             f"exact optimality gap (J* - J) / |J*| of the mean policy per epoch (log axis), "
             f"geometric mean over {seeds} per label; {_band('the mean of log10 gap')}"
@@ -101,7 +102,7 @@ def _hyper(entry: Entry) -> str:
 def _task_md(
     task: str, table: list[dict], entries: dict[Label, Entry], reach: Reach, scores: Scores
 ) -> list[str]:
-    lqr = table[0]["lqr"]
+    lqr = Metric.of(task).exact
     levels = " / ".join(f"{x:g}" for x in LEVELS)
     if lqr:
         head = (

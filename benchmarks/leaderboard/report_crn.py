@@ -16,6 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from benchmarks.leaderboard.model import CRN_SUFFIX, Label, Row
+from benchmarks.leaderboard.scoring import Metric
 from benchmarks.leaderboard.stats import Stats, difference, final_stats
 from benchmarks.leaderboard.text import num
 
@@ -102,7 +103,7 @@ _COLUMNS = " final {} without | with | with - without (95% Welch CI) |"
 
 
 def _table(found: list[Effect]) -> list[str]:
-    lqr = all(e.gap is not None for e in found)
+    lqr = Metric.of(found[0].task).exact
     head = "| label | seeds |" + _COLUMNS.format("gap") * lqr + _COLUMNS.format("return")
     lines = [head, "|---" * (head.count("|") - 1) + "|"]
     for e in found:

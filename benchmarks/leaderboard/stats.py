@@ -36,8 +36,8 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from benchmarks.leaderboard.model import Label, Row, has_exact_optimum
-from benchmarks.leaderboard.scoring import final_key, log_gaps
+from benchmarks.leaderboard.model import Label, Row
+from benchmarks.leaderboard.scoring import Metric, log_gaps
 
 LEVEL = 0.95
 """Confidence level of every bootstrap interval."""
@@ -160,7 +160,7 @@ def final_stats(rows: Sequence[Row]) -> dict[Key, Stats]:
             _column(runs, "eval_return"),
             _column(runs, "mean_return")[:, -1],
             _column(runs, "mean_discounted"),
-            _column(runs, "gap") if has_exact_optimum(key[0]) else None,
+            _column(runs, "gap") if Metric.of(key[0]).exact else None,
             {name: _column(runs, name) for name in DIAGNOSTICS},
         )
     return out
@@ -199,11 +199,6 @@ def holm(p: list[float] | np.ndarray) -> np.ndarray:
     return out
 
 
-def _score(s: Stats, lqr: bool) -> np.ndarray:
-    """Higher is better, (seeds, epochs): eval_return, on LQR -log10(gap)."""
-    return -s.log_gaps if lqr and s.log_gaps is not None else s.curve
-
-
 def _mean_and_interval(x: np.ndarray | None, prefix: str) -> dict[str, float | None]:
     if x is None:
         return {f"{prefix}_mean": None, f"{prefix}_lo": None, f"{prefix}_hi": None}
@@ -215,12 +210,8 @@ def _mean_and_interval(x: np.ndarray | None, prefix: str) -> dict[str, float | N
     }
 
 
-def _rank_key(row: dict[str, Any]) -> float:
-    return final_key(row["lqr"], row["policy_mean"], row["log_gap_mean"])
-
-
 def task_table(st: dict[Key, Stats], task: str) -> list[dict[str, Any]]:
-    """Ranked rows (best first, :func:`.scoring.final_key`) of the metrics of one task.
+    """Ranked rows (best first, :meth:`.scoring.Metric.rank_key`) of the metrics of one task.
 
     The primary reading is the final mean policy's: its discounted return (``policy_*``), on an
     exact task its exact gap, ranked by the mean log10 gap (``log_gap_*``, the geometric mean
@@ -228,27 +219,27 @@ def task_table(st: dict[Key, Stats], task: str) -> list[dict[str, Any]]:
     mean of the raw gaps (``gap_*``) stay as columns.
     """
     labels = {lab: s for (t, lab), s in sorted(st.items()) if t == task}
-    lqr = has_exact_optimum(task)
-    scores = {lab: _score(s, lqr).mean(axis=0) for lab, s in labels.items()}
+    metric = Metric.of(task)
+    scores = {lab: metric.scores(s.curve, s.gaps).mean(axis=0) for lab, s in labels.items()}
     out = []
     for lab, s in labels.items():
         final_logs = None if s.log_gaps is None else s.log_gaps[:, -1]
         out.append(
             {
                 "label": lab,
-                "lqr": lqr,
+                "lqr": metric.exact,
                 "seeds": len(s.final),
                 "epochs": s.curve.shape[1],
                 **_mean_and_interval(s.final, "final"),
                 "final_median": float(np.median(s.final)),
                 **_mean_and_interval(s.mean_discounted, "policy"),
-                "auc": float(-np.mean(scores[lab]) if lqr else np.mean(scores[lab])),
+                "auc": float(metric.shown_auc(np.mean(scores[lab]))),
                 "mean_return": float(np.mean(s.mean_return)),
                 **_mean_and_interval(s.gap, "gap"),
                 **_mean_and_interval(final_logs, "log_gap"),
             }
         )
-    return sorted(out, key=_rank_key)
+    return sorted(out, key=lambda r: metric.rank_key(r["policy_mean"], r["log_gap_mean"]))
 
 
 # ---- the claims' tests: rank tests with a margin, a Welch contrast, power -----------------------

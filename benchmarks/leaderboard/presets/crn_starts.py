@@ -37,7 +37,7 @@ from benchmarks.leaderboard.presets.base import (
 )
 from benchmarks.leaderboard.presets.standard import CRN_REPORT
 from benchmarks.leaderboard.presets.tuned import EPOCHS, SEEDS, _finite, scores, tuning_seeds
-from benchmarks.leaderboard.scoring import TUNING_CRITERION
+from benchmarks.leaderboard.scoring import TUNING_CRITERION, best
 from benchmarks.leaderboard.table import Table
 
 STARTS = (1, 2, 4, 5, 10)
@@ -99,8 +99,8 @@ def points(cfg: Config, table: Table) -> list[list[Point]]:
 
 def choose(group: Sequence[Point], found: dict[Label, float]) -> Point:
     """The highest-scoring point; ties: fewer starts, then the smaller step, then earlier."""
-    order = sorted(range(len(group)), key=lambda i: (group[i].starts, group[i].step_value, i))
-    return group[max(order, key=lambda i: found[group[i].label])]
+    ties = [(p.starts, p.step_value) for p in group]
+    return group[best([found[p.label] for p in group], ties)]
 
 
 def choices(cfg: Config, table: Table, rows: Sequence[Row]) -> dict[str, dict[str, Any]]:
