@@ -209,7 +209,7 @@ class LQRTask(Task):
         return draw_lqr(state, action, size, self.state_scale, self.action_scale)
 
 
-class _LQROptimality:
+class LQROptimality:
     """The env's own system and its exact optimum (shared by LQREnv and LQRVectorEnv)."""
 
     task: LQRTask
@@ -323,7 +323,7 @@ class _LQROptimality:
         return self.discount if discount is None else discount
 
 
-class LQREnv(_LQROptimality, ControlEnv):
+class LQREnv(LQROptimality, ControlEnv):
     """Discounted LQR (``ps_envs/LQR-v0``; ``ps_envs/LQR3-v0``, ``LQR5-v0``, ``LQR7-v0``).
 
     ## Description
@@ -426,7 +426,7 @@ class LQREnv(_LQROptimality, ControlEnv):
         return self.task.draw(self.state, RENDER_SIZE, self.last_action)
 
 
-class LQRVectorEnv(_LQROptimality, ControlVectorEnv):
+class LQRVectorEnv(LQROptimality, ControlVectorEnv):
     """Native batched :class:`LQREnv`; its optimality methods use ``max_episode_steps``."""
 
     task: LQRTask

@@ -23,9 +23,9 @@ size gamma * eta taken from x_k (the samples' distribution), as in Krichene et a
 
 Restarts (k <- 0 and z_{k+1} <- moment-matched x_{k+1}, applied after the update):
 
-* periodic: ``restart=R`` restarts after every ``R * ITERATIONS_PER_EPOCH`` iterations, i.e.
-  every R epochs of the protocol (:data:`ps_solvers.protocol.ITERATIONS_PER_EPOCH`, whatever
-  ``iterations_per_epoch`` a runner uses); ``restart=None`` never.
+* periodic: ``restart=R`` restarts after every ``R * iterations_per_epoch`` iterations, i.e.
+  every R epochs of the run (the runner tells ``init`` its ``iterations_per_epoch``; without it,
+  the protocol's :data:`ps_solvers.protocol.ITERATIONS_PER_EPOCH`); ``restart=None`` never.
 * ``adaptive_restart="function"`` (Krichene et al.'s function restart): restart when the
   self-normalized importance-sampling estimate of J(x_{k+1}) - J(x_k) from this iteration's
   samples is negative: ``sum_m w_m r_m - mean(r)``, ``log w_m = log x_{k+1}(theta_m) -
@@ -76,9 +76,9 @@ class ADMDParams:
         eta: Mirror-descent step size, in 1 / return; > 0.
         v: Averaging constant of lambda_k = v / (v + k + 1) (Krichene et al.'s r); > 0.
         gamma: Scale of the y step (gamma * eta); > 0.
-        restart: Periodic restart every ``restart`` epochs of ``ITERATIONS_PER_EPOCH``
-            iterations (integer >= 1), or None for never. The default 30 is ADMD-1's; the
-            registry's ADMD-2 sets None.
+        restart: Periodic restart every ``restart`` epochs (of the run's
+            ``iterations_per_epoch`` iterations; integer >= 1), or None for never. The default
+            30 is ADMD-1's; the registry's ADMD-2 sets None.
         variant: ``"gaussian"`` (ADMD-1, moment-matched x) or ``"mixture"`` (ADMD-2).
         adaptive_restart: None, ``"function"`` or ``"speed"`` (see the module docstring).
         init_cov: Initial covariance c of N(0, c I); > 0.
@@ -117,6 +117,7 @@ class ADMDState:
         k: Iterations since the last restart (the k of lambda_k).
         iteration: Number of completed updates.
         restarts: Number of restarts so far.
+        iterations_per_epoch: The run's updates per epoch (a periodic restart counts epochs).
         last_kl: KL(x_k || x_{k-1}) of the last step (nan before the first / after a restart).
         diagnostics: Search diagnostics of the last update (ess: of the y weights; ess_z and
             ess_y of both; kl_step also across a restart).
@@ -127,6 +128,7 @@ class ADMDState:
     k: int = 0
     iteration: int = 0
     restarts: int = 0
+    iterations_per_epoch: int = ITERATIONS_PER_EPOCH
     last_kl: float = float("nan")
     diagnostics: Diagnostics = Diagnostics()
 
@@ -142,7 +144,7 @@ def _restart_due(
 ) -> bool:
     """Whether any of the enabled restart rules fires after this update."""
     if params.restart is not None:
-        period = params.restart * ITERATIONS_PER_EPOCH
+        period = params.restart * state.iterations_per_epoch
         if (state.iteration + 1) % period == 0:
             return True
     if params.adaptive_restart == "function":
@@ -199,3 +201,17 @@ class ADMD(AskTell[ADMDParams, ADMDState]):
     def __init__(self, params: ADMDParams | None = None) -> None:
         super().__init__(params)
         self.name = NAMES[self.params.variant]
+
+    def init(self, dim: int, iterations_per_epoch: int = ITERATIONS_PER_EPOCH) -> ADMDState:
+        """Initial state, N(0, ``params.init_cov`` I) in ``dim`` dimensions.
+
+        Args:
+            dim: number of parameters.
+            iterations_per_epoch: updates per epoch of the run (the runner passes its own): a
+                periodic restart comes every ``restart`` epochs of them.
+
+        Raises:
+            ValueError: ``iterations_per_epoch`` is not an integer >= 1.
+        """
+        require_int("iterations_per_epoch", iterations_per_epoch, 1)
+        return replace(super().init(dim), iterations_per_epoch=int(iterations_per_epoch))

@@ -16,8 +16,9 @@ dataclass returned by ``init`` and ``tell``; randomness comes in as an explicit 
 The caller owns evaluation. All solvers **maximize** the returns they are told. The runner
 (:func:`ps_solvers.optimize`) calls ``init`` once per run, then per iteration one ``ask`` with
 the same ``n`` (its ``episodes``) and one ``tell`` of exactly those samples: never two asks
-before a tell. ``init`` may take ``population`` (that ``n``) and ``budget`` (the run's training
-episodes) as keywords (:func:`ps_solvers.contracts.init_state`; docs/extending.md).
+before a tell. ``init`` may take ``population`` (that ``n``), ``budget`` (the run's training
+episodes) and ``iterations_per_epoch`` as keywords (:func:`ps_solvers.contracts.init_state`;
+docs/extending.md).
 
 An algorithm file holds its Params and State dataclasses and pure functions, bundled in an
 :class:`Algorithm`; its solver class only names them (``class DMD(AskTell[DMDParams,
@@ -68,8 +69,9 @@ class Solver(Protocol):
     def init(self, dim: int) -> Any:
         """Initial state: search distribution with mean 0 and covariance ``params.init_cov * I``.
 
-        A solver's ``init`` may also take the keywords ``population`` and ``budget``
-        (:data:`ps_solvers.contracts.INIT_BUDGETS`); the runner passes those it names.
+        A solver's ``init`` may also take the keywords ``population``, ``budget`` and
+        ``iterations_per_epoch`` (:data:`ps_solvers.contracts.INIT_BUDGETS`); the runner passes
+        those it names.
         """
 
     def ask(self, state: Any, rng: np.random.Generator, n: int) -> np.ndarray:

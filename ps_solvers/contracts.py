@@ -39,10 +39,11 @@ SOLVER_OPTIONAL = ("params", "diagnostics")
 POLICY_REQUIRED = ("n_params", "weights", "act")
 POLICY_OPTIONAL = ("gain",)
 
-INIT_BUDGETS = ("population", "budget")
+INIT_BUDGETS = ("population", "budget", "iterations_per_epoch")
 """Keywords ``init`` may take (optional, found by its signature): ``population``, the ``n`` of
-every ``ask`` (the runner's ``episodes`` per iteration), and ``budget``, the run's training
-episodes (``epochs * iterations_per_epoch * episodes``)."""
+every ``ask`` (the runner's ``episodes`` per iteration), ``budget``, the run's training
+episodes (``epochs * iterations_per_epoch * episodes``), and ``iterations_per_epoch``, the
+updates per epoch (ADMD's periodic restart counts epochs of them)."""
 
 _KNOWN = tuple(f.name for f in dataclasses.fields(Diagnostics))
 
@@ -108,13 +109,19 @@ def _keywords(method: Any) -> set[str]:
     return {p.name for p in parameters if p.kind in named}
 
 
-def init_state(solver: Any, dim: int, population: int, budget: int) -> Any:
-    """``solver.init(dim)``, with ``population`` and ``budget`` where its signature names them.
+def init_state(
+    solver: Any, dim: int, population: int, budget: int, iterations_per_epoch: int
+) -> Any:
+    """``solver.init(dim)``, with the :data:`INIT_BUDGETS` keywords its signature names.
 
     Only parameters named so are passed (a ``**kwargs`` is not taken to want them), so an
     ``init(dim)`` of the contract's first form gets ``dim`` alone.
     """
-    offered = {"population": population, "budget": budget}
+    offered = {
+        "population": population,
+        "budget": budget,
+        "iterations_per_epoch": iterations_per_epoch,
+    }
     wanted = _keywords(solver.init)
     return solver.init(dim, **{k: v for k, v in offered.items() if k in wanted})
 

@@ -21,6 +21,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 import ps_envs
+from ps_envs.lqr import LQROptimality
 from ps_solvers.base import Solver
 from ps_solvers.contracts import (
     check_policy,
@@ -206,7 +207,9 @@ def optimize_many(
         bar = stack.enter_context(tqdm(total=epochs, desc=desc, unit="epoch", disable=not progress))
         budget = epochs * iterations_per_epoch * episodes
         population = episodes // max(starts, 1)
-        runs = _Runs.start(solver, seeds, task.policy.n_params, population, budget)
+        runs = _Runs.start(
+            solver, seeds, task.policy.n_params, population, budget, iterations_per_epoch
+        )
         for epoch in range(1, epochs + 1):
             for _ in range(iterations_per_epoch):
                 train = _train(solver, runs, task, envs.train, episodes, nonfinite, starts)
@@ -312,7 +315,7 @@ class _Exact:
     episodes' horizon (the batch env's ``max_episode_steps``) and the run's discount.
     """
 
-    lqr: Any
+    lqr: LQROptimality | None
     """The batch env's unwrapped LQR env (None: no exact returns, see ``why``)."""
     horizon: int | None
     """The episodes' time limit (None where ``lqr`` is)."""
@@ -326,10 +329,13 @@ class _Exact:
     def make(cls, task: _Task, venv: gym.vector.VectorEnv) -> _Exact:
         """The reference for the episodes of ``venv`` (a batch env of ``task``)."""
         info = ps_envs.task_info(task.env_id)
-        lqr: Any = venv.unwrapped  # an LQR env where the task has an exact optimum
-        horizon = getattr(lqr, "max_episode_steps", None)
+        unwrapped = venv.unwrapped
+        horizon = getattr(unwrapped, "max_episode_steps", None)
+        lqr = unwrapped if isinstance(unwrapped, LQROptimality) else None
         if info is None or not info.exact_optimum:
             why = "the task has no exact optimum"
+        elif lqr is None:
+            why = f"the batch env {type(unwrapped).__name__} carries no exact optimum"
         elif (no_gain := gain_of(task.policy, np.zeros(task.policy.n_params))[1]) is not None:
             why = no_gain  # expected_return takes a gain
         elif horizon is None:
@@ -350,7 +356,7 @@ class _Exact:
             return None, None, self.why
         if gain is None:
             return None, None, "the policy is not linear in the state at the mean"
-        shape = self.lqr.task.system.B.T.shape
+        shape = self.lqr.B.T.shape
         if gain.shape != shape:
             return None, None, f"the policy's gain has shape {gain.shape}; the LQR needs {shape}"
         bound = self.lqr.acting_bound(gain, self.horizon)
@@ -426,14 +432,20 @@ class _Runs:
 
     @classmethod
     def start(
-        cls, solver: Solver, seeds: Sequence[int], dim: int, episodes: int, budget: int
+        cls,
+        solver: Solver,
+        seeds: Sequence[int],
+        dim: int,
+        episodes: int,
+        budget: int,
+        iterations_per_epoch: int,
     ) -> _Runs:
         """Initial solver states, one run per seed (``init`` told the budgets it names)."""
         n = len(seeds)
         return cls(
             rngs=[np.random.default_rng(s) for s in seeds],
             seed_rngs=[_episode_seeds(s) for s in seeds],
-            states=[init_state(solver, dim, episodes, budget) for _ in seeds],
+            states=[init_state(solver, dim, episodes, budget, iterations_per_epoch) for _ in seeds],
             last=[np.zeros((episodes, dim)) for _ in seeds],
             histories=[[] for _ in seeds],
             no_gap=[{} for _ in seeds],

@@ -239,3 +239,15 @@ def test_init_gets_only_the_keywords_it_names():
             return super().init(dim)
 
     assert optimize(OnlyPopulation(), "ps_envs/LQR3-v0", **TINY).episodes == 2 * 2 * 6
+
+
+def test_init_gets_iterations_per_epoch_when_it_names_it():
+    seen = []
+
+    class Counting(HillClimber):
+        def init(self, dim, iterations_per_epoch):
+            seen.append(iterations_per_epoch)
+            return super().init(dim)
+
+    optimize(Counting(), "ps_envs/LQR3-v0", iterations_per_epoch=3, **TINY)
+    assert seen == [3]

@@ -7,13 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from plans import first_plan
 from recorder import Recorder
 
 from benchmarks.leaderboard import store, table
 from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.config import parse
 from benchmarks.leaderboard.model import Label
-from benchmarks.leaderboard.presets import crn, registry, tuned
+from benchmarks.leaderboard.presets import crn, tuned
 from ps_solvers import make_solver, optimize, optimize_many
 from ps_solvers.cli import main as ps_solve
 from ps_solvers.evaluation import evaluate, make_batch_env
@@ -66,8 +67,8 @@ def test_ps_solve_crn_flag_and_result(tmp_path):
 
 def test_leaderboard_crn_labels_and_record(tmp_path):
     doc = table.load_table(TABLE)
-    off = registry.plan(parse(["--out", "x", "--tasks", "LQR3", "--solvers", "DMD", *TINY]), doc)
-    on = registry.plan(
+    off = first_plan(parse(["--out", "x", "--tasks", "LQR3", "--solvers", "DMD", *TINY]), doc)
+    on = first_plan(
         parse(["--out", "x", "--tasks", "LQR3", "--solvers", "DMD", "--crn", *TINY]), doc
     )
     assert [str(e.label) for e in off.entries] == ["DMD"]
@@ -99,18 +100,18 @@ def test_crn_preset_takes_the_best_reading_by_tuning_score():
     argv = ["--out", "x", "--preset", "crn", "--tasks", "LQR3", "--solvers", "DMD", "CMA-ES"]
     cfg = parse([*argv, *TINY])
     scores = {"DMD[full]": 1.0, "DMD[diagonal]": 3.0, "DMD[rank]": None}
-    exp = registry.plan(cfg, doc.with_doc({**doc.doc, "tuned": _section(scores)}))
+    exp = first_plan(cfg, doc.with_doc({**doc.doc, "tuned": _section(scores)}))
     assert exp.crn and exp.preset == "crn"
     assert [str(e.label) for e in exp.entries] == ["DMD[diagonal]+CRN", "CMA-ES+CRN"]
     assert exp.entries[0].hp["eta"] == 1.5  # the diagonal reading's tuned value
     tie = {"DMD[full]": 2.0, "DMD[diagonal]": 2.0, "DMD[rank]": 1.0}  # ties: the earlier reading
-    assert registry.plan(cfg, doc.with_doc({**doc.doc, "tuned": _section(tie)})).entries[
+    assert first_plan(cfg, doc.with_doc({**doc.doc, "tuned": _section(tie)})).entries[
         0
     ].label == Label.parse("DMD[full]+CRN")
     assert crn.best_reading(_section(tie)["tasks"]["ps_envs/LQR3-v0"], "DMD").name == "full"
     with pytest.raises(ValueError, match="run --preset tuned first"):
-        registry.plan(cfg, doc.with_doc({**doc.doc, "tuned": {"tasks": {}}}))
-    two = registry.plan(
+        first_plan(cfg, doc.with_doc({**doc.doc, "tuned": {"tasks": {}}}))
+    two = first_plan(
         parse([*argv, *TINY, "--crn", "2"]),
         doc.with_doc({**doc.doc, "tuned": _section(scores)}),
     )  # --crn M: the same entries on M shared starts

@@ -5,6 +5,8 @@ import json
 import os
 import shutil
 
+from plans import first_plan
+
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import _Results, main
 from benchmarks.leaderboard.presets.registry import PRESETS
@@ -77,11 +79,10 @@ def test_out_naming_a_file_is_exit_2_with_one_line(tmp_path, capsys):
 
 def test_a_stop_before_any_finished_run_does_not_claim_stored_rows(tmp_path):
     from benchmarks.leaderboard.config import parse
-    from benchmarks.leaderboard.presets.registry import plan
     from benchmarks.leaderboard.table import load_table
 
     cfg = parse(["--out", str(tmp_path), *TINY])
-    exp = plan(cfg, load_table(cfg.config))
+    exp = first_plan(cfg, load_table(cfg.config))
     results = _Results(str(tmp_path), exp, [])
     assert results.kept() == "no run had finished; nothing stored"
     (tmp_path / store.RESULTS).write_text('{"a": 1}\n')

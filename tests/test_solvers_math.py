@@ -104,8 +104,22 @@ def test_admd_lambda_schedule_and_periodic_restart():
     assert seen == [(0, 1, 0), (1, 2, 0), (2, 3, 0), (3, 0, 1), (0, 1, 1)]
 
 
+def test_admd_restart_counts_the_runs_epochs():
+    """restart=1 after init(dim, iterations_per_epoch=3): a restart every 3 iterations."""
+    solver = ADMD(ADMDParams(restart=1))
+    state, rng = solver.init(2, iterations_per_epoch=3), np.random.default_rng(0)
+    ks = []
+    for _ in range(7):
+        x = solver.ask(state, rng, 10)
+        state = solver.tell(state, x, -np.sum(x**2, axis=1))
+        ks.append(state.k)
+    assert ks == [1, 2, 0, 1, 2, 0, 1] and state.restarts == 2
+    with pytest.raises(ValueError, match="iterations_per_epoch must be an integer >= 1"):
+        solver.init(2, iterations_per_epoch=0)
+
+
 def test_admd_restart_counts_protocol_epochs():
-    """restart=1: one restart every ITERATIONS_PER_EPOCH iterations (the protocol's one value)."""
+    """restart=1: one restart every ITERATIONS_PER_EPOCH iterations (the default of init)."""
     solver = ADMD(ADMDParams(restart=1))
     state, rng = solver.init(2), np.random.default_rng(0)
     ks = []

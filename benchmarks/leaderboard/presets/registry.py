@@ -6,14 +6,12 @@ Adding a preset: one module with its :class:`.base.Preset` object, and one line 
 from __future__ import annotations
 
 from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.model import Experiment
-from benchmarks.leaderboard.presets.base import Context, Preset
+from benchmarks.leaderboard.presets.base import Preset
 from benchmarks.leaderboard.presets.crn import CRN
 from benchmarks.leaderboard.presets.crn_starts import CRNStarts
 from benchmarks.leaderboard.presets.standard import ABLATIONS, FULL, QUICK
 from benchmarks.leaderboard.presets.sweep import Sweep
 from benchmarks.leaderboard.presets.tuned import Tuned
-from benchmarks.leaderboard.table import Table
 
 PRESETS: dict[str, Preset] = {
     p.name: p for p in (QUICK, FULL, *ABLATIONS, Tuned(), CRN(), CRNStarts())
@@ -36,12 +34,3 @@ def choose(cfg: Config) -> Preset:
     if cfg.sweep and cfg.solver:
         raise ValueError("--solver and --sweep exclude each other (the sweep tunes the table)")
     return SWEEP if cfg.sweep else named
-
-
-def plan(cfg: Config, table: Table) -> Experiment:
-    """The experiment of the first stage of the configuration's preset.
-
-    Raises:
-        ValueError: bad options, a missing table cell, a budget below 1, or no runs at all.
-    """
-    return choose(cfg).stages(cfg)[0].plan(Context(cfg, table))
