@@ -18,6 +18,7 @@ from benchmarks.leaderboard.model import Entry, Experiment, Label
 from benchmarks.leaderboard.presets import sweep, tuned
 from benchmarks.leaderboard.presets.base import Context
 from benchmarks.leaderboard.presets.registry import PRESETS, SWEEP
+from benchmarks.leaderboard.presets.spaces import space
 
 ROOT = Path(__file__).resolve().parents[1]
 LINT = [sys.executable, "-c", "import sys; from importlinter.cli import lint_imports_command; "
@@ -68,7 +69,7 @@ def _preset_labels():
             points = tuned.first_points(cfg, doc)
             labels += [p.label for p in points]
             for p in points:
-                if p.reading.solver in tuned.ADMD:
+                if space(p.reading.solver).second:
                     labels += [q.label for q in tuned.second_points(doc, p)]
             labels += [e.label for e in tuned.final_stage(cfg, doc).entries]
         else:

@@ -15,6 +15,7 @@ from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.config import parse
 from benchmarks.leaderboard.model import Label
 from benchmarks.leaderboard.presets import tuned as tune
+from benchmarks.leaderboard.presets.spaces import RAW_ETA
 from benchmarks.leaderboard.scoring import tuning_score
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -101,13 +102,13 @@ def test_readings_grids_and_the_source_value():
     assert len(pts) == (7 + 7 + 10) * 2  # CMA-ES: not tuned, no point
     # the source's values (DMD eta 0.01, ADMD-1 eta 0.1) are in the raw grid; the rank grid
     # is dimensionless and has no source value
-    assert {p.values["eta"] for p in pts if p.reading.name == "full"} == set(tune.RAW_ETA)
+    assert {p.values["eta"] for p in pts if p.reading.name == "full"} == set(RAW_ETA)
     odd = doc.with_doc({**doc.doc, "tasks": {PF: {**doc.doc["tasks"][PF], "DMD": {
         "values": {"eta": 0.3}, "source": "thesis"}}}})  # fmt: skip
     etas = [
         p.values["eta"] for p in tune.first_points(cfg, odd) if str(p.label).startswith("DMD[f")
     ]
-    assert etas == sorted({*tune.RAW_ETA, 0.3})
+    assert etas == sorted({*RAW_ETA, 0.3})
 
 
 def test_admd_second_grid_at_the_best_first_point():

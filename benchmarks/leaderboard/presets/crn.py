@@ -28,7 +28,7 @@ from benchmarks.leaderboard.presets.base import (
     selection,
 )
 from benchmarks.leaderboard.presets.standard import CRN_REPORT
-from benchmarks.leaderboard.presets.tuned import EPOCHS, READINGS, SEEDS, Reading
+from benchmarks.leaderboard.presets.tuned import EPOCHS, READINGS, SEEDS, TunedReading
 from benchmarks.leaderboard.table import Table
 
 
@@ -36,7 +36,7 @@ def _score(cell: dict[str, Any]) -> float:
     return -math.inf if cell.get("score") is None else float(cell["score"])
 
 
-def best_reading(tuned: dict[str, dict[str, Any]], solver: str) -> Reading:
+def best_reading(tuned: dict[str, dict[str, Any]], solver: str) -> TunedReading:
     """The reading of ``solver`` with the highest tuning score among ``tuned`` (label -> cell).
 
     Raises:

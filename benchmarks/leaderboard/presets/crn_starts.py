@@ -4,10 +4,10 @@ An extension of ours (issue: multi-start CRN), in two stages:
 
 1. ``OUT/tune-m``: per selected (task, solver), the crn preset's entry (the best tuned reading
    with its tuned values, :func:`.crn.entries`) at every number of shared starts in
-   :data:`STARTS` and, for the solvers whose step depends on the population (:data:`STEP`:
-   DMD, ADMD-1, ADMD-2's eta, REPS's epsilon), at every factor of :data:`FACTORS` times the
-   tuned step; on the tuning seeds (1000..) for ``--tune-epochs`` epochs. Labels such as
-   ``DMD[rank,eta=0.25]+CRN4``.
+   :data:`STARTS` and, for the solvers whose step depends on the population
+   (:attr:`.spaces.Space.population_step`: DMD, ADMD-1, ADMD-2's eta, REPS's epsilon), at
+   every factor of :data:`FACTORS` times the tuned step; on the tuning seeds (1000..) for
+   ``--tune-epochs`` epochs. Labels such as ``DMD[rank,eta=0.25]+CRN4``.
 2. ``OUT``: per (task, solver) the best point by the tuned preset's criterion (ties: fewer
    starts, then the smaller step, then the earlier point), labelled by its reading and starts
    (``DMD[rank]+CRN4``, ``CMA-ES+CRN5``) with the chosen values, for ``--seeds`` x ``--epochs``.
@@ -35,6 +35,7 @@ from benchmarks.leaderboard.presets.base import (
     experiment,
     final_budget,
 )
+from benchmarks.leaderboard.presets.spaces import SPACES
 from benchmarks.leaderboard.presets.standard import CRN_REPORT
 from benchmarks.leaderboard.presets.tuned import EPOCHS, SEEDS, _finite, scores, tuning_seeds
 from benchmarks.leaderboard.scoring import TUNING_CRITERION, best
@@ -44,8 +45,6 @@ STARTS = (1, 2, 4, 5, 10)
 """The numbers of shared starts tried (divisors of the protocol's 100 episodes)."""
 FACTORS = (0.25, 0.5, 1.0, 2.0)
 """The factors of the tuned step tried with each number of starts."""
-STEP = {"DMD": "eta", "ADMD-1": "eta", "ADMD-2": "eta", "REPS": "epsilon"}
-"""The population-dependent step of each solver (the others keep their tuned values)."""
 STAGE = "tune-m"
 """The tuning stage's subdirectory of ``--out``."""
 CHOICE, CHOICE_MD = "crn-starts.json", "crn-starts.md"
@@ -89,7 +88,8 @@ def points(cfg: Config, table: Table) -> list[list[Point]]:
     """Every point, grouped per (task, solver) in the crn preset's order."""
     out = []
     for base in crn.entries(cfg, table):
-        name = STEP.get(base.solver)
+        sp = SPACES.get(base.solver)
+        name = sp.step if sp is not None and sp.population_step else None
         steps: list[tuple[str, float] | None] = (
             [None] if name is None else [(name, f * float(base.hp[name])) for f in FACTORS]
         )

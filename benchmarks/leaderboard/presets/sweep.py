@@ -1,6 +1,7 @@
 """``--sweep``: grid searches for the table cells without a published value, and their choice.
 
-One stage over :data:`GRID` for every cell of REPS and PGPE whose source is not the thesis;
+One stage over :func:`grid` (the tuning spaces' ``sweep`` grids) for every cell of REPS and PGPE
+whose source is not the thesis;
 afterwards each cell takes the grid value that :func:`.scoring.tuning_score` ranks best (ties to
 the smaller step, then the earlier value: :func:`.scoring.best`, the tuned preset's rule). The
 table with the choice goes to ``--out`` (:data:`CHOICE`); the table in use is not changed.
@@ -9,7 +10,6 @@ table with the choice goes to ``--out`` (:data:`CHOICE`); the table in use is no
 from __future__ import annotations
 
 import os
-import shlex
 from typing import Any
 
 import numpy as np
@@ -24,6 +24,7 @@ from benchmarks.leaderboard.presets.base import (
     experiment,
     final_budget,
 )
+from benchmarks.leaderboard.presets.spaces import SPACES, copy_note
 from benchmarks.leaderboard.presets.standard import Study, study_entries
 from benchmarks.leaderboard.provenance import git_commit
 from benchmarks.leaderboard.scoring import TUNING_CRITERION, best, tuning_score
@@ -32,20 +33,21 @@ from benchmarks.leaderboard.table import Table
 
 CHOICE = "hyperparameters.json"
 """The file in ``--out`` with the table and the sweep's choice (the ``--config`` is not changed)."""
-GRID: dict[str, dict[str, tuple[Any, ...]]] = {
-    "REPS": {"epsilon": (0.1, 0.5, 1.0, 2.0)},
-    "PGPE": {"eta": (0.01, 0.1, 1.0)},
-}
-"""The grids per solver (CMA-ES: pycma defaults, not swept)."""
+
+
+def grid(solver: str) -> dict[str, tuple[Any, ...]]:
+    """``--sweep``'s grid of ``solver``: its step over :attr:`.spaces.Space.sweep` (empty: none)."""
+    sp = SPACES.get(solver)
+    return {} if sp is None or sp.step is None or not sp.sweep else {sp.step: sp.sweep}
 
 
 def studies(table: Table) -> tuple[Study, ...]:
-    """One study per table cell of a solver in :data:`GRID` whose source is not the thesis."""
+    """One study per table cell of a swept solver (:func:`grid`) whose source is not the thesis."""
     return tuple(
-        Study((task,), (solver,), GRID[solver])
+        Study((task,), (solver,), grid(solver))
         for task, cells in table.doc["tasks"].items()
         for solver, cell in cells.items()
-        if solver in GRID and cell["source"] != "thesis"
+        if grid(solver) and cell["source"] != "thesis"
     )
 
 
@@ -57,7 +59,7 @@ def choice(table: Table, exp: Experiment, rows: list[Row]) -> Table:
         by_label.setdefault((r.task, r.label), []).append(r)
     cells: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for e in exp.entries:
-        values = {k: e.hp[k] for k in GRID[e.solver]}
+        values = {k: e.hp[k] for k in grid(e.solver)}
         st = stats[(e.task, e.label)]
         summary: dict[str, Any] = {"values": values, **st.summary()}
         if st.gap is not None:
@@ -74,7 +76,7 @@ def choice(table: Table, exp: Experiment, rows: list[Row]) -> Table:
     }
     doc = {**table.doc, "tasks": {t: dict(c) for t, c in table.doc["tasks"].items()}}
     for (task, solver), results in cells.items():
-        (step,) = GRID[solver]
+        (step,) = grid(solver)
         top = results[best([r["score"] for r in results], [r["values"][step] for r in results])]
         cell = doc["tasks"][task][solver]
         doc["tasks"][task][solver] = {
@@ -103,8 +105,7 @@ class Sweep(Preset):
         def after(ctx: Context, rows: list[Row]) -> Output:
             chosen = choice(ctx.table, plan(ctx), rows)
             path = os.path.join(ctx.cfg.out, CHOICE)
-            note = f"wrote the table with the sweep's choice to {path}; to use it: "
-            note += f"cp {shlex.quote(path)} {shlex.quote(ctx.table.path)}"
+            note = copy_note("the sweep's choice", path, ctx.table.path)
             return Output(files={CHOICE: chosen.doc}, note=note)
 
         return (Stage("final", "", plan, after),)

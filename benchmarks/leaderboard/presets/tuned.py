@@ -25,7 +25,6 @@ import dataclasses
 import json
 import math
 import os
-import shlex
 from collections.abc import Sequence
 from typing import Any
 
@@ -41,11 +40,12 @@ from benchmarks.leaderboard.presets.base import (
     final_budget,
     selection,
 )
+from benchmarks.leaderboard.presets.spaces import copy_note, space
 from benchmarks.leaderboard.provenance import git_commit
 from benchmarks.leaderboard.readings import TUNED
 from benchmarks.leaderboard.scoring import TUNING_CRITERION, best, tuning_score
 from benchmarks.leaderboard.table import Table
-from ps_solvers.registry import SOLVERS, hyperparameter_types
+from ps_solvers.registry import SOLVERS
 
 TUNE_SEED0 = 1000
 """The first tuning seed; the final stage's seeds start at 0."""
@@ -56,19 +56,9 @@ STAGES = ("tune-1", "tune-2")
 TUNING, TUNING_MD = "tuning.json", "tuning.md"
 """The files in ``--out`` with every grid point's score and the choice (JSON, markdown)."""
 
-RAW_ETA = (1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0)
-RANK_ETA = (0.25, 0.5, 1.0, 2.0, 4.0)
-ADMD_FIRST = {"v": 10.0, "gamma": 1.0, "restart": None}
-"""ADMD's fixed values while its step (and covariance, rank reading) is tuned."""
-ADMD_SECOND: dict[str, tuple[Any, ...]] = {"v": (3.0, 10.0, 30.0), "restart": (None, 5, 30)}
-"""ADMD's second grid, at the best point of the first."""
-STEP = {"DMD": "eta", "ADMD-1": "eta", "ADMD-2": "eta", "REPS": "epsilon", "PGPE": "eta"}
-"""The step of each tuned solver (ties go to its smaller value)."""
-ADMD = ("ADMD-1", "ADMD-2")
-
 
 @dataclasses.dataclass(frozen=True)
-class Reading:
+class TunedReading:
     """A solver under one reading of the source: options it fixes and its first grid."""
 
     solver: str
@@ -84,21 +74,19 @@ class Reading:
         return Label(self.solver, self.name or None)
 
 
-def _readings(solver: str) -> tuple[Reading, ...]:
-    if solver == "PGPE":
-        return (Reading(solver, "", {}, {"eta": (1e-3, 1e-2, 1e-1, 1.0)}),)
-    if solver == "CMA-ES":
-        return (Reading(solver, "", {}, {}),)
-    admd = ADMD_FIRST if solver in ADMD else {}
-    raw = {"returns": "raw"} if "returns" in hyperparameter_types(solver) else {}
-    step = {"epsilon": (0.1, 0.25, 0.5, 1.0, 2.0, 4.0)} if solver == "REPS" else {"eta": RAW_ETA}
+def _readings(solver: str) -> tuple[TunedReading, ...]:
+    """The readings of ``solver`` from its tuning space (:data:`.spaces.SPACES`)."""
+    sp = space(solver)
+    grid = {} if sp.step is None else {sp.step: sp.grid}
+    if not sp.covariances:  # one reading: the solver's own (PGPE; CMA-ES, not tuned)
+        return (TunedReading(solver, "", {}, grid),)
+    raw = {"returns": "raw"} if sp.rank else {}
     out = [
-        Reading(solver, cov, {"covariance": cov, **raw, **admd}, step)
-        for cov in ("full", "diagonal")
+        TunedReading(solver, c, {"covariance": c, **raw, **sp.first}, grid) for c in sp.covariances
     ]
-    if raw:
-        grid = {"eta": RANK_ETA, "covariance": ("full", "diagonal")}
-        out.append(Reading(solver, "rank", {"returns": "rank", **admd}, grid))
+    if sp.rank and sp.step is not None:
+        rank = {sp.step: sp.rank, "covariance": sp.covariances}
+        out.append(TunedReading(solver, "rank", {"returns": "rank", **sp.first}, rank))
     return tuple(out)
 
 
@@ -111,7 +99,7 @@ class Point:
     """One grid point of a reading on a task."""
 
     task: str
-    reading: Reading
+    reading: TunedReading
     values: dict[str, Any]
 
     @property
@@ -121,7 +109,7 @@ class Point:
 
 
 def _with_source(
-    grid: dict[str, tuple[Any, ...]], cell: dict[str, Any], reading: Reading
+    grid: dict[str, tuple[Any, ...]], cell: dict[str, Any], reading: TunedReading
 ) -> dict[str, tuple[Any, ...]]:
     """The grid plus the source's value of each swept name (raw readings of thesis cells)."""
     if cell["source"] != "thesis" or reading.name == "rank":
@@ -133,7 +121,7 @@ def _with_source(
     return out
 
 
-def _points(task: str, reading: Reading, grid: dict[str, tuple[Any, ...]]) -> list[Point]:
+def _points(task: str, reading: TunedReading, grid: dict[str, tuple[Any, ...]]) -> list[Point]:
     """The product of the grid in grid order (the last name varies fastest)."""
     combos = [dict()]  # type: list[dict[str, Any]]
     for k, values in grid.items():
@@ -141,7 +129,7 @@ def _points(task: str, reading: Reading, grid: dict[str, tuple[Any, ...]]) -> li
     return [Point(task, reading, c) for c in combos] if grid else []
 
 
-def _selected(cfg: Config) -> list[tuple[str, Reading]]:
+def _selected(cfg: Config) -> list[tuple[str, TunedReading]]:
     tasks, solvers = selection(cfg)
     return [(t, r) for t in sorted(tasks) for r in READINGS if r.solver in solvers]
 
@@ -161,17 +149,18 @@ def second_points(table: Table, best: Point) -> list[Point]:
     Its point with the first grid's v and restart is ``best`` itself.
     """
     cell = table.cell(best.task, best.reading.solver)
+    sp = space(best.reading.solver)
     out = []
-    for p in _points(best.task, best.reading, _with_source(ADMD_SECOND, cell, best.reading)):
-        same = all(p.values[k] == ADMD_FIRST[k] for k in ADMD_SECOND)
+    for p in _points(best.task, best.reading, _with_source(sp.second, cell, best.reading)):
+        same = all(p.values[k] == sp.first[k] for k in sp.second)
         out.append(best if same else dataclasses.replace(p, values={**best.values, **p.values}))
     return out
 
 
 def choose(points: list[Point], scores: dict[Label, float]) -> Point:
     """The highest-scoring point; ties go to the smaller step, then to the earlier point."""
-    step = STEP.get(points[0].reading.solver, "")
-    steps = [p.values.get(step, 0.0) for p in points]
+    step = space(points[0].reading.solver).step
+    steps = [p.values.get(step, 0.0) if step else 0.0 for p in points]
     return points[best([scores[p.label] for p in points], steps)]
 
 
@@ -225,7 +214,7 @@ def stage_two(cfg: Config, table: Table, rows: Sequence[Row]) -> Experiment:
     """ADMD's second grids, at the best points of the first (scored from stage 1's ``rows``)."""
     found, points = scores(rows), []
     for (task, _), pts in _firsts(cfg, table).items():
-        if pts[0].reading.solver in ADMD:
+        if space(pts[0].reading.solver).second:
             top = choose(pts, found[task])
             points += [p for p in second_points(table, top) if p is not top]
     entries = _entries(table, points)
@@ -248,10 +237,10 @@ def _choice(table: Table, pts: list[Point], found: dict[Label, float]) -> dict[s
     cell = table.cell(top.task, reading.solver)
     results = [_result(1, p, found) for p in pts]
     grids = [_with_source(reading.grid, cell, reading)]
-    if reading.solver in ADMD:
+    if space(reading.solver).second:
         second = second_points(table, top)
         results += [_result(2, p, found) for p in second]
-        grids.append(_with_source(ADMD_SECOND, cell, reading))
+        grids.append(_with_source(space(reading.solver).second, cell, reading))
         top = choose(second, found)
     return {
         "solver": reading.solver,
@@ -383,9 +372,7 @@ class Tuned(Preset):
         files = {TUNING: section, TUNING_MD: markdown(section)}
         path = os.path.join(ctx.cfg.out, TABLE_COPY)
         table = Table(path, with_tuned(ctx.table, section).doc)
-        note = f"wrote the table with the tuning's choices to {path}; to use them elsewhere: "
-        note += f"cp {shlex.quote(path)} {shlex.quote(ctx.table.path)}"
-        return Output(files, table, note)
+        return Output(files, table, copy_note("the tuning's choices", path, ctx.table.path))
 
     def report(self, cfg: Config) -> ReportSpec:
         """The claims under the tuned readings (thesis table: ``--compare``'s rows)."""
