@@ -106,7 +106,8 @@ class Result:
     wall_time: float
     """Seconds (for a batched run: of the whole batch)."""
     stop: str
-    """Why the run ended: ``"epochs"`` (budget used) or ``"target"`` (target return reached)."""
+    """Why the run ended: ``"epochs"`` (budget used) or ``"target"`` (target return reached);
+    in an exception's :data:`PARTIAL` results ``"error: ..."`` or ``"interrupted"``."""
     optimal_return: float | None
     """Exact optimal expected discounted return J* over the episodes' horizon, with the run's
     discount (None where no record can have a ``gap``; :attr:`gap_note` says why)."""
@@ -186,6 +187,10 @@ def optimize_many(
     Returns:
         One :class:`Result` per seed, in order.
 
+    An exception raised during the epochs (a solver's error, Ctrl-C) carries the runs' finished
+    epochs in its ``partial`` attribute (:data:`PARTIAL`: a list of :class:`Result`, one per
+    run with a finished epoch), so a long run's work is not lost.
+
     Raises:
         TypeError: a solver or policy lacking a required part of its contract
             (:mod:`ps_solvers.contracts`, docs/extending.md).
@@ -210,20 +215,55 @@ def optimize_many(
         runs = _Runs.start(
             solver, seeds, task.policy.n_params, population, budget, iterations_per_epoch
         )
-        for epoch in range(1, epochs + 1):
-            for _ in range(iterations_per_epoch):
-                train = _train(solver, runs, task, envs.train, episodes, nonfinite, starts)
-            evals = _evaluate(solver, runs, task, envs, eval_episodes)
-            used = episodes * iterations_per_epoch * epoch
-            for i in list(runs.running):
-                state = runs.states[i]
-                ev = [e[i] for e in evals]
-                record, why = _record(solver, state, task, exact, epoch, used, train[i], ev, start)
-                runs.add(i, record, why, target, callback)
-            bar.update(1)
-            if not runs.running:
-                break
+        try:
+            for epoch in range(1, epochs + 1):
+                for _ in range(iterations_per_epoch):
+                    train = _train(solver, runs, task, envs.train, episodes, nonfinite, starts)
+                evals = _evaluate(solver, runs, task, envs, eval_episodes)
+                used = episodes * iterations_per_epoch * epoch
+                for i in list(runs.running):
+                    state = runs.states[i]
+                    ev = [e[i] for e in evals]
+                    record, why = _record(
+                        solver, state, task, exact, epoch, used, train[i], ev, start
+                    )
+                    runs.add(i, record, why, target, callback)
+                bar.update(1)
+                if not runs.running:
+                    break
+        except (Exception, KeyboardInterrupt) as err:  # the finished epochs go with the error
+            wall = time.perf_counter() - start
+            _attach_partial(err, solver, task, exact, seeds, runs, wall, starts)
+            raise
     return _results(solver, task, exact, seeds, runs, time.perf_counter() - start, starts)
+
+
+PARTIAL = "partial"
+"""The attribute of an exception raised inside :func:`optimize_many`'s epochs that holds the
+runs' finished epochs (a list of :class:`Result`, ``stop`` ``"error: ..."`` or
+``"interrupted"``; runs without a finished epoch are left out)."""
+
+
+def _attach_partial(
+    err: BaseException,
+    solver: Solver,
+    task: _Task,
+    exact: _Exact,
+    seeds: Sequence[int],
+    runs: _Runs,
+    wall: float,
+    crn: int,
+) -> None:
+    """Sets ``err.partial`` (:data:`PARTIAL`) to the runs' results so far, with a note."""
+    why = "interrupted" if isinstance(err, KeyboardInterrupt) else f"error: {err}"
+    for i in runs.running:  # the runs still going when it failed
+        runs.stops[i] = why
+    done = [i for i, h in enumerate(runs.histories) if h]
+    try:
+        results = _results(solver, task, exact, seeds, runs, wall, crn)
+    except Exception:  # e.g. a solver whose mean fails on the state it failed in
+        return
+    setattr(err, PARTIAL, [results[i] for i in done])
 
 
 def optimize(solver: Solver, env_id: str, *, seed: int = 0, **kwargs: Any) -> Result:
@@ -650,7 +690,7 @@ def _results(
             hyperparameters=hyper,
             history=tuple(history),
             mean=np.asarray(solver.mean(state)),
-            episodes=history[-1].episodes,
+            episodes=history[-1].episodes if history else 0,
             wall_time=wall,
             stop=stop,
             optimal_return=exact.j_star,

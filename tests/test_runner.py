@@ -450,3 +450,71 @@ def test_gap_note_lists_the_epochs_without_a_gap():
         "no gap in epochs 1-3, 7 (epoch 1: a)"
     )
     assert runner._gap_note({4: "a"}, 5) == "no gap in epochs 4 (epoch 4: a)"
+
+
+def test_an_error_in_a_later_epoch_keeps_the_finished_epochs():
+    """optimize raises the solver's error; the exception's .partial holds epoch 1 of the run."""
+    from ps_solvers.registry import make_solver
+    from ps_solvers.runner import PARTIAL
+
+    class FailsInEpochTwo:
+        def __init__(self):
+            self.inner, self.tells = make_solver("DMD"), 0
+            self.name = "fails"
+
+        def init(self, dim):
+            return self.inner.init(dim)
+
+        def ask(self, state, rng, n):
+            return self.inner.ask(state, rng, n)
+
+        def tell(self, state, samples, returns):
+            self.tells += 1
+            if self.tells == 3:  # the first tell of epoch 2 (2 iterations per epoch)
+                raise RuntimeError("boom")
+            return self.inner.tell(state, samples, returns)
+
+        def sample(self, state, rng, n):
+            return self.inner.sample(state, rng, n)
+
+        def mean(self, state):
+            return self.inner.mean(state)
+
+    kwargs = {"epochs": 3, "episodes": 6, "eval_episodes": 2}
+    with pytest.raises(RuntimeError, match="boom") as info:
+        optimize(FailsInEpochTwo(), "ps_envs/LQR3-v0", seed=4, **kwargs)
+    (partial,) = getattr(info.value, PARTIAL)
+    assert [r.epoch for r in partial.history] == [1]
+    assert partial.stop == "error: boom" and partial.seed == 4 and partial.episodes == 12
+    full = optimize(make_solver("DMD"), "ps_envs/LQR3-v0", seed=4, **kwargs)
+    assert partial.history[0].eval_return == full.history[0].eval_return  # the same epoch
+
+
+def test_an_error_in_the_first_epoch_has_no_partial_runs():
+    from ps_solvers.registry import make_solver
+    from ps_solvers.runner import PARTIAL
+
+    class Fails:
+        name = "fails"
+
+        def __init__(self):
+            self.inner = make_solver("DMD")
+
+        def init(self, dim):
+            return self.inner.init(dim)
+
+        def ask(self, state, rng, n):
+            return self.inner.ask(state, rng, n)
+
+        def tell(self, state, samples, returns):
+            raise RuntimeError("at once")
+
+        def sample(self, state, rng, n):
+            return self.inner.sample(state, rng, n)
+
+        def mean(self, state):
+            return self.inner.mean(state)
+
+    with pytest.raises(RuntimeError, match="at once") as info:
+        optimize(Fails(), "ps_envs/LQR3-v0", epochs=2, episodes=6, eval_episodes=2)
+    assert getattr(info.value, PARTIAL) == []
