@@ -167,7 +167,8 @@ class Task(abc.ABC):
     def validate_action(self, action: Any, batch: int | None) -> np.ndarray:
         """Checks an action (or a batch of ``batch`` actions) and returns it as an array.
 
-        Box actions are cast to the space's dtype and clipped to its bounds; discrete actions
+        Box actions of any real dtype (floats or integers, as Gymnasium's classic-control envs
+        accept them) are clipped to the space's bounds and cast to its dtype; discrete actions
         must be integers in range.
 
         Raises:
