@@ -31,6 +31,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ps_solvers.admd import ADMD
+from ps_solvers.admd import NAMES as ADMD_NAMES
 from ps_solvers.base import AskTell, Solver
 from ps_solvers.cmaes import CMAES
 from ps_solvers.cmaes_options import check_options, parse_option
@@ -55,10 +56,13 @@ class _Spec:
         return self.solver.algorithm.params
 
 
+_ADMD_VARIANT = {name: variant for variant, name in ADMD_NAMES.items()}
+"""ADMD's ``variant`` by solver name (:data:`ps_solvers.admd.NAMES` reversed)."""
+
 _SPECS: dict[str, _Spec] = {
     "DMD": _Spec(DMD),
-    "ADMD-1": _Spec(ADMD, {"variant": "gaussian"}),
-    "ADMD-2": _Spec(ADMD, {"variant": "mixture"}, {"restart": None}),
+    "ADMD-1": _Spec(ADMD, {"variant": _ADMD_VARIANT["ADMD-1"]}),
+    "ADMD-2": _Spec(ADMD, {"variant": _ADMD_VARIANT["ADMD-2"]}, {"restart": None}),
     "REPS": _Spec(REPS),
     "PGPE": _Spec(PGPE),
     "CMA-ES": _Spec(CMAES, option_prefix="cma"),

@@ -20,7 +20,7 @@ import numpy as np
 
 import ps_envs
 from benchmarks.leaderboard import aggregate
-from benchmarks.leaderboard.model import CRN_SUFFIX, Label, Row
+from benchmarks.leaderboard.model import Label, Row
 from benchmarks.leaderboard.scoring import Metric
 
 REFERENCE = "CMA-ES"
@@ -194,8 +194,8 @@ def summarize(
             continue
         matrices[label] = np.column_stack([c.scores[:, -1] for c in found_cells if c is not None])
     rng = np.random.default_rng(SEED)
-    names = (REFERENCE, REFERENCE + CRN_SUFFIX)
-    ref_label = next((lab for name in names for lab in matrices if str(lab) == name), None)
+    wanted = (Label(REFERENCE), Label(REFERENCE, crn=1))  # CMA-ES, then CMA-ES+CRN
+    ref_label = next((lab for want in wanted for lab in matrices if lab == want), None)
     reference = None if ref_label is None else matrices[ref_label]
     out = []
     for label, m in matrices.items():
