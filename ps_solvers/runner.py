@@ -233,7 +233,11 @@ def optimize_many(
                     break
         except (Exception, KeyboardInterrupt) as err:  # the finished epochs go with the error
             wall = time.perf_counter() - start
-            _attach_partial(err, solver, task, exact, seeds, runs, wall, starts)
+
+            def so_far() -> list[Result]:
+                return _results(solver, task, exact, seeds, runs, wall, starts)
+
+            _attach_partial(err, runs, so_far)
             raise
     return _results(solver, task, exact, seeds, runs, time.perf_counter() - start, starts)
 
@@ -245,22 +249,18 @@ runs' finished epochs (a list of :class:`Result`, ``stop`` ``"error: ..."`` or
 
 
 def _attach_partial(
-    err: BaseException,
-    solver: Solver,
-    task: _Task,
-    exact: _Exact,
-    seeds: Sequence[int],
-    runs: _Runs,
-    wall: float,
-    crn: int,
+    err: BaseException, runs: _Runs, results_of: Callable[[], list[Result]]
 ) -> None:
-    """Sets ``err.partial`` (:data:`PARTIAL`) to the runs' results so far, with a note."""
+    """Sets ``err.partial`` (:data:`PARTIAL`): the runs with a finished epoch, from ``results_of``.
+
+    The runs still going when ``err`` was raised get it as their ``stop``.
+    """
     why = "interrupted" if isinstance(err, KeyboardInterrupt) else f"error: {err}"
     for i in runs.running:  # the runs still going when it failed
         runs.stops[i] = why
     done = [i for i, h in enumerate(runs.histories) if h]
     try:
-        results = _results(solver, task, exact, seeds, runs, wall, crn)
+        results = results_of()
     except Exception:  # e.g. a solver whose mean fails on the state it failed in
         return
     setattr(err, PARTIAL, [results[i] for i in done])
