@@ -1,5 +1,7 @@
 """Result rows for the leaderboard's tests: dicts with only the fields a test sets, as rows."""
 
+import os
+
 import ps_envs
 from benchmarks.leaderboard import store
 
@@ -52,3 +54,21 @@ def scored_rows(scores, log_gaps=None, epochs=2):
                     row |= {"expected_return": j, "gap": (scale.one - j) / abs(scale.one)}
                 out.append(row)
     return as_rows(out)
+
+
+TIMINGS = ("wall_time", "job_wall_time")
+"""The row fields that differ between two runs of the same numbers."""
+
+
+def stored_dicts(out):
+    """The rows a leaderboard directory ``out`` stores (its results.jsonl), as JSON objects."""
+    return read_dicts(os.path.join(out, store.RESULTS))
+
+
+def untimed_rows(out):
+    """:func:`stored_dicts` without :data:`TIMINGS`, sorted by (task, label, seed, epoch).
+
+    Raises on a torn line (``json.JSONDecodeError``).
+    """
+    rows = [{k: v for k, v in r.items() if k not in TIMINGS} for r in stored_dicts(out)]
+    return sorted(rows, key=lambda r: (r["task"], r["label"], r["seed"], r["epoch"]))

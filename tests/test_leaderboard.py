@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rowkit import as_rows, read_dicts
+from rowkit import as_rows, read_dicts, untimed_rows
 
 from benchmarks.leaderboard import stats, store, table
 from benchmarks.leaderboard.cli import main
@@ -27,19 +27,11 @@ BENCH = ROOT / "benchmarks"
 TINY = ["--episodes", "5", "--eval-episodes", "5", "--epochs", "2", "--quiet"]
 
 
-def _rows(out):
-    """Result rows without wall times, sorted by (task, label, seed, epoch)."""
-    rows = read_dicts(os.path.join(out, store.RESULTS))
-    drop = ("wall_time", "job_wall_time")
-    rows = [{k: v for k, v in r.items() if k not in drop} for r in rows]
-    return sorted(rows, key=lambda r: (r["task"], r["label"], r["seed"], r["epoch"]))
-
-
 def test_tiny_run_writes_results_tables_and_plots(tmp_path):
     out = str(tmp_path / "run")
     argv = ["--out", out, "--tasks", "LQR3", "PendulumFixed", "--solvers", "DMD", "ADMD-1"]
     assert main([*argv, "--seeds", "2", "--jobs", "1", *TINY]) == 0
-    rows = _rows(out)
+    rows = untimed_rows(out)
     assert len(rows) == 2 * 2 * 2 * 2  # tasks x solvers x seeds x epochs
     assert {r["epoch"] for r in rows} == {1, 2}
     for name in ("leaderboard.md", "LQR3-v0.png", "PendulumFixed-v0.png", "overview.png"):
@@ -70,7 +62,7 @@ def test_kill_and_resume_equals_uninterrupted_run(tmp_path):
     args += ["--epochs", "2", "--quiet"]
     ref, killed = str(tmp_path / "ref"), str(tmp_path / "killed")
     assert main(["--out", ref, *args]) == 0
-    total = len(_rows(ref))
+    total = len(untimed_rows(ref))
     command = [sys.executable, "-m", "benchmarks.leaderboard", "--out", killed, *args]
     proc = subprocess.Popen(command, cwd=ROOT)
     results = Path(killed, store.RESULTS)
@@ -79,12 +71,12 @@ def test_kill_and_resume_equals_uninterrupted_run(tmp_path):
         time.sleep(0.002)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    assert 0 < len(_rows(killed)) < total  # really interrupted
+    assert 0 < len(untimed_rows(killed)) < total  # really interrupted
     with open(results, "a") as f:
         f.write('{"task": "ps_envs/LQR3-v0", "lab')  # a torn last line, as from a kill mid-write
     assert main(["--out", killed, *args]) == 2  # no --resume: refused
     assert main(["--out", killed, "--resume", *args]) == 0
-    assert _rows(killed) == _rows(ref)
+    assert untimed_rows(killed) == untimed_rows(ref)
 
 
 CLUSTER = """
@@ -132,10 +124,10 @@ def test_dask_and_process_pool_equal_in_process(tmp_path, cluster_without_benchm
     assert main(["--out", str(tmp_path / "two"), "--jobs", "2", *args]) == 0
     sched = ["--scheduler", cluster_without_benchmarks]
     assert main(["--out", str(tmp_path / "dask"), *sched, *args]) == 0  # jobs sent by value
-    reference = _rows(tmp_path / "one")
+    reference = untimed_rows(tmp_path / "one")
     assert len(reference) == 1 * 2 * 3 * 2
-    assert _rows(tmp_path / "two") == reference
-    assert _rows(tmp_path / "dask") == reference
+    assert untimed_rows(tmp_path / "two") == reference
+    assert untimed_rows(tmp_path / "dask") == reference
 
 
 def test_dask_with_one_seed_per_job_equals_one_batch(tmp_path, cluster_without_benchmarks):
@@ -144,7 +136,7 @@ def test_dask_with_one_seed_per_job_equals_one_batch(tmp_path, cluster_without_b
     sched = ["--scheduler", cluster_without_benchmarks, "--seeds-per-job", "1"]
     assert main(["--out", str(tmp_path / "one"), "--jobs", "1", "--seeds-per-job", "3", *args]) == 0
     assert main(["--out", str(tmp_path / "dask"), *sched, *args]) == 0
-    assert _rows(tmp_path / "dask") == _rows(tmp_path / "one")
+    assert untimed_rows(tmp_path / "dask") == untimed_rows(tmp_path / "one")
 
 
 def test_refuses_existing_results_and_other_configurations(tmp_path, capsys):

@@ -6,7 +6,7 @@ import os
 import shutil
 
 import pytest
-from rowkit import read_dicts
+from rowkit import stored_dicts
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main
@@ -18,16 +18,12 @@ TINY = ["--tasks", "LQR3", "PendulumFixed", "--solvers", "DMD", "--seeds", "2", 
 TINY += ["--episodes", "6", "--eval-episodes", "3", "--quiet"]
 
 
-def _rows(out):
-    return read_dicts(os.path.join(out, store.RESULTS))
-
-
 @pytest.mark.parametrize("jobs", ["1", "2"])  # 2: spawned workers load the file themselves
 def test_a_plugin_is_ranked_with_the_builtins_and_reproduces_optimize(tmp_path, jobs):
     out = tmp_path / "run"
     argv = ["--out", str(out), *TINY, "--jobs", jobs, "--solver", f"{FILE}:Hill"]
     assert main(argv) == 0
-    rows = _rows(out)
+    rows = stored_dicts(out)
     assert {(r["task"], r["label"]) for r in rows} == {
         (t, s) for t in ("ps_envs/LQR3-v0", "ps_envs/PendulumFixed-v0") for s in ("DMD", "Hill")
     }
@@ -53,7 +49,7 @@ def test_set_and_factories(tmp_path):
     out = tmp_path / "run"
     argv = ["--out", str(out), *TINY, "--jobs", "1", "--solver", f"{FILE}:Hill"]
     assert main([*argv, "--set", "sigma=0.1", "--tasks", "LQR3"]) == 0
-    assert {r["label"] for r in _rows(out)} == {"DMD", "Hill[sigma=0.1]"}
+    assert {r["label"] for r in stored_dicts(out)} == {"DMD", "Hill[sigma=0.1]"}
     assert "sigma=0.1 (`--solver" in (out / "leaderboard.md").read_text()
     out2 = tmp_path / "factory"
     argv = ["--out", str(out2), *TINY, "--jobs", "1", "--solver", f"{FILE}:make_hill"]
@@ -108,7 +104,7 @@ def test_solvers_naming_only_the_plugin_runs_only_it(tmp_path, capsys):
     argv = ["--out", str(out), *TINY, "--jobs", "1", "--solver", f"{FILE}:Hill"]
     argv = [a if a != "DMD" else "Hill" for a in argv]  # --solvers Hill
     assert main(argv) == 0
-    assert {r["label"] for r in _rows(out)} == {"Hill"}
+    assert {r["label"] for r in stored_dicts(out)} == {"Hill"}
     title = (out / "leaderboard.md").read_text().splitlines()[0]
     assert "--solvers" in title
     tuned = ["--preset", "tuned", "--out", str(tmp_path / "t"), "--solvers", "Hill"]
@@ -120,7 +116,7 @@ def test_a_solver_with_plain_params_and_no_diagnostics_is_ranked(tmp_path):
     out = tmp_path / "run"
     argv = ["--out", str(out), *TINY, "--jobs", "1", "--solver", f"{FILE}:PlainHill"]
     assert main([*argv, "--tasks", "LQR3"]) == 0
-    rows = [r for r in _rows(out) if r["label"] == "PlainHill"]
+    rows = [r for r in stored_dicts(out) if r["label"] == "PlainHill"]
     assert len(rows) == 2 * 2 and all(r["ess"] is None and "extra" not in r for r in rows)
     runs = json.loads((out / store.RUN).read_text())["experiment"]["runs"]
     assert [r["hp"] for r in runs if r["label"] == "PlainHill"] == [
@@ -139,7 +135,7 @@ def test_the_docs_example_with_a_comma_in_its_name_runs_and_reports(tmp_path):
     out = tmp_path / "run"
     argv = ["--out", str(out), *TINY, "--jobs", "1", "--tasks", "LQR3"]
     assert main([*argv, "--solver", f"{DOCS_EXAMPLE}:OneCommaLambda", "--set", "sigma=0.1"]) == 0
-    assert {r["label"] for r in _rows(out)} == {"DMD", "1,lambda-ES[sigma=0.1]"}
+    assert {r["label"] for r in stored_dicts(out)} == {"DMD", "1,lambda-ES[sigma=0.1]"}
     assert "| 1,lambda-ES[sigma=0.1] |" in (out / "leaderboard.md").read_text()
 
 
@@ -199,7 +195,7 @@ def test_a_plugin_raising_in_tell_fails_alone_and_resume_retries_it(
     out = tmp_path / "run"
     argv = ["--out", str(out), *TINY, "--jobs", jobs, "--solver", f"{FILE}:TellBug"]
     assert main(argv) == 1
-    labels = {(r["task"], r["label"]) for r in _rows(out)}
+    labels = {(r["task"], r["label"]) for r in stored_dicts(out)}
     assert labels == {
         ("ps_envs/LQR3-v0", "DMD"),
         ("ps_envs/PendulumFixed-v0", "DMD"),

@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from rowkit import as_rows, read_dicts
+from rowkit import as_rows, read_dicts, untimed_rows
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main
@@ -28,20 +28,12 @@ ARGS += ["--epochs", str(EPOCHS)]
 RUNS = 2 * 2 * 6  # tasks x solvers x seeds; with --seeds-per-job 1 also the number of jobs
 
 
-def _rows(out):
-    """Result rows without wall times, sorted by (task, label, seed, epoch)."""
-    rows = read_dicts(os.path.join(out, store.RESULTS))  # raises on a torn line
-    drop = ("wall_time", "job_wall_time")
-    rows = [{k: v for k, v in r.items() if k not in drop} for r in rows]
-    return sorted(rows, key=lambda r: (r["task"], r["label"], r["seed"], r["epoch"]))
-
-
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     """An uninterrupted in-process run of ARGS: (its directory, its rows)."""
     out = tmp_path_factory.mktemp("reference") / "run"
     assert main(["--out", str(out), *ARGS, "--jobs", "1", "--quiet"]) == 0
-    rows = _rows(out)
+    rows = untimed_rows(out)
     assert len(rows) == RUNS * EPOCHS
     return out, rows
 
@@ -78,7 +70,7 @@ def test_resume_says_how_many_runs_are_finished_and_the_bar_starts_there(
     assert f"{done} of {RUNS} runs finished, running the rest" in captured.out
     counts = re.findall(rf"(\d+)/{RUNS} ", captured.err)  # tqdm's frames, first to last
     assert counts[0] == str(done) and counts[-1] == str(RUNS)
-    assert _rows(out) == reference[1]
+    assert untimed_rows(out) == reference[1]
 
 
 def test_resume_reruns_a_run_that_lacks_its_last_epoch(reference, tmp_path, capsys):
@@ -95,7 +87,7 @@ def test_resume_reruns_a_run_that_lacks_its_last_epoch(reference, tmp_path, caps
     out = _copy(reference, tmp_path, keep=lambda r: keep(r) or r["epoch"] < EPOCHS)
     assert main(["--out", str(out), *ARGS, "--jobs", "1", "--resume", "--quiet"]) == 0
     assert f"{RUNS - 2} of {RUNS} runs finished" in capsys.readouterr().out
-    assert _rows(out) == reference[1]
+    assert untimed_rows(out) == reference[1]
 
 
 def _stat(pid):
@@ -162,9 +154,9 @@ def test_a_signal_stops_every_process_and_resume_completes(
     assert line.startswith(f"{signal.Signals(signum).name}: stopped with ")
     command = shlex.split(line.split("resume with: ")[1])
     assert command[:3] == ["python", "-m", "benchmarks.leaderboard"] and "--resume" in command
-    assert 0 < len(_rows(out)) < RUNS * EPOCHS  # interrupted mid-run, no torn line
+    assert 0 < len(untimed_rows(out)) < RUNS * EPOCHS  # interrupted mid-run, no torn line
     assert main([*command[3:], "--jobs", "1"]) == 0  # the printed command (in this process)
-    assert _rows(out) == reference[1]
+    assert untimed_rows(out) == reference[1]
     doc = json.loads((out / store.RUN).read_text())  # the stopped invocation's time is kept
     assert len(doc["invocations"]) == 2 and doc["earlier_invocations_unrecorded"] is False
 
@@ -178,7 +170,7 @@ def test_a_run_killed_outright_resumes_and_its_record_says_an_invocation_is_miss
     proc.wait(timeout=10)
     assert _wait(lambda: not _session(proc.pid), 10), _session(proc.pid)
     assert main([*argv, "--resume", "--jobs", "1"]) == 0
-    assert _rows(out) == reference[1]
+    assert untimed_rows(out) == reference[1]
     doc = json.loads((out / store.RUN).read_text())
     assert len(doc["invocations"]) == 1 and doc["earlier_invocations_unrecorded"] is True
 
@@ -197,7 +189,7 @@ def test_a_killed_worker_stops_the_run_with_an_error_instead_of_a_hang(reference
     line = next(x for x in text.splitlines() if x.startswith("error: "))
     assert line.startswith("error: a leaderboard worker process died") and "--resume" in line
     assert main([*argv, "--resume", "--jobs", "1"]) == 0
-    assert _rows(out) == reference[1]
+    assert untimed_rows(out) == reference[1]
 
 
 def _cmdline(pid):

@@ -8,7 +8,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from rowkit import as_rows, read_dicts
+from rowkit import as_rows, untimed_rows
 
 from benchmarks.leaderboard import store, table
 from benchmarks.leaderboard.cli import main
@@ -31,13 +31,6 @@ def _reading(label):
 
 def _choose(points, scores):
     return tune.choose(points, {Label.parse(str(k)): v for k, v in scores.items()})
-
-
-def _rows(path):
-    drop = ("wall_time", "job_wall_time")
-    rows = read_dicts(os.path.join(path, store.RESULTS))
-    rows = [{k: v for k, v in r.items() if k not in drop} for r in rows]
-    return sorted(rows, key=lambda r: (r["task"], r["label"], r["seed"], r["epoch"]))
 
 
 def test_score_is_the_mean_over_epochs_of_the_mean_over_seeds():
@@ -146,8 +139,8 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     out = tmp_path / "run"
     status, cfg = _tuned(tmp_path, out)
     assert status == 0
-    one, two = _rows(out / tune.STAGES[0]), _rows(out / tune.STAGES[1])
-    final = _rows(out)
+    one, two = untimed_rows(out / tune.STAGES[0]), untimed_rows(out / tune.STAGES[1])
+    final = untimed_rows(out)
     assert {r["seed"] for r in one + two} == {1000} and {r["seed"] for r in final} == {0}
     assert {r["label"] for r in final} == {str(r.label) for r in tune.READINGS}
     # the choices go to OUT/hyperparameters.json (it passes the table's validation), and the
@@ -194,7 +187,7 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     assert _tuned(tmp_path, again)[0] == 2  # no --resume: refused
     assert _tuned(tmp_path, again, "--resume")[0] == 0
     for sub in ("", *tune.STAGES):
-        assert _rows(again / sub) == _rows(out / sub)
+        assert untimed_rows(again / sub) == untimed_rows(out / sub)
     assert (again / tune.TUNING).read_text() == (out / tune.TUNING).read_text()
     # a rerun on the finished stages keeps the commit that computed their rows
     doc = json.loads((again / tune.TUNING).read_text())
@@ -210,7 +203,7 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     kept = tmp_path / "kept"
     argv = ["--out", str(kept), "--preset", "tuned", "--tasks", "LQR3", *TINY, "--keep-tuning"]
     assert main([*argv, "--config", str(out / tune.TABLE_COPY)]) == 0
-    assert _rows(kept) == _rows(out)
+    assert untimed_rows(kept) == untimed_rows(out)
     assert not any(os.path.exists(kept / stage) for stage in tune.STAGES)
 
 
