@@ -23,6 +23,9 @@ LQRS = [f"ps_envs/LQR{n}-v0" for n in (3, 5, 7)]
 TASKS = [PEND, PF, SHIP, *LQRS]
 NOT_RANK = "not tested (no REPS/PGPE in the rank reading)"
 
+ONE_SECOND = ([1.0], False)
+"""write_report's wall times: one invocation of 1 s, none missing."""
+
 
 def _rows(finals, gaps=None):
     """Two epochs per seed: 0 (gap 1), then the final return finals[(task, label)][seed]."""
@@ -273,7 +276,9 @@ def test_reports_of_the_tuned_and_crn_presets(tmp_path):
     tuned = [r for r in _tuned_rows() if r.task in keep and "ADMD" not in str(r.label)]
     (tmp_path / "t").mkdir()
     text = Path(
-        write_report(str(tmp_path / "t"), _experiment("tuned", tuned), tuned, 1.0, TUNED_REPORT)
+        write_report(
+            str(tmp_path / "t"), _experiment("tuned", tuned), tuned, ONE_SECOND, TUNED_REPORT
+        )
     ).read_text()
     claims = text.split("## Claims")[1]
     assert "| claim | thesis table | tuned full | tuned diagonal | tuned rank |" in claims
@@ -283,7 +288,7 @@ def test_reports_of_the_tuned_and_crn_presets(tmp_path):
     for name, ref in (("c", without), ("n", None)):
         (tmp_path / name).mkdir()
         path = write_report(
-            str(tmp_path / name), _experiment("crn", with_), with_, 1.0, CRN_REPORT, ref
+            str(tmp_path / name), _experiment("crn", with_), with_, ONE_SECOND, CRN_REPORT, ref
         )
         text = Path(path).read_text()
         assert text.index(report_crn.TITLE) < text.index("## Claims")

@@ -15,6 +15,9 @@ from ps_solvers.registry import default_hyperparameters
 LQR3, PF = "ps_envs/LQR3-v0", "ps_envs/PendulumFixed-v0"
 NOISE = np.array([0.3, -0.2, 0.5, -0.4, 0.1, -0.3, 0.2, -0.2, 0.4, -0.4])  # 10 seeds, sum 0
 
+ONE_SECOND = ([1.0], False)
+"""write_report's wall times: one invocation of 1 s, none missing."""
+
 
 def _rows(curves, gaps=None, extra=None):
     """Rows from (task, label) -> eval_return array (seeds, epochs); optional gaps and fields."""
@@ -141,13 +144,17 @@ def test_diagnostics_figure_written_when_rows_carry_them_and_skipped_otherwise(t
     new, old = tmp_path / "new", tmp_path / "old"
     new.mkdir()
     old.mkdir()
-    text = Path(write_report(str(new), exp, _rows(dict.fromkeys(keys, curve), extra=diag), 1.0))
+    text = Path(
+        write_report(str(new), exp, _rows(dict.fromkeys(keys, curve), extra=diag), ONE_SECOND)
+    )
     assert (new / "PendulumFixed-v0-diagnostics.png").stat().st_size > 0
     assert "![ps_envs/PendulumFixed-v0 search diagnostics](PendulumFixed-v0-diagnostics.png)" in (
         text.read_text()
     )
     assert "mean over 3 seeds per label" in text.read_text()
-    text = Path(write_report(str(old), exp, _rows(dict.fromkeys(keys, curve)), 1.0)).read_text()
+    text = Path(
+        write_report(str(old), exp, _rows(dict.fromkeys(keys, curve)), ONE_SECOND)
+    ).read_text()
     assert not (old / "PendulumFixed-v0-diagnostics.png").exists()
     assert "No diagnostics figure: the rows carry no search diagnostics" in text
     assert (old / "PendulumFixed-v0.png").exists() and (old / "overview.png").exists()
@@ -158,7 +165,7 @@ def test_every_figure_has_a_caption_and_labels_keep_distinct_styles(tmp_path):
     curve = -np.arange(1.0, 13.0).reshape(3, 4)
     gaps = dict.fromkeys(keys, -curve / 10)
     rows = _rows(dict.fromkeys(keys, curve), gaps)
-    text = Path(write_report(str(tmp_path), _experiment(keys, 3, 4), rows, 1.0)).read_text()
+    text = Path(write_report(str(tmp_path), _experiment(keys, 3, 4), rows, ONE_SECOND)).read_text()
     lines = text.splitlines()
     figures = [i for i, line in enumerate(lines) if line.startswith("![")]
     # two tasks, the across-tasks figure (LQR3 has a scale) and the overview (no diagnostics)

@@ -76,9 +76,10 @@ class Config:
     """Seeds batched in one vector env per job (not part of the numbers: each run is seeded on
     its own, so --resume may change it)."""
     episodes: int = EPISODES_PER_ITERATION
-    """Episodes per iteration (the protocol's; smaller only for tests)."""
+    """Episodes per iteration (the protocol's 100 by default; part of the numbers)."""
     eval_episodes: int = EPISODES_PER_ITERATION
-    """Episodes of each of the two evaluations per epoch (the protocol's; smaller for tests)."""
+    """Episodes of each of the two evaluations per epoch (the protocol's 100 by default; part
+    of the numbers)."""
     jobs: int = os.cpu_count() or 1
     """Local worker processes (1: run in this process)."""
     scheduler: Annotated[str | None, _shown("none: local processes", "ADDRESS")] = None

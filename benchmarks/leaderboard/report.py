@@ -273,7 +273,7 @@ def write_report(
     out: str,
     exp: Experiment,
     rows: Sequence[Row],
-    elapsed: float | tuple[list[float], bool],
+    elapsed: tuple[list[float], bool],
     spec: ReportSpec | None = None,
     reference: Sequence[Row] | None = None,
     title: str | None = None,
@@ -288,8 +288,8 @@ def write_report(
         out: The leaderboard directory.
         exp: Its experiment.
         rows: Its result rows.
-        elapsed: Wall time of this invocation in seconds, or every recorded invocation's (this
-            one last) and whether earlier ones are missing (:func:`.store.record_invocation`).
+        elapsed: Every recorded invocation's wall time in seconds (this one last) and whether
+            earlier ones are missing (:func:`.store.record_invocation`).
         spec: The sections after the task tables (default: the claims on the plain labels).
         reference: The rows of another leaderboard directory (``--compare``), read where
             ``spec`` says: the thesis-table reading of the claims (tuned preset: the full
@@ -306,7 +306,7 @@ def write_report(
     tasks = list(dict.fromkeys(e.task for e in exp.entries))
     jobs = {(r.task, r.label, r.job_wall_time) for r in rows}
     meta = {
-        "invocations": ([elapsed], False) if isinstance(elapsed, (int, float)) else elapsed,
+        "invocations": elapsed,
         "compute": sum(j[2] for j in jobs),
         "versions": versions(),
         "commit": git_commit(),
