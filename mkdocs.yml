@@ -78,6 +78,7 @@ nav:
       - "Policy classes: mlp report": results/policies/mlp/leaderboard.md
       - "Nevergrad (not finished)": results/nevergrad/README.md
       - "Multi-start CRN (not finished)": results/crn-starts/README.md
+      - "Multi-start CRN: tuning choice": results/crn-starts/crn-starts.md
   - API reference:
       - ps_envs: api/ps_envs.md
       - ps_solvers: api/ps_solvers.md
