@@ -76,7 +76,8 @@ nav:
       - "Policy classes": results/policies/README.md
       - "Policy classes: rbf report": results/policies/rbf/leaderboard.md
       - "Policy classes: mlp report": results/policies/mlp/leaderboard.md
-      - "Nevergrad (not finished)": results/nevergrad/README.md
+      - "Nevergrad": results/nevergrad/README.md
+      - "Nevergrad: report": results/nevergrad/leaderboard.md
       - "Multi-start CRN (not finished)": results/crn-starts/README.md
       - "Multi-start CRN: tuning choice": results/crn-starts/crn-starts.md
   - API reference:
