@@ -51,11 +51,6 @@ class Metric:
         """The metric of ``task``."""
         return cls(has_exact_optimum(task))
 
-    @property
-    def name(self) -> str:
-        """``"gap"`` or ``"return"``: what the task is judged by."""
-        return "gap" if self.exact else "return"
-
     def value(self, record: EpochRecord) -> float:
         """The mean policy's discounted return of ``record``, what a normalized score scales.
 
