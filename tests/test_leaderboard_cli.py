@@ -8,8 +8,9 @@ import shutil
 from plans import first_plan
 
 from benchmarks.leaderboard import store
-from benchmarks.leaderboard.cli import _Results, main
+from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.presets.registry import PRESETS
+from benchmarks.leaderboard.store import Results
 
 TINY = ["--tasks", "LQR3", "--solvers", "DMD", "--seeds", "1", "--epochs", "1"]
 TINY += ["--episodes", "4", "--eval-episodes", "2", "--jobs", "1", "--quiet"]
@@ -83,7 +84,7 @@ def test_a_stop_before_any_finished_run_does_not_claim_stored_rows(tmp_path):
 
     cfg = parse(["--out", str(tmp_path), *TINY])
     exp = first_plan(cfg, load_table(cfg.config))
-    results = _Results(str(tmp_path), exp, [])
+    results = Results(str(tmp_path), exp, [])
     assert results.kept() == "no run had finished; nothing stored"
     (tmp_path / store.RESULTS).write_text('{"a": 1}\n')
     assert results.kept() == f"kept in {os.path.join(str(tmp_path), store.RESULTS)}"

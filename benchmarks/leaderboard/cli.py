@@ -1,14 +1,17 @@
 """The leaderboard's one entry point, ``main(argv)``: choose the preset, run its stages, report.
 
-Reads top to bottom: parse the options (:mod:`.config`), choose the preset (:mod:`.presets`),
-then for each of its stages plan the experiment, open its directory (:mod:`.store`), run the
-jobs whose runs are not all finished (:mod:`.execute`) while appending each job's rows, and
-write what the stage asks for; finally write the report and plots from the last stage's rows
+Reads top to bottom: parse the options (:mod:`.config`), resolve them once into a
+:class:`Plan` (the table, the ``--compare`` / ``--confirm`` rows, the plug-ins, the preset
+(:mod:`.presets`) and its stages, ``--out`` checked: every input error before any run), then
+for each stage plan the experiment, open its directory (:mod:`.store`), run the jobs whose runs
+are not all finished (:mod:`.execute`) while appending each job's rows, and write what the
+stage asks for; finally write the report and plots from the last stage's rows
 (:mod:`.report`). See the package docstring for the layout and the commands.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shlex
 import sys
@@ -21,197 +24,128 @@ from tqdm.auto import tqdm
 from benchmarks.leaderboard import plugins, store
 from benchmarks.leaderboard.config import PROG, Config, parse
 from benchmarks.leaderboard.execute import WorkerDied, execute
-from benchmarks.leaderboard.model import Experiment, Failure, Row, Run, finished
+from benchmarks.leaderboard.model import Experiment, Failure, Row
 from benchmarks.leaderboard.presets import registry
 from benchmarks.leaderboard.presets.base import Context, Output, Preset, Stage
 from benchmarks.leaderboard.report import write_report
 from benchmarks.leaderboard.signals import Interrupted, StopOnSignals
-from benchmarks.leaderboard.table import load_table, write_table
+from benchmarks.leaderboard.table import load_table, rewrite
 
 
-def _key(row: Row) -> tuple[str, str, int, int]:
-    return row.task, str(row.label), row.seed, row.epoch
+@dataclasses.dataclass
+class Plan:
+    """An invocation resolved once from its options, before any run (:func:`resolve`).
+
+    Every check of the options that needs no run is made here; what a later stage plans from
+    earlier rows (:class:`.presets.base.Context`) is the only thing left for the run.
+    """
+
+    cfg: Config
+    """The options as given."""
+    preset: Preset
+    stages: tuple[Stage, ...]
+    ctx: Context
+    """The options the preset plans with (plug-in names left out), the table, earlier rows."""
+    added: tuple[plugins.Plugin, ...]
+    """The ``--solver`` plug-ins, which join the last stage."""
+    only_plugins: bool
+    """``--solvers`` names only plug-ins: they replace the last stage's entries."""
+    reference: list[Row] | None
+    """The rows of ``--compare DIR`` (None without it)."""
+    confirm: list[Row] | None
+    """The rows of ``--confirm DIR`` (None without it)."""
 
 
-class _Results:
-    """The results of a stage: which runs are finished or failed; storing a job's outcome."""
-
-    def __init__(self, out: str, experiment: Experiment, rows: list[Row]):
-        self.out = out
-        self.path = os.path.join(out, store.RESULTS)
-        self.runs = set(experiment.runs())
-        self.finished = finished(rows, experiment.epochs) & self.runs
-        self.finished_at_start = len(self.finished)
-        self._have = {_key(r) for r in rows}
-        self.failures = [  # an earlier invocation's, until their runs are retried
-            f for f in store.read_failures(out) if not set(f.runs()) <= self.finished
-        ]
-
-    def add(self, rows: list[Row]) -> int:
-        """Appends the rows not stored yet (one write); returns how many runs became finished."""
-        fresh = [r for r in rows if _key(r) not in self._have]
-        store.append_rows(self.path, fresh)
-        self._have.update(_key(r) for r in fresh)
-        new = {r.run for r in rows} - self.finished
-        self.finished |= new
-        self._forget(new)
-        return len(new)
-
-    def fail(self, failure: Failure) -> None:
-        """Records a failed job (replacing an earlier failure of its runs) in failed.jsonl."""
-        self._forget(set(failure.runs()), write=False)
-        self.failures.append(failure)
-        store.write_failures(self.out, self.failures)
-
-    def _forget(self, runs: set[Run], write: bool = True) -> None:
-        """Drops the failures of any of ``runs`` (with ``write``, rewrites failed.jsonl then)."""
-        kept = [f for f in self.failures if not runs & set(f.runs())]
-        if len(kept) != len(self.failures):
-            self.failures = kept
-            if write:
-                store.write_failures(self.out, kept)
-
-    def failed_runs(self) -> int:
-        """How many runs the recorded failures hold."""
-        return len({run for f in self.failures for run in f.runs()})
-
-    def status(self) -> str:
-        """One line: how many of the runs are finished."""
-        k, n = len(self.finished), len(self.runs)
-        if k == 0:
-            return f"{n} runs to go"
-        if k == n:
-            return f"all {n} runs finished already; rewriting the report and plots from the rows"
-        retry = f" ({self.failed_runs()} failed before: retried)" * bool(self.failures)
-        return f"{k} of {n} runs finished, running the rest{retry}"
-
-    def kept(self) -> str:
-        """Where the finished runs are, for the line printed on a stop."""
-        if not os.path.exists(self.path) or os.path.getsize(self.path) == 0:
-            return "no run had finished; nothing stored"
-        return f"kept in {self.path}"
-
-
-def _compare_path(directory: str, option: str = "--compare") -> str:
-    """The rows file of ``--compare DIR`` or ``--confirm DIR`` (:func:`.store.rows_path`).
+def resolve(cfg: Config) -> Plan:
+    """The plan of ``cfg`` (every check that needs no run).
 
     Raises:
-        ValueError: there is none (checked before any run).
+        ValueError, TypeError: bad input (an unreadable table or ``--compare``, a plug-in
+            that does not load, options the preset refuses, an ``--out`` it cannot use).
     """
-    try:
-        return store.rows_path(directory)
-    except ValueError as err:
-        raise ValueError(f"{option} {err}") from None
+    table = load_table(cfg.config)
+    reference = store.reference_rows(cfg.compare, "--compare")
+    confirm = store.reference_rows(cfg.confirm, "--confirm")
+    planning, added, only_plugins = plugins.resolve(cfg)
+    preset = registry.choose(planning)
+    stages = preset.stages(cfg)
+    if only_plugins and len(stages) > 1:
+        raise ValueError(
+            f"--solvers names only plug-ins, but --preset {cfg.preset} has "
+            f"{len(stages)} stages (its earlier ones run the built-in solvers); "
+            "name a built-in solver too, or use a one-stage preset"
+        )
+    store.check_out(cfg.out, cfg.resume, len(stages))
+    ctx = Context(planning, table)
+    return Plan(cfg, preset, stages, ctx, added, only_plugins, reference, confirm)
 
 
 class _Driver:
-    """Runs the stages of a preset in order, keeping the current stage's results."""
+    """Runs the stages of a plan in order, keeping the current stage's results."""
 
-    def __init__(
-        self,
-        cfg: Config,
-        preset: Preset,
-        ctx: Context,
-        added: tuple[plugins.Plugin, ...] = (),
-        only_plugins: bool = False,
-    ):
-        self.cfg, self.preset, self.ctx, self.added = cfg, preset, ctx, added
-        self.only_plugins = only_plugins
-        if os.path.exists(cfg.out) and not os.path.isdir(cfg.out):
-            raise ValueError(f"--out {cfg.out} is a file, not a directory; choose another --out")
-        self.stages = preset.stages(cfg)
-        if only_plugins and len(self.stages) > 1:
-            raise ValueError(
-                f"--solvers names only plug-ins, but --preset {cfg.preset} has "
-                f"{len(self.stages)} stages (its earlier ones run the built-in solvers); "
-                "name a built-in solver too, or use a one-stage preset"
-            )
-        multi = len(self.stages) > 1
-        if multi and not cfg.resume and os.path.exists(os.path.join(cfg.out, store.RUN)):
-            raise ValueError(f"{cfg.out} already holds a run ({store.RUN}); pass --resume")
-        self.experiment, self.results = self._open(self.stages[0])  # bad input: before any run
+    def __init__(self, plan: Plan):
+        self.plan = plan
+        self.experiment, self.results = self._open(plan.stages[0])  # bad input: before any run
 
-    def _open(self, stage: Stage) -> tuple[Experiment, _Results]:
-        exp = stage.plan(self.ctx)
-        if stage is self.stages[-1]:  # plug-in solvers join the compared (last) stage
-            exp = plugins.extend(exp, self.added, self.only_plugins)
-        out = os.path.join(self.cfg.out, stage.subdir) if stage.subdir else self.cfg.out
-        return exp, _Results(out, exp, store.prepare_dir(out, exp, self.cfg.resume))
-
-    def _record(self, start: float) -> tuple[list[float], bool]:
-        """This invocation's wall time into ``--out``'s run.json (the last stage's results)."""
-        return store.record_invocation(
-            self.cfg.out,
-            time.perf_counter() - start,
-            self.results.finished_at_start,
-            len(self.results.finished),
-        )
+    def _open(self, stage: Stage) -> tuple[Experiment, store.Results]:
+        plan = self.plan
+        exp = stage.plan(plan.ctx)
+        if stage is plan.stages[-1]:  # plug-in solvers join the compared (last) stage
+            exp = plugins.extend(exp, plan.added, plan.only_plugins)
+        out = os.path.join(plan.cfg.out, stage.subdir) if stage.subdir else plan.cfg.out
+        return exp, store.open_stage(out, exp, plan.cfg.resume)
 
     def run(self, stop: StopOnSignals) -> str:
         """Every stage, then the report; returns the path of leaderboard.md."""
+        plan, cfg = self.plan, self.plan.cfg
         start = time.perf_counter()
         rows: list[Row] = []
-        for i, stage in enumerate(self.stages):
+        for i, stage in enumerate(plan.stages):
             if i:
                 self.experiment, self.results = self._open(stage)
-            if len(self.stages) > 1:
+            if len(plan.stages) > 1:
                 print(f"{stage.name}: ", end="")
             try:
-                rows = _execute(self.cfg, self.experiment, self.results, stop)
+                rows = _execute(cfg, self.experiment, self.results, stop)
             except Interrupted:
-                if stage is self.stages[-1]:  # --out's own runs: keep this invocation's time
-                    self._record(start)
+                if stage is plan.stages[-1]:  # --out's own runs: keep this invocation's time
+                    self.results.record(time.perf_counter() - start)
                 raise
             failed = self.results.failed_runs()
-            if failed and stage is not self.stages[-1]:  # the next stage plans from its rows
+            if failed and stage is not plan.stages[-1]:  # the next stage plans from its rows
                 raise RunsFailed(
                     f"{stage.name}: {failed} runs failed (listed in "
                     f"{os.path.join(self.results.out, store.FAILED)}); the later stages need them"
                 )
-            self.ctx.rows += rows
+            plan.ctx.rows += rows
             if stage.after is not None:
-                self._write(stage.after(self.ctx, rows))
-        reference = None if self.cfg.compare is None else _reference(self.cfg.compare)
-        confirm = None
-        if self.cfg.confirm is not None:
-            confirm = store.read_rows(_compare_path(self.cfg.confirm, "--confirm"))
-        times = self._record(start)
+                self._write(stage.after(plan.ctx, rows))
+        times = self.results.record(time.perf_counter() - start)
         if not rows:
-            raise RunsFailed(f"every run failed (listed in {self.cfg.out}/{store.FAILED})")
-        store.publish(self.cfg.out)
+            raise RunsFailed(f"every run failed (listed in {cfg.out}/{store.FAILED})")
+        store.publish(cfg.out)
         return write_report(
-            self.cfg.out,
+            cfg.out,
             self.experiment,
             rows,
             times,
-            self.preset.report(self.cfg),
-            reference,
-            self.preset.title(self.cfg),
-            confirm,
+            plan.preset.report(cfg),
+            plan.reference,
+            plan.preset.title(cfg),
+            plan.confirm,
             self.results.failures,
         )
 
     def _write(self, output: Output) -> None:
-        for name, content in output.files.items():
-            path = os.path.join(self.cfg.out, name)
-            if isinstance(content, str):
-                with open(path, "w") as f:
-                    f.write(content)
-            else:
-                store.write_json(path, content, indent=2)
+        store.write_files(self.plan.cfg.out, output.files)
         if output.table is not None:
-            write_table(output.table)
-            self.ctx.table = load_table(output.table.path)
+            self.plan.ctx.table = rewrite(output.table)
         if output.note:
             print(output.note)
 
 
-def _reference(directory: str) -> list[Row]:
-    return store.read_rows(_compare_path(directory))
-
-
 def _execute(
-    cfg: Config, experiment: Experiment, results: _Results, stop: StopOnSignals
+    cfg: Config, experiment: Experiment, results: store.Results, stop: StopOnSignals
 ) -> list[Row]:
     """Runs the unfinished jobs (storing their rows or failures); returns every stored row.
 
@@ -272,15 +206,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exit_:  # --help (0) or bad syntax (2, message printed)
         return exit_.code if isinstance(exit_.code, int) else 2
     try:
-        table = load_table(cfg.config)
-        if cfg.compare is not None:
-            _compare_path(cfg.compare)
-        if cfg.confirm is not None:
-            _compare_path(cfg.confirm, "--confirm")
-        added = plugins.load(cfg.solver, cfg.set_)
-        planning, only_plugins = plugins.selected(cfg, added)
-        preset = registry.choose(planning)
-        driver = _Driver(cfg, preset, Context(planning, table), added, only_plugins)
+        plan = resolve(cfg)
+        driver = _Driver(plan)
     except (ValueError, TypeError) as err:
         if cfg.traceback:
             traceback.print_exception(err)

@@ -19,7 +19,7 @@ from ps_solvers.contracts import hyperparameters_of
 from ps_solvers.plugins import load_solver, parse_setting, with_settings
 from ps_solvers.registry import SOLVERS
 
-__all__ = ["Plugin", "extend", "load", "selected", "solver_of"]
+__all__ = ["Plugin", "extend", "load", "resolve", "selected", "solver_of"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,6 +60,20 @@ def load(sources: Sequence[str], settings: Sequence[str]) -> tuple[Plugin, ...]:
             raise ValueError(f"--solver {source}: {err}") from None
         plugins.append(Plugin(source, label, hyperparameters_of(solver)))
     return tuple(plugins)
+
+
+def resolve(cfg: Config) -> tuple[Config, tuple[Plugin, ...], bool]:
+    """The plug-ins of the options, the options the preset plans with, and ``only``.
+
+    :func:`load` of ``--solver`` / ``--set``, then :func:`selected`: the one call the CLI
+    makes (the last stage's experiment then takes them with :func:`extend`).
+
+    Raises:
+        ValueError: as :func:`load`.
+    """
+    plugins = load(cfg.solver, cfg.set_)
+    planning, only = selected(cfg, plugins)
+    return planning, plugins, only
 
 
 def selected(cfg: Config, plugins: Sequence[Plugin]) -> tuple[Config, bool]:

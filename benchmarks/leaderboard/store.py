@@ -26,7 +26,7 @@ import sys
 import typing
 from typing import Any
 
-from benchmarks.leaderboard.model import Entry, Experiment, Failure, Label, Row
+from benchmarks.leaderboard.model import Entry, Experiment, Failure, Label, Row, Run, finished
 from benchmarks.leaderboard.provenance import plugin_origins, versions
 from ps_solvers.io import atomic_open, write_json_atomic
 from ps_solvers.runner import EpochRecord
@@ -145,6 +145,48 @@ def rows_path(directory: str) -> str:
         if os.path.isfile(path):
             return path
     raise ValueError(f"{directory}: no {RESULTS} or {PUBLISHED} there (a leaderboard --out)")
+
+
+def reference_rows(directory: str | None, option: str) -> list[Row] | None:
+    """The rows of ``--compare DIR`` or ``--confirm DIR`` (``option``); None without one.
+
+    Raises:
+        ValueError: ``DIR`` holds no rows file (:func:`rows_path`), or a broken one.
+    """
+    if directory is None:
+        return None
+    try:
+        return read_rows(rows_path(directory))
+    except ValueError as err:
+        raise ValueError(f"{option} {err}") from None
+
+
+def check_out(out: str, resume: bool, stages: int) -> None:
+    """Checks ``--out`` before any stage opens it (the one home of these checks).
+
+    Raises:
+        ValueError: ``out`` is a file, or a preset of several ``stages`` finds a run there
+            without ``resume``.
+    """
+    _check_dir(out)
+    if stages > 1 and not resume and os.path.exists(os.path.join(out, RUN)):
+        raise ValueError(f"{out} already holds a run ({RUN}); pass --resume")
+
+
+def _check_dir(out: str) -> None:
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise ValueError(f"--out {out} is a file, not a directory; choose another --out")
+
+
+def write_files(out: str, files: dict[str, Any]) -> None:
+    """Writes a stage's files into ``out``: a str as text, anything else as indented JSON."""
+    for name, content in files.items():
+        path = os.path.join(out, name)
+        if isinstance(content, str):
+            with open(path, "w") as f:
+                f.write(content)
+        else:
+            write_json(path, content, indent=2)
 
 
 def read_failures(out: str) -> list[Failure]:
@@ -323,6 +365,78 @@ def _unpacked(doc: dict[str, Any]) -> list[dict[str, Any]]:
     ]  # fmt: skip
 
 
+def open_stage(out: str, experiment: Experiment, resume: bool) -> Results:
+    """Creates or reopens a stage's directory (:func:`prepare_dir`); returns its results."""
+    return Results(out, experiment, prepare_dir(out, experiment, resume))
+
+
+def _key(row: Row) -> tuple[str, str, int, int]:
+    return row.task, str(row.label), row.seed, row.epoch
+
+
+class Results:
+    """A stage's results in its directory: finished and failed runs; storing a job's outcome."""
+
+    def __init__(self, out: str, experiment: Experiment, rows: list[Row]):
+        self.out = out
+        self.path = os.path.join(out, RESULTS)
+        self.runs = set(experiment.runs())
+        self.finished = finished(rows, experiment.epochs) & self.runs
+        self.finished_at_start = len(self.finished)
+        self._have = {_key(r) for r in rows}
+        self.failures = [  # an earlier invocation's, until their runs are retried
+            f for f in read_failures(out) if not set(f.runs()) <= self.finished
+        ]
+
+    def add(self, rows: list[Row]) -> int:
+        """Appends the rows not stored yet (one write); returns how many runs became finished."""
+        fresh = [r for r in rows if _key(r) not in self._have]
+        append_rows(self.path, fresh)
+        self._have.update(_key(r) for r in fresh)
+        new = {r.run for r in rows} - self.finished
+        self.finished |= new
+        self._forget(new)
+        return len(new)
+
+    def fail(self, failure: Failure) -> None:
+        """Records a failed job (replacing an earlier failure of its runs) in failed.jsonl."""
+        self._forget(set(failure.runs()), write=False)
+        self.failures.append(failure)
+        write_failures(self.out, self.failures)
+
+    def _forget(self, runs: set[Run], write: bool = True) -> None:
+        """Drops the failures of any of ``runs`` (with ``write``, rewrites failed.jsonl then)."""
+        kept = [f for f in self.failures if not runs & set(f.runs())]
+        if len(kept) != len(self.failures):
+            self.failures = kept
+            if write:
+                write_failures(self.out, kept)
+
+    def failed_runs(self) -> int:
+        """How many runs the recorded failures hold."""
+        return len({run for f in self.failures for run in f.runs()})
+
+    def status(self) -> str:
+        """One line: how many of the runs are finished."""
+        k, n = len(self.finished), len(self.runs)
+        if k == 0:
+            return f"{n} runs to go"
+        if k == n:
+            return f"all {n} runs finished already; rewriting the report and plots from the rows"
+        retry = f" ({self.failed_runs()} failed before: retried)" * bool(self.failures)
+        return f"{k} of {n} runs finished, running the rest{retry}"
+
+    def record(self, wall_time: float) -> tuple[list[float], bool]:
+        """This invocation's wall time into ``run.json`` (:func:`record_invocation`)."""
+        return record_invocation(self.out, wall_time, self.finished_at_start, len(self.finished))
+
+    def kept(self) -> str:
+        """Where the finished runs are, for the line printed on a stop."""
+        if not os.path.exists(self.path) or os.path.getsize(self.path) == 0:
+            return "no run had finished; nothing stored"
+        return f"kept in {self.path}"
+
+
 def publish(out: str) -> str:
     """Writes ``out/results.jsonl.gz`` from ``out/results.jsonl``; returns its path.
 
@@ -434,8 +548,7 @@ def prepare_dir(out: str, experiment: Experiment, resume: bool) -> list[Row]:
         ValueError: ``out`` is a file, holds a run and ``resume`` is False, a different
             experiment, or published rows alone that it does not plan.
     """
-    if os.path.exists(out) and not os.path.isdir(out):
-        raise ValueError(f"--out {out} is a file, not a directory; choose another --out")
+    _check_dir(out)
     os.makedirs(out, exist_ok=True)
     run_path, results = os.path.join(out, RUN), os.path.join(out, RESULTS)
     record = {"experiment": experiment_json(experiment), "versions": versions()}

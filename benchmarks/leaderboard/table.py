@@ -177,3 +177,9 @@ def load_table(path: str) -> Table:
 def write_table(table: Table, path: str | None = None) -> None:
     """Writes the table's document to ``path`` (default: its own file), atomically."""
     write_json_atomic(table.path if path is None else path, table.doc, indent=2)
+
+
+def rewrite(table: Table) -> Table:
+    """Writes ``table`` to its file (:func:`write_table`) and returns it as read back from it."""
+    write_table(table)
+    return load_table(table.path)
