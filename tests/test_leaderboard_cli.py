@@ -23,8 +23,11 @@ def test_a_rerun_keeps_each_invocations_wall_time_and_shows_the_total(tmp_path):
     times = json.loads((out / store.RUN).read_text())["invocations"]
     assert len(times) == 2 and all(t >= 0 for t in times)
     header = (out / "leaderboard.md").read_text().splitlines()[3]
-    assert f"this invocation {times[1]:.1f} s" in header
-    assert f"the run's total {sum(times):.1f} s over 2 invocations" in header
+    # the header's time is this invocation's up to the report; run.json then records its whole
+    # time (writing the report included), so the next header's total counts the report too
+    shown = float(header.split("this invocation ")[1].split(" s up to this report")[0])
+    assert shown <= times[1] + 0.05
+    assert f"the run's total {sum(times[:1]) + shown:.1f} s over 2 invocations" in header
     assert json.loads((out / store.RUN).read_text())["earlier_invocations_unrecorded"] is False
 
 

@@ -124,7 +124,7 @@ class _Driver:
         if not rows:
             raise RunsFailed(f"every run failed (listed in {cfg.out}/{store.FAILED})")
         store.publish(cfg.out)
-        return write_report(
+        path = write_report(
             cfg.out,
             self.experiment,
             rows,
@@ -135,6 +135,8 @@ class _Driver:
             plan.confirm,
             self.results.failures,
         )
+        self.results.amend(time.perf_counter() - start)  # run.json: the report's time included
+        return path
 
     def _write(self, output: Output) -> None:
         store.write_files(self.plan.cfg.out, output.files)

@@ -136,9 +136,12 @@ def _task_md(
 
 
 def _wall(times: tuple[list[float], bool]) -> str:
-    """This invocation's wall time and the run's total over the recorded invocations."""
+    """This invocation's wall time up to the report, and the run's total over the invocations.
+
+    ``run.json`` then records this invocation's whole time, the report's writing included.
+    """
     recorded, missing = times
-    this = f"this invocation {recorded[-1]:.1f} s"
+    this = f"this invocation {recorded[-1]:.1f} s up to this report"
     if len(recorded) == 1 and not missing:
         return f"{this} (the only one)"
     total = f"the run's total {sum(recorded):.1f} s over {len(recorded)} invocations"

@@ -430,6 +430,10 @@ class Results:
         """This invocation's wall time into ``run.json`` (:func:`record_invocation`)."""
         return record_invocation(self.out, wall_time, self.finished_at_start, len(self.finished))
 
+    def amend(self, wall_time: float) -> None:
+        """Replaces the last recorded invocation's time (:func:`amend_invocation`)."""
+        amend_invocation(self.out, wall_time)
+
     def kept(self) -> str:
         """Where the finished runs are, for the line printed on a stop."""
         if not os.path.exists(self.path) or os.path.getsize(self.path) == 0:
@@ -503,6 +507,18 @@ def record_invocation(
         },
     )
     return times, missing
+
+
+def amend_invocation(out: str, wall_time: float) -> None:
+    """Replaces the last invocation's wall time in ``out/run.json`` with ``wall_time``.
+
+    The time recorded before the report was written is the one its header states; this keeps
+    the invocation's whole time, the report's writing included.
+    """
+    path = os.path.join(out, RUN)
+    with open(path) as f:
+        doc = json.load(f)
+    write_json(path, {**doc, "invocations": [*doc["invocations"][:-1], round(wall_time, 3)]})
 
 
 def _from_published(out: str, experiment: Experiment, record: dict[str, Any]) -> None:
