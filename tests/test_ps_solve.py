@@ -162,6 +162,37 @@ _MAIN_WITH_SIGINT = (
 background jobs with SIGINT ignored, and Python keeps an ignored SIGINT ignored."""
 
 
+_INTERRUPTED_IMPORT = (
+    "import builtins, sys; real = builtins.__import__\n"
+    "def hook(name, *args, **kwargs):\n"
+    "    if name == 'gymnasium':\n"
+    "        raise KeyboardInterrupt\n"
+    "    return real(name, *args, **kwargs)\n"
+    "builtins.__import__ = hook\n"
+    "from ps_solvers._console import main\n"
+    "sys.exit(main())\n"
+)
+"""The console script with Ctrl-C arriving while ``ps_solvers.cli`` imports Gymnasium."""
+
+
+def test_ctrl_c_while_importing_exits_130_without_a_traceback():
+    proc = subprocess.run(
+        [sys.executable, "-c", _INTERRUPTED_IMPORT, "ps_envs/LQR3-v0", "--solver", "DMD"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 130
+    assert proc.stderr == "ps-solve: interrupted\n"
+
+
+def test_the_console_script_is_the_light_entry_point():
+    import importlib.metadata
+
+    (script,) = importlib.metadata.entry_points(group="console_scripts", name="ps-solve")
+    assert script.value == "ps_solvers._console:main"
+
+
 def test_sigint_in_a_real_process(tmp_path):
     """SIGINT to a ps-solve process after its first epoch: one line, 130, the JSON."""
     path = tmp_path / "r.json"
