@@ -30,7 +30,6 @@ leaderboard's mode). A run stopped by an error or Ctrl-C after its first epoch s
 from __future__ import annotations
 
 import argparse
-import ast
 import json
 import os
 import re
@@ -46,6 +45,7 @@ import gymnasium as gym
 import numpy as np
 
 import ps_envs
+from ps_solvers import assignments
 from ps_solvers.base import Solver
 from ps_solvers.contracts import hyperparameters_of
 from ps_solvers.io import write_json_atomic
@@ -252,27 +252,14 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _env_value(text: str) -> Any:
-    """A ``--env-arg`` value: JSON, a Python literal, a float (``inf``), else the text itself."""
-    for parse in (json.loads, ast.literal_eval, float):
-        try:
-            return parse(text.strip())
-        except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError):
-            continue
-    return text
-
-
 def _env_kwargs(items: Sequence[str]) -> dict[str, Any]:
     """The ``--env-arg KEY=VALUE`` items as keyword arguments (raises ValueError on bad ones)."""
     kwargs: dict[str, Any] = {}
     for item in items:
-        key, sep, text = item.partition("=")
-        key = key.strip()
-        if not sep or not key.isidentifier():
-            raise ValueError(f"--env-arg expects KEY=VALUE with KEY a Python name, got {item!r}")
+        key, text = assignments.split(item, "--env-arg", identifier=True)
         if key in kwargs:
             raise ValueError(f"--env-arg {key} is given twice")
-        value = _env_value(text)
+        value = assignments.literal(text)
         try:
             json.dumps(value)  # recorded in the JSON
         except (TypeError, ValueError):

@@ -9,7 +9,6 @@ load solvers this way (docs/extending.md).
 
 from __future__ import annotations
 
-import ast
 import copy
 import dataclasses
 import hashlib
@@ -22,7 +21,7 @@ import typing
 from collections.abc import Mapping
 from typing import Any
 
-from ps_solvers import nevergrad_adapter
+from ps_solvers import assignments, nevergrad_adapter
 from ps_solvers.contracts import SOLVER_REQUIRED, check_solver
 
 __all__ = ["checked_value", "is_plugin", "load_solver", "parse_setting", "with_settings"]
@@ -107,19 +106,15 @@ def load_solver(spec: str) -> Any:
 
 
 def parse_setting(text: str) -> tuple[str, Any]:
-    """``NAME=VALUE`` of ``--set``: the value a Python literal, or else the text itself.
+    """``NAME=VALUE`` of ``--set``, the value read by :func:`ps_solvers.assignments.literal`.
+
+    JSON, a Python literal, a float such as ``inf``, else the text itself.
 
     Raises:
         ValueError: no ``=`` or an empty name.
     """
-    name, sep, value = text.partition("=")
-    if not sep or not name.strip():
-        raise ValueError(f"--set {text!r}: expected NAME=VALUE")
-    try:
-        parsed = ast.literal_eval(value)
-    except (ValueError, SyntaxError):
-        parsed = value
-    return name.strip(), parsed
+    name, value = assignments.split(text, "--set")
+    return name, assignments.literal(value)
 
 
 def with_settings(solver: Any, settings: Mapping[str, Any]) -> Any:

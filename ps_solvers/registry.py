@@ -32,6 +32,7 @@ from typing import Any
 
 from ps_solvers.admd import ADMD
 from ps_solvers.admd import NAMES as ADMD_NAMES
+from ps_solvers.assignments import split as split_assignment
 from ps_solvers.base import AskTell, Solver
 from ps_solvers.cmaes import CMAES
 from ps_solvers.cmaes_options import check_options, parse_option
@@ -207,17 +208,15 @@ def parse_assignments(name: str, assignments: list[str]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     prefix = _spec(name).option_prefix
     for item in assignments:
-        field, sep, text = item.partition("=")
-        if not sep:
-            raise ValueError(f"expected name=value, got {item!r}")
-        head, dot, option = field.strip().partition(".")
+        field, text = split_assignment(item)
+        head, dot, option = field.partition(".")
         if not dot:
             out[head] = parse_hyperparameter(name, head, text)
         elif head == prefix and option:
             out.setdefault("options", {})[option] = parse_option(option, text)
         else:
             hint = f"only {prefix}.NAME" if prefix else "no NAME.OPTION assignments"
-            raise TypeError(f"{name} takes {hint}, got {field.strip()!r}")
+            raise TypeError(f"{name} takes {hint}, got {field!r}")
     if "options" in out:
         out["options"] = check_options(out["options"])
     return out

@@ -252,8 +252,8 @@ def test_env_arg_values_are_json_or_python_literals_else_text(text, value):
 @pytest.mark.parametrize(
     ("item", "message"),
     [
-        ("dim", "--env-arg expects KEY=VALUE with KEY a Python name, got 'dim'"),
-        ("=5", "--env-arg expects KEY=VALUE with KEY a Python name, got '=5'"),
+        ("dim", "--env-arg: expected NAME=VALUE with NAME a Python name, got 'dim'"),
+        ("=5", "--env-arg: expected NAME=VALUE with NAME a Python name, got '=5'"),
         ("x=1j", "--env-arg x: '1j' is not a JSON value"),
     ],
 )
@@ -318,3 +318,30 @@ def test_set_of_a_wrong_type_is_refused_by_ps_solve_too(capsys):
     assert ps_solve(argv) == 2
     err = capsys.readouterr().err
     assert err == "ps-solve: error: --set: Typed's sigma is float; got str 'abc'\n"
+
+
+@pytest.mark.parametrize(
+    "item, expected",
+    [
+        ("sigma=0.5", ("sigma", 0.5)),
+        ("sigma=inf", ("sigma", float("inf"))),
+        ("greedy=true", ("greedy", True)),
+        ("greedy=True", ("greedy", True)),
+        ("shape=(1, 2)", ("shape", (1, 2))),
+        (" name = hill", ("name", " hill")),
+    ],
+)
+def test_set_and_env_arg_read_values_alike(item, expected):
+    from ps_solvers.plugins import parse_setting
+
+    assert parse_setting(item) == expected
+    assert cli._env_kwargs([item.replace(" ", "")]) == {
+        expected[0]: expected[1].strip() if isinstance(expected[1], str) else expected[1]
+    }
+
+
+def test_an_item_without_a_name_is_refused_naming_the_option():
+    from ps_solvers.plugins import parse_setting
+
+    with pytest.raises(ValueError, match=r"--set: expected NAME=VALUE, got '=1'"):
+        parse_setting("=1")
