@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import contextlib
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, fields
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from typing import Any
 
 import gymnasium as gym
@@ -88,6 +88,27 @@ class EpochRecord:
         skip = ("diagnostics", "extra")
         flat = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
         return flat | asdict(self.diagnostics) | ({"extra": self.extra} if self.extra else {})
+
+    @classmethod
+    def from_dict(cls, doc: Mapping[str, Any]) -> EpochRecord:
+        """The record of a :meth:`to_dict` mapping; diagnostics it lacks read as None.
+
+        Keys that are not fields are ignored (a leaderboard row's task, label and seed).
+
+        Raises:
+            ValueError: a field without a default is missing.
+        """
+        values: dict[str, Any] = {}
+        for f in fields(cls):
+            if f.name == "diagnostics":
+                values[f.name] = Diagnostics(
+                    **{g.name: doc.get(g.name) for g in fields(Diagnostics)}
+                )
+            elif f.name in doc:
+                values[f.name] = doc[f.name]
+            elif f.default is MISSING and f.default_factory is MISSING:
+                raise ValueError(f"a record lacks {f.name!r}: {dict(doc)}")
+        return cls(**values)
 
 
 @dataclass(frozen=True)

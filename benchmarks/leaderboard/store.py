@@ -18,12 +18,10 @@ This module is the only one that reads or writes rows as JSON (:func:`row_json`,
 from __future__ import annotations
 
 import dataclasses
-import functools
 import gzip
 import json
 import os
 import sys
-import typing
 from typing import Any
 
 from benchmarks.leaderboard.model import Entry, Experiment, Failure, Label, Row, Run, finished
@@ -39,49 +37,24 @@ write_json = write_json_atomic
 """Writes JSON atomically (the library's writer, :func:`ps_solvers.io.write_json_atomic`)."""
 
 
-@functools.cache
-def _nested() -> dict[str, type]:
-    """Fields of :class:`EpochRecord` that are dataclasses (stored flat), name -> class."""
-    hints = typing.get_type_hints(EpochRecord)
-    return {
-        f.name: hints[f.name]
-        for f in dataclasses.fields(EpochRecord)
-        if dataclasses.is_dataclass(hints[f.name])
-    }
-
-
 def row_json(row: Row) -> dict[str, Any]:
-    """The JSON object of a row: task, label, solver, seed, the record's fields flat, job time."""
-    record: dict[str, Any] = {}
-    for f in dataclasses.fields(row.record):
-        value = getattr(row.record, f.name)
-        if f.name in _nested():
-            record.update(dataclasses.asdict(value))
-        elif f.name != "extra" or value:  # extra diagnostics: a key only where there are some
-            record[f.name] = value
+    """A row as JSON: task, label, solver, seed, the record flat (:meth:`EpochRecord.to_dict`)."""
     head = {"task": row.task, "label": str(row.label), "solver": row.solver, "seed": row.seed}
-    return {**head, **record, "job_wall_time": row.job_wall_time}
+    return {**head, **row.record.to_dict(), "job_wall_time": row.job_wall_time}
 
 
 def row_from_json(doc: dict[str, Any]) -> Row:
     """The row of a JSON object written by :func:`row_json` (missing diagnostics read as None).
 
     Raises:
-        ValueError: a field of the record is missing.
+        ValueError: a field of the record is missing (:meth:`EpochRecord.from_dict`), or the
+            label names another solver than the row.
     """
-    values: dict[str, Any] = {}
-    for f in dataclasses.fields(EpochRecord):
-        if f.name in _nested():
-            kind = _nested()[f.name]
-            values[f.name] = kind(**{g.name: doc.get(g.name) for g in dataclasses.fields(kind)})
-        elif f.name in doc:
-            values[f.name] = doc[f.name]
-        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-            raise ValueError(f"a result row lacks {f.name!r}: {doc}")
+    record = EpochRecord.from_dict(doc)
     label = Label.parse(doc["label"])
     if label.solver != doc.get("solver", label.solver):
         raise ValueError(f"a result row's label {doc['label']!r} names another solver: {doc}")
-    return Row(doc["task"], label, doc["seed"], EpochRecord(**values), doc["job_wall_time"])
+    return Row(doc["task"], label, doc["seed"], record, doc["job_wall_time"])
 
 
 def experiment_json(exp: Experiment) -> dict[str, Any]:
