@@ -48,7 +48,7 @@ def test_bands_and_table_intervals_stay_within_the_data_range():
     curve[0] *= 1e6  # one diverged seed, as PGPE on LQR
     st = stats.final_stats(_rows({(PF, "DMD"): curve, (PF, "REPS"): curve[::-1] * 0.5}))
     for series in plots.curves(st, PF):
-        data = st[(PF, Label.parse(series.label))].curve
+        data = st[(PF, series.label)].curve
         assert np.all(series.lo >= data.min(axis=0)) and np.all(series.hi <= data.max(axis=0))
         assert np.all(series.lo <= series.mean) and np.all(series.mean <= series.hi)
     final = st[(PF, Label("DMD"))].final
@@ -176,20 +176,23 @@ def test_every_figure_has_a_caption_and_labels_keep_distinct_styles(tmp_path):
     assert "final gap, geometric mean (95% CI) | final gap, mean | score | AUC log10 gap" in lqr
     assert "sampled-policy return, median" in lqr  # no sampled LQR return as a headline
     assert "optimality gap" in lqr.split("*Figure:")[1].split("*")[0]
-    styles = plots.line_styles(["B", "A", "B", *"CDEFGHIJ"])
-    assert list(styles) == sorted(set("ABCDEFGHIJ"))
+    styles = plots.line_styles(map(Label.parse, ["B", "A", "B", *"CDEFGHIJ"]))
+    assert [str(lab) for lab in styles] == sorted(set("ABCDEFGHIJ"))
     looks = {(s["color"], str(s["linestyle"]), s["marker"]) for s in styles.values()}
     assert len(looks) == 10  # no two labels alike
 
 
 def test_labels_keep_their_styles_when_plug_ins_join():
-    built_in = ["DMD", "ADMD-1", "ADMD-2", "REPS", "PGPE", "CMA-ES", "DMD[rank]", "DMD+CRN"]
+    names = ["DMD", "ADMD-1", "ADMD-2", "REPS", "PGPE", "CMA-ES", "DMD[rank]", "DMD+CRN"]
+    built_in = [Label.parse(x) for x in names]
+    plug_ins = [Label.parse(x) for x in ("1,lambda-ES[sigma=0.1]", "ARS", "TBPSA", "NGOpt")]
     alone = plots.line_styles(built_in)
-    joined = plots.line_styles([*built_in, "1,lambda-ES[sigma=0.1]", "ARS", "TBPSA", "NGOpt"])
+    joined = plots.line_styles([*built_in, *plug_ins])
     assert all(joined[lab] == alone[lab] for lab in built_in)
     colours = [alone[s]["color"] for s in built_in[:6]]
     assert colours == list(plots.OKABE_ITO[:6])  # one colour per built-in solver
-    assert alone["DMD[rank]"]["color"] == alone["DMD"]["color"] != alone["ADMD-1"]["color"]
-    assert plots.line_styles(["ARS", "DMD"])["ARS"] == joined["ARS"]  # a plug-in keeps its own
+    dmd, admd, rank, ars = (Label.parse(x) for x in ("DMD", "ADMD-1", "DMD[rank]", "ARS"))
+    assert alone[rank]["color"] == alone[dmd]["color"] != alone[admd]["color"]
+    assert plots.line_styles([ars, dmd])[ars] == joined[ars]  # a plug-in keeps its own
     looks = {(s["color"], str(s["linestyle"]), s["marker"]) for s in joined.values()}
     assert len(looks) == len(joined)

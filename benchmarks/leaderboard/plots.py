@@ -13,6 +13,7 @@ import dataclasses
 import hashlib
 import math
 import os
+from collections.abc import Iterable
 from typing import Any
 
 import matplotlib
@@ -52,7 +53,7 @@ def _stable(text: str) -> int:
     return int.from_bytes(hashlib.blake2s(text.encode(), digest_size=4).digest(), "big")
 
 
-def _preferred(label: str) -> tuple[int, int, int]:
+def _preferred(label: Label) -> tuple[int, int, int]:
     """A label's own (colour, line style, marker) indices, before collisions are resolved.
 
     A built-in solver has its fixed colour, its reading and CRN choose the line style and its
@@ -61,30 +62,26 @@ def _preferred(label: str) -> tuple[int, int, int]:
     other labels a figure shows.
     """
     n = len(OKABE_ITO)
-    try:
-        lab = Label.parse(label)
-    except ValueError:
-        lab = None
-    if lab is not None and lab.solver in BUILT_IN and lab.reading in VARIANTS:
-        style = VARIANTS.index(lab.reading) + 4 * bool(lab.crn)
-        marker = 0 if not lab.overrides else 1 + _stable(label) % (n - 1)
-        marker = marker if lab.crn < 2 else 1 + (marker + lab.crn) % (n - 1)  # +CRN4 vs +CRN
-        return BUILT_IN.index(lab.solver), style % n, marker
-    h = _stable(label)
+    if label.solver in BUILT_IN and label.reading in VARIANTS:
+        style = VARIANTS.index(label.reading) + 4 * bool(label.crn)
+        marker = 0 if not label.overrides else 1 + _stable(str(label)) % (n - 1)
+        marker = marker if label.crn < 2 else 1 + (marker + label.crn) % (n - 1)  # +CRN4 vs +CRN
+        return BUILT_IN.index(label.solver), style % n, marker
+    h = _stable(str(label))
     return len(BUILT_IN) + h % (n - len(BUILT_IN)), (h // 2) % n, (h // 16) % n
 
 
-def line_styles(labels: list[str]) -> dict[str, dict[str, Any]]:
+def line_styles(labels: Iterable[Label]) -> dict[Label, dict[str, Any]]:
     """Colour, line style and marker per distinct label, each label's own where it is free.
 
-    Labels take their preferred style (:func:`_preferred`) in sorted order; a label whose
+    Labels take their preferred style (:func:`_preferred`) in the order of their text; a label whose
     (colour, line style, marker) another label holds takes the next free line style and marker
     of its colour, so no two labels of one figure look alike (up to 8 x 8 labels per colour).
     """
     n = len(OKABE_ITO)
     taken: set[tuple[int, int, int]] = set()
     out = {}
-    for label in sorted(set(labels)):
+    for label in sorted(set(labels), key=str):
         c, ls, mk = _preferred(label)
         k = 0
         while (c, (ls + k) % n, (mk + k // n) % n) in taken:
@@ -100,13 +97,13 @@ def line_styles(labels: list[str]) -> dict[str, dict[str, Any]]:
 class Series:
     """One line and its band: mean over seeds per epoch, band edges (NaN: no band there)."""
 
-    label: str
+    label: Label
     mean: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
 
 
-def band(label: str, x: np.ndarray, exp10: bool = False) -> Series:
+def band(label: Label, x: np.ndarray, exp10: bool = False) -> Series:
     """Mean of ``x`` (seeds, epochs) over seeds and its bootstrap band; ``exp10``: as 10**."""
     lo, hi = bootstrap_interval(x, BAND_RESAMPLES)
     mean = x.mean(axis=0)
@@ -120,16 +117,16 @@ def curves(st: dict[Key, Stats], task: str) -> list[Series]:
     for (t, lab), s in sorted(st.items()):
         drawn = metric.curve(s.policy_curve, s.gaps) if t == task else None
         if drawn is not None:
-            out.append(band(str(lab), *drawn))
+            out.append(band(lab, *drawn))
     return out
 
 
-def _draw(ax: Any, series: list[Series], styles: dict[str, dict], log: bool = False) -> None:
+def _draw(ax: Any, series: list[Series], styles: dict[Label, dict], log: bool = False) -> None:
     """Lines and bands of ``series``; ``log``: log y axis."""
     for s in series:
         x = np.arange(1, len(s.mean) + 1)
         style = styles[s.label]
-        ax.plot(x, s.mean, label=s.label, markevery=max(1, len(x) // 8), markersize=4, **style)
+        ax.plot(x, s.mean, label=str(s.label), markevery=max(1, len(x) // 8), markersize=4, **style)
         where = np.isfinite(s.lo) & np.isfinite(s.hi)
         ax.fill_between(x, s.lo, s.hi, where=where, color=style["color"], alpha=0.15, lw=0)
     if log:
@@ -177,7 +174,7 @@ def _outside_legend(fig: Any, ax: Any, out: str, name: str) -> None:
 
 def plot_all(out: str, st: dict[Key, Stats], tasks: list[str]) -> dict[str, str]:
     """One PNG per task and a grid of all tasks (``overview.png``); task -> its y axis."""
-    styles = line_styles([str(lab) for _, lab in st])
+    styles = line_styles(lab for _, lab in st)
     drawn = {task: (curves(st, task), Metric.of(task).exact) for task in tasks}
     shown = {}
     for task, (series, lqr) in drawn.items():
@@ -220,12 +217,12 @@ def plot_diagnostics(out: str, st: dict[Key, Stats], task: str) -> bool:
     """
     if not has_diagnostics(st, task):
         return False
-    styles = line_styles([str(lab) for _, lab in st])
+    styles = line_styles(lab for _, lab in st)
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     panels = (("log_std", "log_std (mean log std. dev.)", False), ("ess", "ESS (log)", True))
     for ax, (name, ylabel, log) in zip(axes, panels, strict=True):
         series = [
-            band(str(lab), s.diagnostics[name])
+            band(lab, s.diagnostics[name])
             for (t, lab), s in sorted(st.items())
             if t == task and np.isfinite(s.diagnostics[name]).any()
         ]

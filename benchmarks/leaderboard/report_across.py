@@ -149,10 +149,10 @@ def plot(out: str, summary: Summary | None) -> None:
     if summary is None or not summary.labels:
         return
     labels = [str(s.label) for s in summary.labels]
-    styles = line_styles(labels)
+    styles = line_styles(s.label for s in summary.labels)
     fig, axes = plt.subplots(1, 5, figsize=(18, 0.45 * len(labels) + 2), squeeze=False)
     y = np.arange(len(labels))[::-1]
-    colors = [styles[label]["color"] for label in labels]
+    colors = [styles[s.label]["color"] for s in summary.labels]
     for ax, name in zip(axes[0][:3], ("iqm", "median", "mean"), strict=True):
         _bars(ax, y, [getattr(s, name) for s in summary.labels], colors)
         ax.set_yticks(y, labels if name == "iqm" else [])
@@ -162,7 +162,7 @@ def plot(out: str, summary: Summary | None) -> None:
         ax.grid(axis="x", alpha=0.3)
     ax = axes[0][3]
     for s in summary.labels:
-        st = styles[str(s.label)]
+        st = styles[s.label]
         ax.plot(TAUS, s.profile, label=str(s.label), color=st["color"], linestyle=st["linestyle"])
         ax.fill_between(TAUS, s.profile_lo, s.profile_hi, color=st["color"], alpha=0.15, lw=0)
     ax.set_xlabel("normalized score tau")
