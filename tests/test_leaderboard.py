@@ -282,14 +282,14 @@ def _synthetic(finals, gaps):
 def test_task_table_metrics_on_a_hand_made_curve():
     rows = _synthetic({(PF, "A"): 10.0, (PF, "B"): 5.0}, {})  # ranked by the mean policy
     ranked = stats.task_table(stats.final_stats(rows), PF)
-    assert [str(r["label"]) for r in ranked] == ["A", "B"]
+    assert [str(r.label) for r in ranked] == ["A", "B"]
     a, b = ranked
-    assert a["final_mean"] == pytest.approx(10.0)  # NOISE sums to 0
-    assert a["policy_mean"] == pytest.approx(10.0)
-    assert 10 + NOISE.min() <= a["final_lo"] < 10 < a["final_hi"] <= 10 + NOISE.max()
+    assert a.final.mean == pytest.approx(10.0)  # NOISE sums to 0
+    assert a.policy.mean == pytest.approx(10.0)
+    assert 10 + NOISE.min() <= a.final.lo < 10 < a.final.hi <= 10 + NOISE.max()
     # the sweep's record keeps the Student-t half-width: t_{0.975,9} = 2.2622, sd of NOISE
     summary = stats.final_stats(rows)[(PF, Label("A"))].summary()
     assert summary["final_ci95"] == pytest.approx(
         2.2622 * np.std(NOISE, ddof=1) / np.sqrt(10), rel=1e-4
     )
-    assert a["auc"] == pytest.approx(5.0) and b["auc"] == pytest.approx(2.5)
+    assert a.auc == pytest.approx(5.0) and b.auc == pytest.approx(2.5)

@@ -54,8 +54,8 @@ def test_bands_and_table_intervals_stay_within_the_data_range():
     final = st[(PF, Label("DMD"))].final
     assert final.mean() + stats.ci95(final) > final.max()  # a Student-t band would leave it
     for row in stats.task_table(st, PF):
-        data = st[(PF, row["label"])].final
-        assert data.min() <= row["final_lo"] <= row["final_mean"] <= row["final_hi"] <= data.max()
+        data = st[(PF, row.label)].final
+        assert data.min() <= row.final.lo <= row.final.mean <= row.final.hi <= data.max()
     again = plots.curves(stats.final_stats(_rows({(PF, "DMD"): curve})), PF)[0]
     assert np.array_equal(again.lo, plots.curves(st, PF)[0].lo)  # seeded: deterministic
 
@@ -77,10 +77,10 @@ def test_lqr_ranked_by_final_gap_not_by_sampled_return():
     curves = {(LQR3, "A"): -100.0 * ones, (LQR3, "B"): -10.0 * ones}
     gaps = {(LQR3, "A"): np.array([1.0, 0.01]) * ones, (LQR3, "B"): np.array([1.0, 0.1]) * ones}
     table = stats.task_table(stats.final_stats(_rows(curves, gaps)), LQR3)
-    assert [str(r["label"]) for r in table] == ["A", "B"]
+    assert [str(r.label) for r in table] == ["A", "B"]
     a, b = table
-    assert a["gap_mean"] == pytest.approx(0.01) and a["final_mean"] == -100.0  # kept as a column
-    assert a["auc"] == pytest.approx((0 - 2) / 2) and b["auc"] == pytest.approx((0 - 1) / 2)
+    assert a.gap.mean == pytest.approx(0.01) and a.final.mean == -100.0  # kept as a column
+    assert a.auc == pytest.approx((0 - 2) / 2) and b.auc == pytest.approx((0 - 1) / 2)
 
 
 def test_lqr_ranked_by_the_geometric_mean_gap_that_one_diverged_run_cannot_decide():
@@ -89,9 +89,9 @@ def test_lqr_ranked_by_the_geometric_mean_gap_that_one_diverged_run_cannot_decid
     a_gaps[0] = 1e6  # one diverged seed: the arithmetic mean gap 1e5 would rank A last
     gaps = {(LQR3, "A"): a_gaps, (LQR3, "B"): 0.1 * ones}
     table = stats.task_table(stats.final_stats(_rows(dict.fromkeys(gaps, ones), gaps)), LQR3)
-    assert [str(r["label"]) for r in table] == ["A", "B"]
-    assert table[0]["log_gap_mean"] == pytest.approx((9 * -3 + 6) / 10)  # 10**-2.1 < 0.1
-    assert table[0]["gap_mean"] == pytest.approx((9e-3 + 1e6) / 10)  # kept as a column
+    assert [str(r.label) for r in table] == ["A", "B"]
+    assert table[0].log_gap.mean == pytest.approx((9 * -3 + 6) / 10)  # 10**-2.1 < 0.1
+    assert table[0].gap.mean == pytest.approx((9e-3 + 1e6) / 10)  # kept as a column
 
 
 def test_tables_rank_by_the_mean_policy_not_by_the_sampled_policies():
@@ -101,8 +101,8 @@ def test_tables_rank_by_the_mean_policy_not_by_the_sampled_policies():
             rows.append({"task": PF, "label": label, "seed": seed, "epoch": 1,
                          "eval_return": sampled, "mean_discounted": policy})  # fmt: skip
     table = stats.task_table(stats.final_stats(as_rows(rows)), PF)
-    assert [str(r["label"]) for r in table] == ["B", "A"]
-    assert table[0]["policy_mean"] == -200.0 and table[0]["final_mean"] == -100.0
+    assert [str(r.label) for r in table] == ["B", "A"]
+    assert table[0].policy.mean == -200.0 and table[0].final.mean == -100.0
 
 
 # ---- claims ----------------------------------------------------------------------------------

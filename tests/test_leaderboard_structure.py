@@ -144,7 +144,7 @@ def test_tables_tuning_and_sweep_rank_by_one_rule(task):
     rows = _two_labels(task, a, b, *gaps)
     best = a if task == LQR3 else b
     ranked = stats.task_table(stats.final_stats(rows), task)
-    assert str(ranked[0]["label"]) == best
+    assert str(ranked[0].label) == best
     scores = tuned.scores(rows)[task]
     assert str(max(scores, key=scores.get)) == best
     doc = table.load_table(TABLE)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Sequence
 from typing import Any
@@ -21,6 +22,7 @@ from benchmarks.leaderboard.stats import (
     BAND_RESAMPLES,
     BOOTSTRAP_SEED,
     RESAMPLES,
+    TaskRow,
     final_stats,
     task_table,
 )
@@ -33,12 +35,28 @@ Reach = dict[tuple[str, Label], tuple[int | None, ...]]
 """(task, label) -> training episodes to each of :data:`.across.LEVELS` (None: not reached)."""
 Scores = dict[tuple[str, Label], float]
 """(task, label) -> mean over seeds of the final normalized score."""
-LOHI = ("mean", "lo", "hi")
 
 
-def _seeds(table: list[dict]) -> str:
+@dataclasses.dataclass(frozen=True)
+class Meta:
+    """What the report's header says about the run beside its experiment."""
+
+    title: str
+    """How the header names the run (``preset `full```, or "custom, from ...")."""
+    invocations: tuple[list[float], bool]
+    """Every recorded invocation's wall time (this one last, up to the report) and whether
+    earlier ones are missing from the record (:func:`.store.record_invocation`)."""
+    compute: float
+    """Seconds summed over the jobs of the rows."""
+    versions: dict[str, str]
+    commit: str
+    plugins: dict[str, dict[str, Any]]
+    """Each plug-in source's recorded origin (:func:`.store.recorded_plugins`)."""
+
+
+def _seeds(table: list[TaskRow]) -> str:
     """Seeds per label over the rows of task tables: "25 seeds" or "3-25 seeds"."""
-    n = sorted({r["seeds"] for r in table})
+    n = sorted({r.seeds for r in table})
     return f"{n[0]} seed{'s' * (n[0] != 1)}" if len(n) == 1 else f"{n[0]}-{n[-1]} seeds"
 
 
@@ -49,7 +67,7 @@ def _band(of: str = "that mean") -> str:
     )
 
 
-def _curve_caption(task: str, table: list[dict], shown: str) -> str:
+def _curve_caption(task: str, table: list[TaskRow], shown: str) -> str:
     seeds = _seeds(table)
     if Metric.of(task).exact:
         what = (
@@ -66,7 +84,7 @@ def _curve_caption(task: str, table: list[dict], shown: str) -> str:
     return f"*Figure: {task_title(task)}, {what}.*"
 
 
-def _diagnostics_md(task: str, table: list[dict], drawn: bool, episodes: int) -> list[str]:
+def _diagnostics_md(task: str, table: list[TaskRow], drawn: bool, episodes: int) -> list[str]:
     if not drawn:
         return [
             "*No diagnostics figure: the rows carry no search diagnostics (`log_std`, `ess`), "
@@ -100,7 +118,7 @@ def _hyper(entry: Entry) -> str:
 
 
 def _task_md(
-    task: str, table: list[dict], entries: dict[Label, Entry], reach: Reach, scores: Scores
+    task: str, table: list[TaskRow], entries: dict[Label, Entry], reach: Reach, scores: Scores
 ) -> list[str]:
     lqr = Metric.of(task).exact
     levels = " / ".join(f"{x:g}" for x in LEVELS)
@@ -118,19 +136,21 @@ def _task_md(
         )
     lines = [f"## {task}", "", head, "|---" * (head.count("|") - 1) + "|"]
     for i, r in enumerate(table, 1):
-        found = reach.get((task, r["label"]))
+        found = reach.get((task, r.label))
         to = "n/a" if found is None else " / ".join(_episodes(n) for n in found)
-        score = scores.get((task, r["label"]))
+        score = scores.get((task, r.label))
         shown = "n/a" if score is None else f"{score:.3g}"
         if lqr:
-            geo = [None if x is None else 10.0**x for x in (r[f"log_gap_{k}"] for k in LOHI)]
-            cells = [num(*geo), num(r["gap_mean"]), shown, num(r["auc"]), to]
-            cells.append(num(r["final_median"]))
+            geo = [
+                None if x is None else 10.0**x for x in (r.log_gap.mean, r.log_gap.lo, r.log_gap.hi)
+            ]
+            cells = [num(*geo), num(r.gap.mean), shown, num(r.auc), to]
+            cells.append(num(r.final_median))
         else:
-            cells = [num(r["policy_mean"], r["policy_lo"], r["policy_hi"]), shown]
-            cells += [num(r["mean_return"]), num(r["final_mean"], r["final_lo"], r["final_hi"])]
-            cells += [num(r["auc"]), to]
-        row = " | ".join([str(i), str(r["label"]), *cells, _hyper(entries[r["label"]])])
+            cells = [num(r.policy.mean, r.policy.lo, r.policy.hi), shown]
+            cells += [num(r.mean_return), num(r.final.mean, r.final.lo, r.final.hi)]
+            cells += [num(r.auc), to]
+        row = " | ".join([str(i), str(r.label), *cells, _hyper(entries[r.label])])
         lines.append(f"| {row} |")
     return [*lines, "", f"![{task} learning curves]({png_name(task)})", ""]
 
@@ -148,11 +168,11 @@ def _wall(times: tuple[list[float], bool]) -> str:
     return f"{this}; {total}" + " (earlier ones were not recorded)" * missing
 
 
-def _header(exp: Experiment, meta: dict[str, Any]) -> list[str]:
+def _header(exp: Experiment, meta: Meta) -> list[str]:
     seeds = exp.seeds
-    packages = ", ".join(f"{k} {v}" for k, v in meta["versions"].items())
+    packages = ", ".join(f"{k} {v}" for k, v in meta.versions.items())
     return [
-        f"# Policy-search leaderboard: {meta['title']}",
+        f"# Policy-search leaderboard: {meta.title}",
         "",
         f"- seeds: {len(seeds)} ({seeds[0]}..{seeds[-1]}), {exp.seeds_per_job} per batched job; "
         f"epochs: {exp.epochs} of {exp.iterations_per_epoch} iterations x {exp.episodes} "
@@ -163,10 +183,10 @@ def _header(exp: Experiment, meta: dict[str, Any]) -> list[str]:
             if exp.policy == "fourier"
             else f"; policy class: {exp.policy} (ours, not the source's)"
         ),
-        f"- wall time: {_wall(meta['invocations'])}; compute time (sum over jobs, all "
-        f"invocations): {meta['compute']:.1f} s",
-        f"- packages: {packages}; git commit: {meta['commit']}",
-        *[f"- plug-in {origin_text(k, v)}" for k, v in meta.get("plugins", {}).items()],
+        f"- wall time: {_wall(meta.invocations)}; compute time (sum over jobs, all "
+        f"invocations): {meta.compute:.1f} s",
+        f"- packages: {packages}; git commit: {meta.commit}",
+        *[f"- plug-in {origin_text(k, v)}" for k, v in meta.plugins.items()],
         "",
         "Ranked by the final mean policy, the policy a user would deploy: the mean over seeds of",
         "its discounted return (`mean_discounted`, the protocol's discount: what the solvers",
@@ -209,9 +229,9 @@ def sections(
 
 def markdown(
     exp: Experiment,
-    tables: dict,
+    tables: dict[str, list[TaskRow]],
     later: list[str],
-    meta: dict[str, Any],
+    meta: Meta,
     figures: dict[str, tuple[str, bool]],
     reach: Reach | None = None,
     scores: Scores | None = None,
@@ -308,14 +328,14 @@ def write_report(
     st = final_stats(rows)
     tasks = list(dict.fromkeys(e.task for e in exp.entries))
     jobs = {(r.task, r.label, r.job_wall_time) for r in rows}
-    meta = {
-        "invocations": elapsed,
-        "compute": sum(j[2] for j in jobs),
-        "versions": versions(),
-        "commit": git_commit(),
-        "plugins": recorded_plugins(out, exp),
-        "title": f"preset `{exp.preset}`" if title is None else title,
-    }
+    meta = Meta(
+        title=f"preset `{exp.preset}`" if title is None else title,
+        invocations=elapsed,
+        compute=sum(j[2] for j in jobs),
+        versions=versions(),
+        commit=git_commit(),
+        plugins=recorded_plugins(out, exp),
+    )
     tables = {t: task_table(st, t) for t in tasks if any(k[0] == t for k in st)}
     shown = plot_all(out, st, list(tables))
     figures = {t: (shown[t], plot_diagnostics(out, st, t)) for t in tables}

@@ -80,12 +80,13 @@ class Metric:
         """The AUC a table shows for a mean of :meth:`scores`: exact, the mean log10 gap."""
         return -mean_score if self.exact else mean_score
 
-    def rank_key(self, final_return: float, final_log_gap: float | None) -> float:
-        """Sort key of a label on a task, best first (NaN or no gap last).
+    def rank_key(self, final_return: float | None, final_log_gap: float | None) -> float:
+        """Sort key of a label on a task, best first (NaN or None last).
 
         The mean final log10 gap on exact tasks, else minus the mean final mean-policy return.
         """
-        x = (math.nan if final_log_gap is None else final_log_gap) if self.exact else -final_return
+        x = final_log_gap if self.exact else None if final_return is None else -final_return
+        x = math.nan if x is None else x
         return x if x == x else math.inf
 
     def curve(

@@ -199,24 +199,55 @@ def holm(p: list[float] | np.ndarray) -> np.ndarray:
     return out
 
 
-def _mean_and_interval(x: np.ndarray | None, prefix: str) -> dict[str, float | None]:
-    if x is None:
-        return {f"{prefix}_mean": None, f"{prefix}_lo": None, f"{prefix}_hi": None}
-    lo, hi = bootstrap_interval(x)
-    return {
-        f"{prefix}_mean": float(np.mean(x)),
-        f"{prefix}_lo": float(lo),
-        f"{prefix}_hi": float(hi),
-    }
+@dataclasses.dataclass(frozen=True)
+class Interval:
+    """A mean over seeds and its 95% bootstrap interval (None: no values, e.g. no gaps)."""
+
+    mean: float | None
+    lo: float | None
+    hi: float | None
+
+    @classmethod
+    def of(cls, x: np.ndarray | None) -> Interval:
+        """The interval of ``x`` (:func:`bootstrap_interval`); all None if ``x`` is None."""
+        if x is None:
+            return cls(None, None, None)
+        lo, hi = bootstrap_interval(x)
+        return cls(float(np.mean(x)), float(lo), float(hi))
 
 
-def task_table(st: dict[Key, Stats], task: str) -> list[dict[str, Any]]:
+@dataclasses.dataclass(frozen=True)
+class TaskRow:
+    """One label's line of a task table (:func:`task_table`)."""
+
+    label: Label
+    lqr: bool
+    """The task has an exact optimum (:attr:`.scoring.Metric.exact`)."""
+    seeds: int
+    epochs: int
+    final: Interval
+    """The sampled policies' final return."""
+    final_median: float
+    """Its median over seeds."""
+    policy: Interval
+    """The final mean policy's discounted return."""
+    auc: float
+    """The area under the score curve as shown (:meth:`.scoring.Metric.shown_auc`)."""
+    mean_return: float
+    """The final mean policy's undiscounted return, mean over seeds."""
+    gap: Interval
+    """The final exact gap (None off the exact tasks)."""
+    log_gap: Interval
+    """Its log10 (the geometric mean gap is ``10**log_gap.mean``)."""
+
+
+def task_table(st: dict[Key, Stats], task: str) -> list[TaskRow]:
     """Ranked rows (best first, :meth:`.scoring.Metric.rank_key`) of the metrics of one task.
 
-    The primary reading is the final mean policy's: its discounted return (``policy_*``), on an
-    exact task its exact gap, ranked by the mean log10 gap (``log_gap_*``, the geometric mean
-    gap: one diverged run cannot decide it). The sampled-policy return (``final_*``) and the
-    mean of the raw gaps (``gap_*``) stay as columns.
+    The primary reading is the final mean policy's: its discounted return (``policy``), on an
+    exact task its exact gap, ranked by the mean log10 gap (``log_gap``, the geometric mean
+    gap: one diverged run cannot decide it). The sampled-policy return (``final``) and the
+    mean of the raw gaps (``gap``) stay as columns.
     """
     labels = {lab: s for (t, lab), s in sorted(st.items()) if t == task}
     metric = Metric.of(task)
@@ -225,21 +256,21 @@ def task_table(st: dict[Key, Stats], task: str) -> list[dict[str, Any]]:
     for lab, s in labels.items():
         final_logs = None if s.log_gaps is None else s.log_gaps[:, -1]
         out.append(
-            {
-                "label": lab,
-                "lqr": metric.exact,
-                "seeds": len(s.final),
-                "epochs": s.curve.shape[1],
-                **_mean_and_interval(s.final, "final"),
-                "final_median": float(np.median(s.final)),
-                **_mean_and_interval(s.mean_discounted, "policy"),
-                "auc": float(metric.shown_auc(np.mean(scores[lab]))),
-                "mean_return": float(np.mean(s.mean_return)),
-                **_mean_and_interval(s.gap, "gap"),
-                **_mean_and_interval(final_logs, "log_gap"),
-            }
+            TaskRow(
+                label=lab,
+                lqr=metric.exact,
+                seeds=len(s.final),
+                epochs=s.curve.shape[1],
+                final=Interval.of(s.final),
+                final_median=float(np.median(s.final)),
+                policy=Interval.of(s.mean_discounted),
+                auc=float(metric.shown_auc(np.mean(scores[lab]))),
+                mean_return=float(np.mean(s.mean_return)),
+                gap=Interval.of(s.gap),
+                log_gap=Interval.of(final_logs),
+            )
         )
-    return sorted(out, key=lambda r: metric.rank_key(r["policy_mean"], r["log_gap_mean"]))
+    return sorted(out, key=lambda r: metric.rank_key(r.policy.mean, r.log_gap.mean))
 
 
 # ---- the claims' tests: rank tests with a margin, a Welch contrast, power -----------------------
