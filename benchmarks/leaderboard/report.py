@@ -164,7 +164,8 @@ def _wall(times: tuple[list[float], bool]) -> str:
     this = f"this invocation {recorded[-1]:.1f} s up to this report"
     if len(recorded) == 1 and not missing:
         return f"{this} (the only one)"
-    total = f"the run's total {sum(recorded):.1f} s over {len(recorded)} invocations"
+    n = len(recorded)
+    total = f"the run's total {sum(recorded):.1f} s over {n} invocation{'s' * (n != 1)}"
     return f"{this}; {total}" + " (earlier ones were not recorded)" * missing
 
 
