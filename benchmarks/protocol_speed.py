@@ -75,8 +75,12 @@ class Config:
 @contextlib.contextmanager
 def _timed_kernel(totals: dict[str, float]) -> Iterator[None]:
     """Adds the seconds of every task ``transition`` and features call to ``totals``."""
-    import ps_envs.core
     import ps_solvers.policies
+
+    try:
+        from ps_envs.task import Task
+    except ImportError:  # a checkout from before ps_envs/task.py (a --baseline)
+        from ps_envs.core import Task
 
     for module in ("cartpole", "lqr", "pendulum", "segway", "ship_steering"):
         __import__(f"ps_envs.{module}")
@@ -95,7 +99,7 @@ def _timed_kernel(totals: dict[str, float]) -> Iterator[None]:
         patched.append((cls, name, original))
         setattr(cls, name, timed)
 
-    pending = list(ps_envs.core.Task.__subclasses__())
+    pending = list(Task.__subclasses__())
     while pending:
         cls = pending.pop()
         pending += cls.__subclasses__()

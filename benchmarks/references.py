@@ -33,10 +33,11 @@ import tyro
 
 import ps_envs
 from benchmarks.score_scales import zero_return
-from ps_envs.core import ControlVectorEnv, wrap_angle
+from ps_envs.core import ControlVectorEnv
 from ps_envs.pendulum import PendulumTask
 from ps_envs.segway import SegwayTask
 from ps_envs.ship_steering import ShipSteeringTask
+from ps_envs.task import wrap_angle
 from ps_solvers.evaluation import evaluate, make_batch_env
 from ps_solvers.protocol import default_policy
 

@@ -9,8 +9,9 @@ import numpy as np
 from gymnasium import spaces
 
 from ps_envs.checks import check_number
-from ps_envs.core import ControlEnv, ControlVectorEnv, Task, uniform, wrap_angle
+from ps_envs.core import ControlEnv, ControlVectorEnv
 from ps_envs.integrators import DOP853, ExplicitRK, sin_cos
+from ps_envs.task import Task, uniform, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -135,7 +136,7 @@ class CartPoleEnv(ControlEnv):
     | 2   | push right | +50 + noise |
 
     The noise is U(-noise, noise) N (default noise = 10), one draw per env and step from the
-    env's generator (``self.np_random``), drawn ``ps_envs.core.NOISE_BLOCK`` steps at a time
+    env's generator (``self.np_random``), drawn ``ps_envs.streams.NOISE_BLOCK`` steps at a time
     (at reset and when used up); with ``noise=0`` nothing is drawn. Sub-envs of a vector env
     reset with equal seeds share their start state and noise (common random numbers).
 

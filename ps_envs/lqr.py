@@ -11,7 +11,8 @@ from gymnasium import spaces
 
 from ps_envs import LQR_DISCOUNT, LQR_HORIZON, lqr_math
 from ps_envs.checks import check_bool, check_int, check_number, shown
-from ps_envs.core import RENDER_SIZE, ControlEnv, ControlVectorEnv, Task, uniform
+from ps_envs.core import RENDER_SIZE, ControlEnv, ControlVectorEnv
+from ps_envs.task import Task, uniform
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,8 @@ import numpy as np
 from gymnasium import spaces
 
 from ps_envs.checks import check_bool
-from ps_envs.core import ControlEnv, ControlVectorEnv, Task, uniform
+from ps_envs.core import ControlEnv, ControlVectorEnv
+from ps_envs.task import Task, uniform
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,9 @@ import numpy as np
 from gymnasium import spaces
 
 from ps_envs.checks import check_bool
-from ps_envs.core import ControlEnv, ControlVectorEnv, Task, uniform, wrap_angle
+from ps_envs.core import ControlEnv, ControlVectorEnv
 from ps_envs.integrators import DOP853, ExplicitRK, sin_cos
+from ps_envs.task import Task, uniform, wrap_angle
 
 
 @dataclass(frozen=True)

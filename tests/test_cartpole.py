@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 
 import ps_envs  # noqa: F401  (registers the IDs)
 from ps_envs.cartpole import CartPoleParams, CartPoleTask
-from ps_envs.core import wrap_angle
+from ps_envs.task import wrap_angle
 
 ID = "ps_envs/CartPole-v0"
 M_POLE, M_CART, L, G = 2.0, 8.0, 0.5, 9.8

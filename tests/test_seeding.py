@@ -16,8 +16,8 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 
 import ps_envs  # noqa: F401  (registers the IDs)
-from ps_envs.core import NOISE_BLOCK, READ_AHEAD
 from ps_envs.seeding import PCG64Batch, np_randoms
+from ps_envs.streams import NOISE_BLOCK, READ_AHEAD
 
 IDS = sorted(k for k in gym.registry if k.startswith("ps_envs/"))
 MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED]

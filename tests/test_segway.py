@@ -7,8 +7,8 @@ from gymnasium.utils import seeding
 from scipy.integrate import solve_ivp
 
 import ps_envs  # noqa: F401  (registers the IDs)
-from ps_envs.core import wrap_angle
 from ps_envs.segway import SegwayParams, SegwayTask
+from ps_envs.task import wrap_angle
 
 ID = "ps_envs/Segway-v0"
 MR, MP, IP, IR, L, R, G = 0.6, 2.55, 0.026, 9.08e-4, 0.138, 0.055, 9.81

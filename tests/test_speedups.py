@@ -145,7 +145,7 @@ def test_nondeterministic_tasks_differ_between_seeds(env_id):
 
 
 def test_wrap_angle_fast_path_equals_the_formula_on_every_entry():
-    from ps_envs.core import _wrap_all, wrap_angle
+    from ps_envs.task import _wrap_all, wrap_angle
 
     special = [np.pi, -np.pi, np.nextafter(np.pi, 4), np.nextafter(-np.pi, -4), 0.0, -0.0, 9.5]
     x = np.concatenate([np.random.default_rng(0).uniform(-20, 20, 10_000), special])
@@ -166,7 +166,7 @@ def _ship_reference(task, state, action):
     reward, done = np.full(len(state), p.reward_step), np.zeros(len(state), dtype=bool)
     for _ in range(p.n_substeps):
         nx, ny = x + vdt * np.cos(th), y + vdt * np.sin(th)
-        nth, nw = ps_envs.core.wrap_angle(th + w * p.dt), w + (r - w) * k
+        nth, nw = ps_envs.task.wrap_angle(th + w * p.dt), w + (r - w) * k
         nx, ny, nth, nw = (np.where(done, a, b) for a, b in ((x, nx), (y, ny), (th, nth), (w, nw)))
         out = ((np.minimum(nx, ny) < 0.0) | (np.maximum(nx, ny) > p.field)) & ~done
         hit = segments_intersect((x, y), (nx, ny), *p.gate) & ~done & ~out
