@@ -14,7 +14,7 @@ from benchmarks.leaderboard import store, table
 from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.config import parse
 from benchmarks.leaderboard.model import Label
-from benchmarks.leaderboard.presets import crn, tuned
+from benchmarks.leaderboard.presets import crn, tuning
 from ps_solvers import make_solver, optimize, optimize_many
 from ps_solvers.cli import main as ps_solve
 from ps_solvers.evaluation import evaluate, make_batch_env
@@ -121,7 +121,7 @@ def test_crn_preset_takes_the_best_reading_by_tuning_score():
     ]
     assert [e.hp for e in two.entries] == [e.hp for e in exp.entries]
     # the tie rule above relies on this order of the readings the preset chooses among
-    assert [r.name for r in tuned.READINGS if r.solver == "DMD"] == ["full", "diagonal", "rank"]
+    assert [r.name for r in tuning.READINGS if r.solver == "DMD"] == ["full", "diagonal", "rank"]
 
 
 @pytest.mark.parametrize(
@@ -219,7 +219,7 @@ def test_multi_start_crn_labels_cli_and_record(tmp_path, capsys):
 
 def test_crn_starts_preset_tunes_starts_and_step_then_runs_the_choice(tmp_path):
     from benchmarks.leaderboard.presets import crn_starts
-    from benchmarks.leaderboard.presets.tuned import scores
+    from benchmarks.leaderboard.presets.tuning import scores
 
     out = tmp_path / "run"
     argv = ["--out", str(out), "--preset", "crn-starts", "--tasks", "LQR3"]

@@ -15,7 +15,7 @@ from benchmarks.leaderboard import stats, table
 from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.config import TABLE, parse
 from benchmarks.leaderboard.model import Entry, Experiment, Label
-from benchmarks.leaderboard.presets import sweep, tuned
+from benchmarks.leaderboard.presets import sweep, tuned, tuning
 from benchmarks.leaderboard.presets.base import Context
 from benchmarks.leaderboard.presets.registry import PRESETS, SWEEP
 from benchmarks.leaderboard.presets.spaces import space
@@ -66,11 +66,11 @@ def _preset_labels():
     for name, preset in PRESETS.items():
         cfg = parse(["--out", "x", "--preset", name])
         if name == "tuned":
-            points = tuned.first_points(cfg, doc)
+            points = tuning.first_points(cfg, doc)
             labels += [p.label for p in points]
             for p in points:
                 if space(p.reading.solver).second:
-                    labels += [q.label for q in tuned.second_points(doc, p)]
+                    labels += [q.label for q in tuning.second_points(doc, p)]
             labels += [e.label for e in tuned.final_stage(cfg, doc).entries]
         else:
             labels += [e.label for e in preset.stages(cfg)[0].plan(Context(cfg, doc)).entries]
@@ -145,7 +145,7 @@ def test_tables_tuning_and_sweep_rank_by_one_rule(task):
     best = a if task == LQR3 else b
     ranked = stats.task_table(stats.final_stats(rows), task)
     assert str(ranked[0].label) == best
-    scores = tuned.scores(rows)[task]
+    scores = tuning.scores(rows)[task]
     assert str(max(scores, key=scores.get)) == best
     doc = table.load_table(TABLE)
     entries = tuple(

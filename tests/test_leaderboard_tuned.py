@@ -15,6 +15,7 @@ from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.config import parse
 from benchmarks.leaderboard.model import Label
 from benchmarks.leaderboard.presets import tuned as tune
+from benchmarks.leaderboard.presets import tuning
 from benchmarks.leaderboard.presets.spaces import RAW_ETA
 from benchmarks.leaderboard.scoring import tuning_score
 
@@ -26,11 +27,11 @@ TINY += ["--seeds", "1", "--tune-seeds", "1", "--jobs", "1", "--quiet"]
 
 
 def _reading(label):
-    return next(r for r in tune.READINGS if str(r.label) == label)
+    return next(r for r in tuning.READINGS if str(r.label) == label)
 
 
 def _choose(points, scores):
-    return tune.choose(points, {Label.parse(str(k)): v for k, v in scores.items()})
+    return tuning.choose(points, {Label.parse(str(k)): v for k, v in scores.items()})
 
 
 def test_score_is_the_mean_over_epochs_of_the_mean_over_seeds():
@@ -59,12 +60,12 @@ def test_score_is_the_mean_over_epochs_of_the_mean_over_seeds():
 
 def test_ties_go_to_the_smaller_step_then_the_earlier_point():
     full = _reading("DMD[full]")
-    pts = [tune.Point(PF, full, {"eta": eta}) for eta in (10.0, 0.01, 1.0)]
+    pts = [tuning.Point(PF, full, {"eta": eta}) for eta in (10.0, 0.01, 1.0)]
     scores = {p.label: 1.0 for p in pts} | {"DMD[full,eta=10]": 0.5}
     assert _choose(pts, scores).values == {"eta": 0.01}
     assert _choose(pts, scores | {"DMD[full,eta=1]": 2.0}).values == {"eta": 1.0}
     rank = _reading("DMD[rank]")
-    grid = tune._points(PF, rank, rank.grid)
+    grid = tuning._points(PF, rank, rank.grid)
     assert [str(p.label) for p in grid[:2]] == [
         "DMD[rank,eta=0.25,covariance=full]",
         "DMD[rank,eta=0.25,covariance=diagonal]",
@@ -75,12 +76,12 @@ def test_ties_go_to_the_smaller_step_then_the_earlier_point():
     scores["DMD[rank,eta=0.5,covariance=full]"] = 3.0  # same step: the earlier point
     assert str(_choose(grid, scores).label) == "DMD[rank,eta=0.5,covariance=full]"
     reps = _reading("REPS[diagonal]")  # REPS's step is epsilon
-    pts = [tune.Point(PF, reps, {"epsilon": e}) for e in (4.0, 0.25)]
+    pts = [tuning.Point(PF, reps, {"epsilon": e}) for e in (4.0, 0.25)]
     assert _choose(pts, {p.label: 1.0 for p in pts}).values == {"epsilon": 0.25}
 
 
 def test_readings_grids_and_the_source_value():
-    labels = [str(r.label) for r in tune.READINGS]
+    labels = [str(r.label) for r in tuning.READINGS]
     assert labels == [
         *(f"{s}[{r}]" for s in ("DMD", "ADMD-1", "ADMD-2") for r in ("full", "diagonal", "rank")),
         "REPS[full]", "REPS[diagonal]", "PGPE", "CMA-ES",
@@ -91,7 +92,7 @@ def test_readings_grids_and_the_source_value():
     assert _reading("CMA-ES").grid == {}
     doc = table.load_table(TABLE)
     cfg = parse(["--out", "x", "--tasks", "PendulumFixed", "--solvers", "DMD", "ADMD-1", "CMA-ES"])
-    pts = tune.first_points(cfg, doc)
+    pts = tuning.first_points(cfg, doc)
     assert len(pts) == (7 + 7 + 10) * 2  # CMA-ES: not tuned, no point
     # the source's values (DMD eta 0.01, ADMD-1 eta 0.1) are in the raw grid; the rank grid
     # is dimensionless and has no source value
@@ -99,7 +100,7 @@ def test_readings_grids_and_the_source_value():
     odd = doc.with_doc({**doc.doc, "tasks": {PF: {**doc.doc["tasks"][PF], "DMD": {
         "values": {"eta": 0.3}, "source": "thesis"}}}})  # fmt: skip
     etas = [
-        p.values["eta"] for p in tune.first_points(cfg, odd) if str(p.label).startswith("DMD[f")
+        p.values["eta"] for p in tuning.first_points(cfg, odd) if str(p.label).startswith("DMD[f")
     ]
     assert etas == sorted({*RAW_ETA, 0.3})
 
@@ -108,12 +109,12 @@ def test_admd_second_grid_at_the_best_first_point():
     doc = table.load_table(TABLE)
     cfg = parse(["--out", "x", "--tasks", "PendulumFixed", "--solvers", "ADMD-1", *TINY])
     rows = []
-    for p in tune.first_points(cfg, doc):  # best: eta 1 (full, diagonal), eta 2 (rank)
+    for p in tuning.first_points(cfg, doc):  # best: eta 1 (full, diagonal), eta 2 (rank)
         target = 2.0 if p.reading.name == "rank" else 1.0
         value = -abs(math.log10(p.values["eta"] / target))
         rows += [{"task": PF, "label": str(p.label), "seed": 1000, "epoch": e, "eval_return": value,
                   "gap": None} for e in (1, 2)]  # fmt: skip
-    second = tune.stage_two(cfg, doc, as_rows(rows))
+    second = tuning.stage_two(cfg, doc, as_rows(rows))
     # the thesis cell has v 30 and restart 50: restart 50 joins the raw readings' grid (3 v x 4
     # restarts; rank: 3 x 3); the point with v 10, no restart is the first grid's best, not rerun
     assert len(second.entries) == 2 * (3 * 4 - 1) + (3 * 3 - 1)
@@ -139,10 +140,10 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     out = tmp_path / "run"
     status, cfg = _tuned(tmp_path, out)
     assert status == 0
-    one, two = untimed_rows(out / tune.STAGES[0]), untimed_rows(out / tune.STAGES[1])
+    one, two = untimed_rows(out / tuning.STAGES[0]), untimed_rows(out / tuning.STAGES[1])
     final = untimed_rows(out)
     assert {r["seed"] for r in one + two} == {1000} and {r["seed"] for r in final} == {0}
-    assert {r["label"] for r in final} == {str(r.label) for r in tune.READINGS}
+    assert {r["label"] for r in final} == {str(r.label) for r in tuning.READINGS}
     # the choices go to OUT/hyperparameters.json (it passes the table's validation), and the
     # --config table stays as it was
     doc = table.load_table(str(out / tune.TABLE_COPY))
@@ -179,14 +180,14 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     # a kill during the tuning stage: half of stage 1's rows, nothing after; resume
     again = tmp_path / "again"
     shutil.copytree(out, again)
-    lines = (again / tune.STAGES[0] / store.RESULTS).read_text().splitlines(keepends=True)
-    (again / tune.STAGES[0] / store.RESULTS).write_text("".join(lines[: len(lines) // 2]))
-    shutil.rmtree(again / tune.STAGES[1])
+    lines = (again / tuning.STAGES[0] / store.RESULTS).read_text().splitlines(keepends=True)
+    (again / tuning.STAGES[0] / store.RESULTS).write_text("".join(lines[: len(lines) // 2]))
+    shutil.rmtree(again / tuning.STAGES[1])
     for name in (store.RUN, store.RESULTS, tune.TUNING):
         os.remove(again / name)
     assert _tuned(tmp_path, again)[0] == 2  # no --resume: refused
     assert _tuned(tmp_path, again, "--resume")[0] == 0
-    for sub in ("", *tune.STAGES):
+    for sub in ("", *tuning.STAGES):
         assert untimed_rows(again / sub) == untimed_rows(out / sub)
     assert (again / tune.TUNING).read_text() == (out / tune.TUNING).read_text()
     # a rerun on the finished stages keeps the commit that computed their rows
@@ -204,7 +205,7 @@ def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     argv = ["--out", str(kept), "--preset", "tuned", "--tasks", "LQR3", *TINY, "--keep-tuning"]
     assert main([*argv, "--config", str(out / tune.TABLE_COPY)]) == 0
     assert untimed_rows(kept) == untimed_rows(out)
-    assert not any(os.path.exists(kept / stage) for stage in tune.STAGES)
+    assert not any(os.path.exists(kept / stage) for stage in tuning.STAGES)
 
 
 @pytest.mark.parametrize("preset", ["quick", "full", "crn", "ablation-eta"])
@@ -222,7 +223,7 @@ def test_keep_tuning_is_refused_off_the_tuned_preset(tmp_path, preset, capsys):
 def test_bad_tuned_options_are_refused(tmp_path, extra):
     argv = ["--out", str(tmp_path / "x"), "--preset", "tuned", "--tasks", "LQR3", *TINY]
     assert main([*argv, *extra]) == 2
-    assert not os.path.exists(tmp_path / "x" / tune.STAGES[0])
+    assert not os.path.exists(tmp_path / "x" / tuning.STAGES[0])
 
 
 def test_tuned_section_is_validated(tmp_path):

@@ -28,7 +28,7 @@ from benchmarks.leaderboard.presets.base import (
     selection,
 )
 from benchmarks.leaderboard.presets.standard import CRN_REPORT
-from benchmarks.leaderboard.presets.tuned import EPOCHS, READINGS, SEEDS, TunedReading
+from benchmarks.leaderboard.presets.tuning import EPOCHS, READINGS, SEEDS, TunedReading
 from benchmarks.leaderboard.table import Table
 
 

@@ -37,7 +37,7 @@ from benchmarks.leaderboard.presets.base import (
 )
 from benchmarks.leaderboard.presets.spaces import SPACES
 from benchmarks.leaderboard.presets.standard import CRN_REPORT
-from benchmarks.leaderboard.presets.tuned import EPOCHS, SEEDS, _finite, scores, tuning_seeds
+from benchmarks.leaderboard.presets.tuning import EPOCHS, SEEDS, finite, scores, tuning_seeds
 from benchmarks.leaderboard.scoring import TUNING_CRITERION, best
 from benchmarks.leaderboard.table import Table
 
@@ -113,9 +113,9 @@ def choices(cfg: Config, table: Table, rows: Sequence[Row]) -> dict[str, dict[st
         out.setdefault(task, {})[str(top.final.label)] = {
             "starts": top.starts,
             "values": {} if top.step is None else dict([top.step]),
-            "score": _finite(found[task][top.label]),
+            "score": finite(found[task][top.label]),
             "results": [
-                {"label": str(p.label), "score": _finite(found[task][p.label])} for p in group
+                {"label": str(p.label), "score": finite(found[task][p.label])} for p in group
             ],
             "criterion": TUNING_CRITERION,
             "seeds": list(tuning_seeds(cfg)),

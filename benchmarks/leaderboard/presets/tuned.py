@@ -21,15 +21,13 @@ git commit); stage 3 reads its values from that copy. The ``--config`` table is 
 
 from __future__ import annotations
 
-import dataclasses
 import json
-import math
 import os
 from collections.abc import Sequence
 from typing import Any
 
 from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.model import Entry, Experiment, Label, Row, check_budgets, value_text
+from benchmarks.leaderboard.model import Entry, Experiment, Label, Row, value_text
 from benchmarks.leaderboard.presets.base import (
     Context,
     Output,
@@ -38,196 +36,36 @@ from benchmarks.leaderboard.presets.base import (
     Stage,
     experiment,
     final_budget,
-    selection,
 )
 from benchmarks.leaderboard.presets.spaces import copy_note, space
+from benchmarks.leaderboard.presets.tuning import (
+    EPOCHS,
+    SEEDS,
+    STAGES,
+    Point,
+    choose,
+    finite,
+    firsts,
+    scores,
+    second_points,
+    selected,
+    stage_one,
+    stage_two,
+    tuning_seeds,
+    with_source,
+)
 from benchmarks.leaderboard.provenance import git_commit
 from benchmarks.leaderboard.readings import TUNED
-from benchmarks.leaderboard.scoring import TUNING_CRITERION, best, tuning_score
+from benchmarks.leaderboard.scoring import TUNING_CRITERION
 from benchmarks.leaderboard.table import Table
-from ps_solvers.registry import SOLVERS
 
-TUNE_SEED0 = 1000
-"""The first tuning seed; the final stage's seeds start at 0."""
-SEEDS, EPOCHS = 25, 100
-"""The final stage's default seeds and epochs."""
-STAGES = ("tune-1", "tune-2")
-"""Subdirectories of ``--out`` holding the two tuning stages."""
 TUNING, TUNING_MD = "tuning.json", "tuning.md"
 """The files in ``--out`` with every grid point's score and the choice (JSON, markdown)."""
 
 
-@dataclasses.dataclass(frozen=True)
-class TunedReading:
-    """A solver under one reading of the source: options it fixes and its first grid."""
-
-    solver: str
-    name: str
-    """``full``, ``diagonal``, ``rank``, or empty (PGPE and CMA-ES: one reading)."""
-    fixed: dict[str, Any]
-    grid: dict[str, tuple[Any, ...]]
-    """The first grid (empty: not tuned, CMA-ES's pycma defaults)."""
-
-    @property
-    def label(self) -> Label:
-        """The final stage's label, e.g. ``DMD[diagonal]`` (PGPE, CMA-ES: the solver)."""
-        return Label(self.solver, self.name or None)
-
-
-def _readings(solver: str) -> tuple[TunedReading, ...]:
-    """The readings of ``solver`` from its tuning space (:data:`.spaces.SPACES`)."""
-    sp = space(solver)
-    grid = {} if sp.step is None else {sp.step: sp.grid}
-    if not sp.covariances:  # one reading: the solver's own (PGPE; CMA-ES, not tuned)
-        return (TunedReading(solver, "", {}, grid),)
-    raw = {"returns": "raw"} if sp.rank else {}
-    out = [
-        TunedReading(solver, c, {"covariance": c, **raw, **sp.first}, grid) for c in sp.covariances
-    ]
-    if sp.rank and sp.step is not None:
-        rank = {sp.step: sp.rank, "covariance": sp.covariances}
-        out.append(TunedReading(solver, "rank", {"returns": "rank", **sp.first}, rank))
-    return tuple(out)
-
-
-READINGS = tuple(r for s in SOLVERS for r in _readings(s))
-"""Every (solver, reading) of the tuned preset."""
-
-
-@dataclasses.dataclass(frozen=True)
-class Point:
-    """One grid point of a reading on a task."""
-
-    task: str
-    reading: TunedReading
-    values: dict[str, Any]
-
-    @property
-    def label(self) -> Label:
-        """E.g. ``DMD[rank,eta=0.5,covariance=diagonal]``."""
-        return Label.of(self.reading.solver, self.reading.name, self.values)
-
-
-def _with_source(
-    grid: dict[str, tuple[Any, ...]], cell: dict[str, Any], reading: TunedReading
-) -> dict[str, tuple[Any, ...]]:
-    """The grid plus the source's value of each swept name (raw readings of thesis cells)."""
-    if cell["source"] != "thesis" or reading.name == "rank":
-        return grid
-    out = {}
-    for k, values in grid.items():
-        merged = set(values) | ({cell["values"][k]} if k in cell["values"] else set())
-        out[k] = tuple(sorted(merged, key=lambda v: (v is not None, v or 0)))
-    return out
-
-
-def _points(task: str, reading: TunedReading, grid: dict[str, tuple[Any, ...]]) -> list[Point]:
-    """The product of the grid in grid order (the last name varies fastest)."""
-    combos = [dict()]  # type: list[dict[str, Any]]
-    for k, values in grid.items():
-        combos = [{**c, k: v} for c in combos for v in values]
-    return [Point(task, reading, c) for c in combos] if grid else []
-
-
-def _selected(cfg: Config) -> list[tuple[str, TunedReading]]:
-    tasks, solvers = selection(cfg)
-    return [(t, r) for t in sorted(tasks) for r in READINGS if r.solver in solvers]
-
-
-def first_points(cfg: Config, table: Table) -> list[Point]:
-    """Every point of every first grid."""
-    return [
-        p
-        for task, r in _selected(cfg)
-        for p in _points(task, r, _with_source(r.grid, table.cell(task, r.solver), r))
-    ]
-
-
-def second_points(table: Table, best: Point) -> list[Point]:
-    """ADMD's v x restart grid at ``best`` (a point of its first grid).
-
-    Its point with the first grid's v and restart is ``best`` itself.
-    """
-    cell = table.cell(best.task, best.reading.solver)
-    sp = space(best.reading.solver)
-    out = []
-    for p in _points(best.task, best.reading, _with_source(sp.second, cell, best.reading)):
-        same = all(p.values[k] == sp.first[k] for k in sp.second)
-        out.append(best if same else dataclasses.replace(p, values={**best.values, **p.values}))
-    return out
-
-
-def choose(points: list[Point], scores: dict[Label, float]) -> Point:
-    """The highest-scoring point; ties go to the smaller step, then to the earlier point."""
-    step = space(points[0].reading.solver).step
-    steps = [p.values.get(step, 0.0) if step else 0.0 for p in points]
-    return points[best([scores[p.label] for p in points], steps)]
-
-
-def _hp(table: Table, p: Point) -> dict[str, Any]:
-    return table.hyperparameters(p.task, p.reading.solver, p.reading.fixed, p.values)
-
-
-def tuning_seeds(cfg: Config) -> tuple[int, ...]:
-    """The tuning seeds.
-
-    Raises:
-        ValueError: a tuning budget below 1, or final seeds that would reach the tuning seeds.
-    """
-    check_budgets(tune_seeds=cfg.tune_seeds, tune_epochs=cfg.tune_epochs)
-    final = len(final_budget(cfg, SEEDS, EPOCHS)[0])  # the final stage's budget, checked first
-    if final > TUNE_SEED0:
-        raise ValueError(f"--seeds {final} would reach the tuning seeds ({TUNE_SEED0}...)")
-    return tuple(range(TUNE_SEED0, TUNE_SEED0 + cfg.tune_seeds))
-
-
-def _entries(table: Table, points: list[Point]) -> list[Entry]:
-    return [Entry(p.task, p.label, _hp(table, p)) for p in points]
-
-
-def stage_one(cfg: Config, table: Table) -> Experiment:
-    """The first grids (CMA-ES: not tuned, not run here)."""
-    seeds = tuning_seeds(cfg)
-    entries = _entries(table, first_points(cfg, table))
-    return experiment("tuned-1", cfg, entries, seeds, cfg.tune_epochs)
-
-
-def scores(rows: Sequence[Row]) -> dict[str, dict[Label, float]]:
-    """The tuning score of every (task, label) of ``rows``, task -> label -> score."""
-    by: dict[tuple[str, Label], list[Row]] = {}
-    for r in rows:
-        by.setdefault((r.task, r.label), []).append(r)
-    out: dict[str, dict[Label, float]] = {}
-    for (task, label), rs in by.items():
-        out.setdefault(task, {})[label] = tuning_score(rs)
-    return out
-
-
-def _firsts(cfg: Config, table: Table) -> dict[tuple[str, Label], list[Point]]:
-    by: dict[tuple[str, Label], list[Point]] = {}
-    for p in first_points(cfg, table):
-        by.setdefault((p.task, p.reading.label), []).append(p)
-    return by
-
-
-def stage_two(cfg: Config, table: Table, rows: Sequence[Row]) -> Experiment:
-    """ADMD's second grids, at the best points of the first (scored from stage 1's ``rows``)."""
-    found, points = scores(rows), []
-    for (task, _), pts in _firsts(cfg, table).items():
-        if space(pts[0].reading.solver).second:
-            top = choose(pts, found[task])
-            points += [p for p in second_points(table, top) if p is not top]
-    entries = _entries(table, points)
-    return experiment("tuned-2", cfg, entries, tuning_seeds(cfg), cfg.tune_epochs)
-
-
-def _finite(x: float) -> float | None:
-    return x if math.isfinite(x) else None
-
-
 def _result(step: int, p: Point, found: dict[Label, float]) -> dict[str, Any]:
     label = str(p.label)
-    return {"step": step, "label": label, "values": p.values, "score": _finite(found[p.label])}
+    return {"step": step, "label": label, "values": p.values, "score": finite(found[p.label])}
 
 
 def _choice(table: Table, pts: list[Point], found: dict[Label, float]) -> dict[str, Any]:
@@ -236,18 +74,18 @@ def _choice(table: Table, pts: list[Point], found: dict[Label, float]) -> dict[s
     top = choose(pts, found)
     cell = table.cell(top.task, reading.solver)
     results = [_result(1, p, found) for p in pts]
-    grids = [_with_source(reading.grid, cell, reading)]
+    grids = [with_source(reading.grid, cell, reading)]
     if space(reading.solver).second:
         second = second_points(table, top)
         results += [_result(2, p, found) for p in second]
-        grids.append(_with_source(space(reading.solver).second, cell, reading))
+        grids.append(with_source(space(reading.solver).second, cell, reading))
         top = choose(second, found)
     return {
         "solver": reading.solver,
         "reading": reading.name or None,
         "values": {**reading.fixed, **top.values},
         "source": "tuned",
-        "score": _finite(found[top.label]),
+        "score": finite(found[top.label]),
         "grids": [{k: list(v) for k, v in g.items()} for g in grids],
         "results": results,
     }
@@ -268,10 +106,10 @@ def tuned_section(cfg: Config, table: Table, rows: Sequence[Row], commit: str) -
         "git_commit": commit,
     }
     tasks: dict[str, dict[str, Any]] = {}
-    firsts = _firsts(cfg, table)
-    for task, r in _selected(cfg):
+    grids = firsts(cfg, table)
+    for task, r in selected(cfg):
         if r.grid:
-            entry = _choice(table, firsts[(task, r.label)], found[task])
+            entry = _choice(table, grids[(task, r.label)], found[task])
         else:
             entry = {"solver": r.solver, "reading": None, "values": {}, "score": None}
             entry |= {"source": "pycma defaults (not tuned)", "grids": [], "results": []}
@@ -301,7 +139,7 @@ TABLE_COPY = "hyperparameters.json"
 def final_stage(cfg: Config, table: Table) -> Experiment:
     """One entry per (task, solver, reading) with the values of the table's ``tuned`` section."""
     entries = []
-    for task, r in _selected(cfg):
+    for task, r in selected(cfg):
         tuned = table.tuned(task).get(str(r.label))
         if tuned is None:
             raise ValueError(f"the table's tuned section has no entry for {r.label} on {task}")
