@@ -78,8 +78,11 @@ nav:
       - "Policy classes: mlp report": results/policies/mlp/leaderboard.md
       - "Nevergrad": results/nevergrad/README.md
       - "Nevergrad: report": results/nevergrad/leaderboard.md
-      - "Multi-start CRN (not finished)": results/crn-starts/README.md
+      - "Multi-start CRN": results/crn-starts/README.md
+      - "Multi-start CRN: report": results/crn-starts/leaderboard.md
       - "Multi-start CRN: tuning choice": results/crn-starts/crn-starts.md
+      - "Multi-start CRN: CMA-ES+CRN4 on LQR7, seeds 0-24": results/crn-starts/cma-es-crn4-lqr7/seeds-0/leaderboard.md
+      - "Multi-start CRN: CMA-ES+CRN4 on LQR7, seeds 100-124": results/crn-starts/cma-es-crn4-lqr7/seeds-100/leaderboard.md
   - API reference:
       - ps_envs: api/ps_envs.md
       - ps_solvers: api/ps_solvers.md

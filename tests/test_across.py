@@ -7,7 +7,7 @@ import pytest
 from rowkit import as_rows, scored_rows
 
 import ps_envs
-from benchmarks.leaderboard import across, aggregate
+from benchmarks.leaderboard import across, aggregate, report_across
 
 LQR3, PF = "ps_envs/LQR3-v0", "ps_envs/PendulumFixed-v0"
 S3 = ps_envs.TASKS[LQR3].scale
@@ -113,6 +113,28 @@ def test_a_solver_run_in_one_reading_per_task_is_joined_and_crn_cma_es_is_the_re
     assert dmd.mean.value == pytest.approx(np.mean([0.3, 0.8]), rel=1e-9)
     # P(DMD > CMA-ES): LQR3 0.2, 0.4 vs 0.5, 0.7 -> 0; LQR5 0.6, 1.0 vs 0.9, 0.1 -> 3/4
     assert dmd.improvement.value == pytest.approx((0 + 0.75) / 2, rel=1e-12)
+
+
+def test_a_solver_run_on_a_number_of_shared_starts_chosen_per_task_is_joined():
+    """The crn-starts preset's labels: CMA-ES+CRN4 on LQR3, CMA-ES+CRN2 on LQR5."""
+    s5 = ps_envs.TASKS["ps_envs/LQR5-v0"].scale
+    rows = _rows({"CMA-ES+CRN4": [0.5, 0.7], "DMD[rank]+CRN": [0.2, 0.4]})
+    lqr5 = [
+        {"task": "ps_envs/LQR5-v0", "label": lab, "seed": s, "epoch": 1, "episodes": 200,
+         "expected_return": s5.zero + x * (s5.one - s5.zero)}
+        for lab, xs in (("CMA-ES+CRN2", [0.9, 0.1]), ("DMD[rank]+CRN", [0.6, 1.0]))
+        for s, x in enumerate(xs)
+    ]  # fmt: skip
+    summary = across.summarize(rows + as_rows(lqr5))
+    by = {str(s.label): s for s in summary.labels}
+    assert sorted(by) == ["CMA-ES[per-task]+CRN", "DMD[rank]+CRN"] and summary.left_out == ()
+    assert [(str(j), [(t, str(p)) for t, p in parts]) for j, parts in summary.joined] == [
+        ("CMA-ES[per-task]+CRN", [(LQR3, "CMA-ES+CRN4"), ("ps_envs/LQR5-v0", "CMA-ES+CRN2")])
+    ]
+    assert by["CMA-ES[per-task]+CRN"].mean.value == pytest.approx(np.mean([0.6, 0.5]), rel=1e-9)
+    text = "\n".join(report_across.section(summary, [LQR3, "ps_envs/LQR5-v0"]))
+    joins = "CMA-ES[per-task]+CRN joins the labels the run chose task by task: "
+    assert joins + "CMA-ES+CRN4 on LQR3; CMA-ES+CRN2 on LQR5." in text
 
 
 def test_the_headline_gives_p_accelerated_over_dmd_and_the_best_seen_per_task():

@@ -27,8 +27,9 @@ REFERENCE = "CMA-ES"
 """The solver every other label is compared with (probability of improvement): the label
 ``CMA-ES``, else ``CMA-ES+CRN`` (a run that trains every label under CRN)."""
 PER_TASK = "per-task"
-"""The reading of a label that joins one solver's readings chosen task by task (the CRN
-preset's one reading per task and solver): ``DMD[per-task]+CRN``."""
+"""The reading of a label that joins one solver's labels chosen task by task: its readings (the
+CRN preset's one reading per task and solver) and its number of shared starts (the crn-starts
+preset's, ``+CRN`` for any): ``DMD[per-task]+CRN``."""
 DMD, ACCELERATED = "DMD", ("ADMD-1", "ADMD-2")
 """The source's question, "does acceleration help?": P(ADMD-v > DMD) across tasks."""
 LEVELS = (0.5, 0.9)
@@ -242,16 +243,18 @@ def summarize(
 def _join_per_task(
     tasks: tuple[str, ...], labels: list[Label], cells: dict[Label, list[Curves | None]]
 ) -> list[tuple[Label, tuple[tuple[str, Label], ...]]]:
-    """The ``[per-task]`` labels: a solver run in one reading per task, the reading varying.
+    """The ``[per-task]`` labels: a solver run in one reading and number of starts per task.
 
-    Joined: the labels that differ only in their reading, each missing some task, together
-    holding exactly one label on every task (so the run chose the reading per task, as the CRN
-    preset does).
+    Joined: the labels that differ only in their reading and, under common random numbers, in
+    their number of shared starts (``+CRN``, ``+CRN4``), each missing some task, together
+    holding exactly one label on every task (so the run chose them per task, as the CRN and
+    crn-starts presets do). The joined label's ``+CRN`` stands for any number of starts.
     """
     groups: dict[Label, list[Label]] = {}
     for label in labels:
-        if label.reading is not None and any(c is None for c in cells[label]):
-            groups.setdefault(dataclasses.replace(label, reading=None), []).append(label)
+        if any(c is None for c in cells[label]):
+            key = dataclasses.replace(label, reading=None, crn=min(label.crn, 1))
+            groups.setdefault(key, []).append(label)
     out = []
     for key, members in groups.items():
         per_task = [[m for m in members if cells[m][i] is not None] for i in range(len(tasks))]

@@ -95,7 +95,8 @@ def section(summary: Summary | None, tasks: list[str]) -> list[str]:
         for task, part in parts:
             by_label.setdefault(str(part), []).append(ps_envs.short_name(task))
         shown = "; ".join(f"{lab} on {', '.join(t)}" for lab, t in by_label.items())
-        lines.append(f"- {label} joins the readings the run chose task by task: {shown}.")
+        what = "readings" if len({part.crn for _, part in parts}) == 1 else "labels"
+        lines.append(f"- {label} joins the {what} the run chose task by task: {shown}.")
     for label, why in summary.left_out:
         lines.append(f"- {label} is left out: {why}.")
     if summary.no_scale:
