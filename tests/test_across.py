@@ -92,17 +92,24 @@ def test_labels_missing_a_task_are_left_out_and_named():
     assert [(str(lab), why) for lab, why in summary.left_out] == [("DMD", "no rows on LQR3")]
 
 
+def _lqr5(finals):
+    """LQR5 rows of one epoch whose exact returns have the given normalized scores per seed."""
+    s5 = ps_envs.TASKS["ps_envs/LQR5-v0"].scale
+    return as_rows(
+        [
+            {"task": "ps_envs/LQR5-v0", "label": lab, "seed": s, "epoch": 1, "episodes": 200,
+             "expected_return": s5.zero + x * (s5.one - s5.zero)}
+            for lab, xs in finals.items()
+            for s, x in enumerate(xs)
+        ]
+    )  # fmt: skip
+
+
 def test_a_solver_run_in_one_reading_per_task_is_joined_and_crn_cma_es_is_the_reference():
     """The CRN preset's labels: DMD[rank]+CRN on LQR3, DMD[full]+CRN on LQR5."""
-    s5 = ps_envs.TASKS["ps_envs/LQR5-v0"].scale
     rows = _rows({"CMA-ES+CRN": [0.5, 0.7], "DMD[rank]+CRN": [0.2, 0.4]})
-    lqr5 = [
-        {"task": "ps_envs/LQR5-v0", "label": lab, "seed": s, "epoch": 1, "episodes": 200,
-         "expected_return": s5.zero + x * (s5.one - s5.zero)}
-        for lab, xs in (("CMA-ES+CRN", [0.9, 0.1]), ("DMD[full]+CRN", [0.6, 1.0]))
-        for s, x in enumerate(xs)
-    ]  # fmt: skip
-    summary = across.summarize(rows + as_rows(lqr5))
+    lqr5 = _lqr5({"CMA-ES+CRN": [0.9, 0.1], "DMD[full]+CRN": [0.6, 1.0]})
+    summary = across.summarize(rows + lqr5)
     by = {str(s.label): s for s in summary.labels}
     assert sorted(by) == ["CMA-ES+CRN", "DMD[per-task]+CRN"] and summary.left_out == ()
     assert str(summary.reference) == "CMA-ES+CRN"
@@ -117,15 +124,9 @@ def test_a_solver_run_in_one_reading_per_task_is_joined_and_crn_cma_es_is_the_re
 
 def test_a_solver_run_on_a_number_of_shared_starts_chosen_per_task_is_joined():
     """The crn-starts preset's labels: CMA-ES+CRN4 on LQR3, CMA-ES+CRN2 on LQR5."""
-    s5 = ps_envs.TASKS["ps_envs/LQR5-v0"].scale
     rows = _rows({"CMA-ES+CRN4": [0.5, 0.7], "DMD[rank]+CRN": [0.2, 0.4]})
-    lqr5 = [
-        {"task": "ps_envs/LQR5-v0", "label": lab, "seed": s, "epoch": 1, "episodes": 200,
-         "expected_return": s5.zero + x * (s5.one - s5.zero)}
-        for lab, xs in (("CMA-ES+CRN2", [0.9, 0.1]), ("DMD[rank]+CRN", [0.6, 1.0]))
-        for s, x in enumerate(xs)
-    ]  # fmt: skip
-    summary = across.summarize(rows + as_rows(lqr5))
+    lqr5 = _lqr5({"CMA-ES+CRN2": [0.9, 0.1], "DMD[rank]+CRN": [0.6, 1.0]})
+    summary = across.summarize(rows + lqr5)
     by = {str(s.label): s for s in summary.labels}
     assert sorted(by) == ["CMA-ES[per-task]+CRN", "DMD[rank]+CRN"] and summary.left_out == ()
     assert [(str(j), [(t, str(p)) for t, p in parts]) for j, parts in summary.joined] == [
