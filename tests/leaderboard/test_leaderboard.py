@@ -1,6 +1,6 @@
 """benchmarks.leaderboard: tiny in-process runs, kill and resume, Dask, config checks, claims.
 
-Signals, reruns and resume messages: tests/test_leaderboard_robustness.py.
+Signals, reruns and resume messages: tests/leaderboard/test_leaderboard_robustness.py.
 """
 
 import json
@@ -14,14 +14,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rowkit import as_rows, read_dicts, untimed_rows
 
 from benchmarks.leaderboard import stats, store, table
 from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.model import Label
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH
+from tests.paths import ROOT
+from tests.rowkit import as_rows, read_dicts, untimed_rows
 
-ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "benchmarks"
 
 TINY = ["--episodes", "5", "--eval-episodes", "5", "--epochs", "2", "--quiet"]

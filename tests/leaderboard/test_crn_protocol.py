@@ -1,14 +1,12 @@
 """Common random numbers in the solver protocol and the leaderboard (``crn=True``, ``--crn``,
-``--preset crn``). The envs' ``shared_randomness`` option is tested in ``test_crn.py``."""
+``--preset crn``). The envs' ``shared_randomness`` option is tested in
+``tests/envs/test_crn.py``."""
 
 import json
 import os
-from pathlib import Path
 
 import numpy as np
 import pytest
-from plans import first_plan
-from recorder import Recorder
 
 from benchmarks.leaderboard import store, table
 from benchmarks.leaderboard.cli import main
@@ -19,9 +17,10 @@ from ps_solvers import make_solver, optimize, optimize_many
 from ps_solvers.cli import main as ps_solve
 from ps_solvers.evaluation import evaluate, make_batch_env
 from ps_solvers.protocol import default_discount, default_policy
+from tests.paths import TABLE
+from tests.plans import first_plan
+from tests.recorder import Recorder
 
-ROOT = Path(__file__).resolve().parents[1]
-TABLE = str(ROOT / "benchmarks" / "hyperparameters.json")
 TINY = ["--episodes", "6", "--eval-episodes", "4", "--epochs", "2", "--seeds", "2"]
 TINY += ["--jobs", "1", "--quiet"]
 

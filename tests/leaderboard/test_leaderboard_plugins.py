@@ -6,14 +6,14 @@ import os
 import shutil
 
 import pytest
-from rowkit import stored_dicts
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main
 from ps_solvers import optimize
+from tests.paths import EXAMPLES
+from tests.paths import PLUGINS as FILE  # tests/plugin_solvers.py
+from tests.rowkit import stored_dicts
 
-HERE = os.path.dirname(__file__)
-FILE = os.path.join(HERE, "plugin_solvers.py")
 TINY = ["--tasks", "LQR3", "PendulumFixed", "--solvers", "DMD", "--seeds", "2", "--epochs", "2"]
 TINY += ["--episodes", "6", "--eval-episodes", "3", "--quiet"]
 
@@ -34,7 +34,7 @@ def test_a_plugin_is_ranked_with_the_builtins_and_reproduces_optimize(tmp_path, 
     assert hill and all(r["source"] == f"{FILE}:Hill" and r["hp"] == {"sigma": 0.3} for r in hill)
     assert all("source" not in r for r in runs if r["label"] == "DMD")
     # seed 1 of the leaderboard is optimize(seed=1) of the same object
-    from plugin_solvers import Hill
+    from tests.plugin_solvers import Hill
 
     mine = optimize(Hill(), "ps_envs/LQR3-v0", seed=1, epochs=2, episodes=6, eval_episodes=3)
     board = sorted(
@@ -128,7 +128,7 @@ def test_a_solver_with_plain_params_and_no_diagnostics_is_ranked(tmp_path):
     assert main([*argv, "--set", "sigma=0.1"]) == 2  # --set needs dataclass params
 
 
-DOCS_EXAMPLE = os.path.join(HERE, os.pardir, "docs", "examples", "my_solver.py")
+DOCS_EXAMPLE = str(EXAMPLES / "my_solver.py")
 
 
 def test_the_docs_example_with_a_comma_in_its_name_runs_and_reports(tmp_path):

@@ -13,6 +13,7 @@ import pytest
 import ps_solvers.cli as cli
 from ps_solvers import make_solver, optimize
 from ps_solvers.cli import main as ps_solve
+from tests.paths import PLUGINS
 
 DIVERGING = ["ps_envs/LQR7-v0", "--solver", "PGPE", "--set", "eta=10", "--seed", "2"]
 """PGPE with a huge step on LQR7: a training batch has non-finite returns (epoch 7 today)."""
@@ -258,7 +259,7 @@ def test_help_describes_the_new_options(capsys, monkeypatch):
 
 
 def test_ps_solve_runs_a_plugin_solver_with_settings(tmp_path, capsys):
-    spec = os.path.join(os.path.dirname(__file__), "plugin_solvers.py") + ":Hill"
+    spec = PLUGINS + ":Hill"
     out = tmp_path / "hill.json"
     argv = ["ps_envs/LQR3-v0", "--solver", spec, "--set", "sigma=0.1", "--epochs", "2"]
     assert ps_solve([*argv, "--episodes", "6", "--out", str(out)]) == 0
@@ -270,7 +271,7 @@ def test_ps_solve_runs_a_plugin_solver_with_settings(tmp_path, capsys):
 
 
 def test_traceback_shows_where_a_plugin_failed(capsys):
-    spec = os.path.join(os.path.dirname(__file__), "plugin_solvers.py") + ":ScalarBug"
+    spec = PLUGINS + ":ScalarBug"
     argv = ["ps_envs/LQR3-v0", "--solver", spec, "--epochs", "1", "--episodes", "4"]
     assert ps_solve(argv) == 2
     err = capsys.readouterr().err
@@ -282,7 +283,7 @@ def test_traceback_shows_where_a_plugin_failed(capsys):
 
 
 def test_set_of_a_wrong_type_is_refused_by_ps_solve_too(capsys):
-    spec = os.path.join(os.path.dirname(__file__), "plugin_solvers.py") + ":Typed"
+    spec = PLUGINS + ":Typed"
     argv = ["ps_envs/LQR3-v0", "--solver", spec, "--set", "sigma=abc", "--epochs", "1"]
     assert ps_solve(argv) == 2
     err = capsys.readouterr().err

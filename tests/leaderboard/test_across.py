@@ -4,10 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from rowkit import as_rows, scored_rows
 
 import ps_envs
 from benchmarks.leaderboard import across, aggregate
+from tests.rowkit import as_rows, scored_rows
 
 LQR3, PF = "ps_envs/LQR3-v0", "ps_envs/PendulumFixed-v0"
 S3 = ps_envs.TASKS[LQR3].scale

@@ -14,7 +14,6 @@ import os
 
 import numpy as np
 import pytest
-from recorder import Recorder
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main as leaderboard
@@ -22,6 +21,7 @@ from ps_solvers import make_solver, optimize, optimize_many
 from ps_solvers.cli import main as ps_solve
 from ps_solvers.evaluation import evaluate
 from ps_solvers.protocol import default_discount, default_policy
+from tests.recorder import Recorder
 
 TINY = {"epochs": 2, "episodes": 6, "eval_episodes": 4}
 INDEPENDENT = ["Pendulum-v1", "CartPole-v1"]

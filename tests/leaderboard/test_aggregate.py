@@ -7,15 +7,15 @@ numpy state, ours an explicit Generator), so they agree within their Monte Carlo
 """
 
 import json
-import os
 
 import numpy as np
 import pytest
 import scipy.stats
 
 from benchmarks.leaderboard import aggregate as ag
+from tests.paths import DATA
 
-REF = json.load(open(os.path.join(os.path.dirname(__file__), "data", "rliable_reference.json")))
+REF = json.loads((DATA / "rliable_reference.json").read_text())
 X, Y, TAUS = np.array(REF["x"]), np.array(REF["y"]), np.array(REF["taus"])
 
 

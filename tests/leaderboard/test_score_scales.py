@@ -3,7 +3,6 @@ final returns seen in the committed runs (the 1 is tested in test_references.py)
 
 import gzip
 import json
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -13,6 +12,7 @@ import ps_envs
 from benchmarks.score_scales import best_final_mean_returns, reached_by, zero_return
 from ps_solvers.evaluation import evaluate
 from ps_solvers.protocol import default_policy
+from tests.paths import ROOT
 
 LQRS = [t for t, info in ps_envs.TASKS.items() if info.exact_optimum]
 
@@ -59,7 +59,6 @@ def test_random_start_zero_agrees_with_other_episodes(env_id):
     assert abs(returns.mean() - zero) <= 4 * se + 1e-12
 
 
-ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ["docs/results", "docs/results/tuned", "docs/results/crn", "docs/results/ars"]
 """The committed 0.2.0 runs (their published rows)."""
 

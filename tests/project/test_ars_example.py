@@ -6,13 +6,14 @@ import re
 
 import numpy as np
 import pytest
-from rowkit import read_dicts
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main
 from ps_solvers.contracts import check_solver
+from tests.paths import EXAMPLES
+from tests.rowkit import read_dicts
 
-PATH = os.path.join(os.path.dirname(__file__), os.pardir, "docs", "examples", "ars.py")
+PATH = str(EXAMPLES / "ars.py")
 
 
 def _ars():

@@ -12,15 +12,15 @@ import time
 from pathlib import Path
 
 import pytest
-from rowkit import as_rows, read_dicts, untimed_rows
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.model import Label, Run, finished
 from ps_solvers import runner
 from ps_solvers.cli import main as ps_solve
+from tests.paths import ROOT
+from tests.rowkit import as_rows, read_dicts, untimed_rows
 
-ROOT = Path(__file__).resolve().parents[1]
 EPOCHS = 2
 ARGS = ["--tasks", "LQR3", "PendulumFixed", "--solvers", "DMD", "REPS", "--seeds", "6"]
 ARGS += ["--seeds-per-job", "1", "--episodes", "10", "--eval-episodes", "10"]

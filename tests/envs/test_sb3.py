@@ -2,13 +2,13 @@
 
 import re
 import warnings
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import ps_envs
+from tests.paths import ROOT
 
 pytest.importorskip(
     "stable_baselines3",
@@ -97,7 +97,7 @@ def test_ppo_learns_a_few_hundred_steps(env_id):
 
 
 def test_readme_snippet_runs():
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    readme = (ROOT / "README.md").read_text()
     section = readme.split("## Use with Stable-Baselines3", 1)[1].split("\n## ", 1)[0]
     blocks = re.findall(r"```python\n(.*?)```", section, re.DOTALL)
     assert len(blocks) == 1, "the section has one python block"

@@ -2,7 +2,6 @@
 
 import hashlib
 import json
-import os
 import shutil
 from importlib import metadata
 
@@ -14,9 +13,8 @@ from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.provenance import plugin_origin
 from ps_solvers import optimize
 from ps_solvers.plugins import load_solver
+from tests.paths import PLUGINS as FILE  # tests/plugin_solvers.py
 
-HERE = os.path.dirname(__file__)
-FILE = os.path.join(HERE, "plugin_solvers.py")
 TINY = ["--tasks", "LQR3", "--solvers", "DMD", "--seeds", "2", "--epochs", "2"]
 TINY += ["--episodes", "6", "--eval-episodes", "3", "--quiet", "--jobs", "1"]
 
@@ -38,10 +36,10 @@ def test_a_plugin_files_hash_and_imported_packages_are_in_run_json_and_the_heade
 
 
 def test_a_module_plugin_records_its_module_and_file_hash():
-    import plugin_solvers
+    from tests import plugin_solvers
 
-    origin = plugin_origin("plugin_solvers:Hill")
-    assert origin["module"] == "plugin_solvers"
+    origin = plugin_origin("tests.plugin_solvers:Hill")
+    assert origin["module"] == "tests.plugin_solvers"
     assert origin["sha256"] == _sha(plugin_solvers.__file__)
 
 

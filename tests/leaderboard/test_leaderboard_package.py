@@ -14,8 +14,7 @@ from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.config import Config
 from benchmarks.leaderboard.execute import local_pool
 from benchmarks.leaderboard.threads import THREAD_VARIABLES
-
-ROOT = Path(__file__).resolve().parents[1]
+from tests.paths import ROOT
 
 
 def test_help_exits_0_and_names_every_option_with_its_meaning(capsys):

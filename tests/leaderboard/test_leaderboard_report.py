@@ -5,12 +5,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rowkit import as_rows
 
 from benchmarks.leaderboard import plots, stats
 from benchmarks.leaderboard.model import Entry, Experiment, Label
 from benchmarks.leaderboard.report import write_report
 from ps_solvers.registry import default_hyperparameters
+from tests.rowkit import as_rows
 
 LQR3, PF = "ps_envs/LQR3-v0", "ps_envs/PendulumFixed-v0"
 NOISE = np.array([0.3, -0.2, 0.5, -0.4, 0.1, -0.3, 0.2, -0.2, 0.4, -0.4])  # 10 seeds, sum 0

@@ -8,7 +8,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-from rowkit import as_rows, untimed_rows
 
 from benchmarks.leaderboard import store, table
 from benchmarks.leaderboard.cli import main
@@ -17,9 +16,9 @@ from benchmarks.leaderboard.model import Label
 from benchmarks.leaderboard.presets import tuned as tune
 from benchmarks.leaderboard.presets.spaces import RAW_ETA
 from benchmarks.leaderboard.scoring import tuning_score
+from tests.paths import TABLE
+from tests.rowkit import as_rows, untimed_rows
 
-ROOT = Path(__file__).resolve().parents[1]
-TABLE = str(ROOT / "benchmarks" / "hyperparameters.json")
 LQR3, PF = "ps_envs/LQR3-v0", "ps_envs/PendulumFixed-v0"
 TINY = ["--episodes", "8", "--eval-episodes", "4", "--epochs", "2", "--tune-epochs", "2"]
 TINY += ["--seeds", "1", "--tune-seeds", "1", "--jobs", "1", "--quiet"]

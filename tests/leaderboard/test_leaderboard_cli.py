@@ -5,11 +5,11 @@ import json
 import os
 import shutil
 
-from plans import first_plan
-
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import _Results, main
 from benchmarks.leaderboard.presets.registry import PRESETS
+from tests.paths import EXAMPLES
+from tests.plans import first_plan
 
 TINY = ["--tasks", "LQR3", "--solvers", "DMD", "--seeds", "1", "--epochs", "1"]
 TINY += ["--episodes", "4", "--eval-episodes", "2", "--jobs", "1", "--quiet"]
@@ -130,7 +130,7 @@ def test_published_rows_of_one_line_per_row_still_read(tmp_path):
 
 
 def test_extra_diagnostics_survive_publishing(tmp_path):
-    spec = os.path.join(os.path.dirname(__file__), os.pardir, "docs", "examples", "ars.py")
+    spec = EXAMPLES / "ars.py"
     out = tmp_path / "run"
     argv = ["--out", str(out), *TINY, "--solvers", "ARS", "--solver", f"{spec}:ARS"]
     assert main(argv) == 0

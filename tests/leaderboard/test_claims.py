@@ -5,11 +5,11 @@ import math
 
 import numpy as np
 import pytest
-from rowkit import scored_rows as _rows
 from scipy import stats as sps
 
 from benchmarks.leaderboard import claims, stats
 from benchmarks.leaderboard.report_claims import plain_section
+from tests.rowkit import scored_rows as _rows
 
 LQRS = claims.LQRS
 ALL = [f"ps_envs/{n}-v0" for n in ("Pendulum", "PendulumFixed", "CartPole", "ShipSteering")]

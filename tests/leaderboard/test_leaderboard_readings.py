@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rowkit import as_rows
 from scipy import stats as sps
 
 from benchmarks.leaderboard import readings, report_claims, report_crn
@@ -15,6 +14,7 @@ from benchmarks.leaderboard.presets.registry import PRESETS
 from benchmarks.leaderboard.presets.standard import CRN_REPORT
 from benchmarks.leaderboard.report import write_report
 from ps_solvers.registry import default_hyperparameters
+from tests.rowkit import as_rows
 
 NOISE = np.array([0.3, -0.2, 0.5, -0.4, 0.1, -0.3, 0.2, -0.2, 0.4, -0.4])  # 10 seeds, sum 0
 NOISE12 = np.array([0.6, -0.6, 0.2, -0.2, 0.9, -0.9, 0.1, -0.1, 0.4, -0.4, 0.0, 0.0])  # sum 0

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rowkit import as_rows
 
 from benchmarks.leaderboard import stats, table
 from benchmarks.leaderboard.cli import main
@@ -19,8 +18,9 @@ from benchmarks.leaderboard.presets import sweep, tuned
 from benchmarks.leaderboard.presets.base import Context
 from benchmarks.leaderboard.presets.registry import PRESETS, SWEEP
 from benchmarks.leaderboard.presets.spaces import space
+from tests.paths import ROOT
+from tests.rowkit import as_rows
 
-ROOT = Path(__file__).resolve().parents[1]
 LINT = [sys.executable, "-c", "import sys; from importlinter.cli import lint_imports_command; "
         "sys.exit(lint_imports_command())", "--no-cache"]  # fmt: skip
 LQR3, PF = "ps_envs/LQR3-v0", "ps_envs/PendulumFixed-v0"
