@@ -5,14 +5,15 @@ numpy's per-word Python loops: hashing ``s`` into the SeedSequence's pool (``mix
 pool into PCG64's four seed words (``generate_state``). A vector env reseeds thousands of sub-envs
 per rollout, so :func:`np_randoms` runs both hashes for all seeds at once in uint32 array
 arithmetic (the algorithm of ``numpy/random/bit_generator.pyx``; its hash constants advance
-independently of the data) and hands each PCG64 its precomputed words. ``tests/test_seeding.py``
-checks states, draws and spawns against numpy's for seeds of 1 to 10 words.
+independently of the data) and hands each PCG64 its precomputed words.
+``tests/envs/test_seeding.py`` checks states, draws and spawns against numpy's for seeds of 1 to
+10 words.
 
 Most sub-envs never need a generator object at all: a seeded one draws a few doubles per
 episode. :class:`PCG64Batch` holds many seeded PCG64 states as uint64 arrays and draws their
 doubles in batch (``pcg64.h``'s 128-bit LCG and XSL-RR output; ``random()`` is
 ``(next >> 11) * 2**-53``); it makes a stream's ``Generator`` only when asked, in the state the
-batch has it at. ``tests/test_seeding.py`` checks its draws, states and spawns against numpy's.
+batch has it at. ``tests/envs/test_seeding.py`` checks its draws, states and spawns against numpy's.
 """
 
 from __future__ import annotations

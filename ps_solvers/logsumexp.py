@@ -6,8 +6,8 @@ dual per evaluation. :func:`logsumexp` runs the same numpy operations in the sam
 SciPy 1.17's ``logsumexp`` / ``_logsumexp`` for real input with ``b=None`` and
 ``return_sign=False`` (the largest elements taken out of the sum, ``log1p(s) + log(m) + a_max``,
 and the direct ``log(sum(exp(a)))`` where that is not finite), so it returns the same bits;
-``tests/test_logsumexp.py`` checks that against the installed SciPy on random, tied, infinite and
-NaN inputs.
+``tests/solvers/test_logsumexp.py`` checks that against the installed SciPy on random, tied,
+infinite and NaN inputs.
 """
 
 from __future__ import annotations

@@ -11,10 +11,10 @@ two labels independently, its ``StratifiedIndependentBootstrap``).
 
 Written with NumPy and SciPy instead of importing rliable: rliable 1.2.0 needs ``arch < 8``, and
 ``arch`` 7.2 does not import under pandas 3 (the environment of this project), so rliable would
-pin pandas below 3 for every user of the benchmarks. ``tests/test_aggregate.py`` checks the point
-estimates against rliable's on a fixed score matrix to 1e-12 and the intervals to within their
-bootstrap noise (the reference numbers and the script that computed them with rliable are in
-``tests/data/``).
+pin pandas below 3 for every user of the benchmarks. ``tests/leaderboard/test_aggregate.py``
+checks the point estimates against rliable's on a fixed score matrix to 1e-12 and the intervals
+to within their bootstrap noise (the reference numbers and the script that computed them with
+rliable are in ``tests/data/``).
 """
 
 from __future__ import annotations
