@@ -17,12 +17,12 @@ from ps_solvers import make_solver, optimize, optimize_many
 from ps_solvers.cli import main as ps_solve
 from ps_solvers.evaluation import evaluate, make_batch_env
 from ps_solvers.protocol import default_discount, default_policy
+from tests.budgets import flags
 from tests.paths import TABLE
 from tests.plans import first_plan
 from tests.recorder import Recorder
 
-TINY = ["--episodes", "6", "--eval-episodes", "4", "--epochs", "2", "--seeds", "2"]
-TINY += ["--jobs", "1", "--quiet"]
+TINY = flags(episodes=6, eval_episodes=4, epochs=2, seeds=2, jobs=1)
 
 
 @pytest.mark.parametrize("env_id", ["ps_envs/Pendulum-v0", "ps_envs/CartPole-v0", "Pendulum-v1"])

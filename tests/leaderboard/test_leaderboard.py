@@ -19,12 +19,13 @@ from benchmarks.leaderboard import stats, store, table
 from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.model import Label
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH
+from tests.budgets import flags
 from tests.paths import ROOT
 from tests.rowkit import as_rows, read_dicts, untimed_rows
 
 BENCH = ROOT / "benchmarks"
 
-TINY = ["--episodes", "5", "--eval-episodes", "5", "--epochs", "2", "--quiet"]
+TINY = flags(episodes=5, eval_episodes=5, epochs=2)
 
 
 def test_tiny_run_writes_results_tables_and_plots(tmp_path):

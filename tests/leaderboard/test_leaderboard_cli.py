@@ -8,11 +8,11 @@ import shutil
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import _Results, main
 from benchmarks.leaderboard.presets.registry import PRESETS
+from tests.budgets import flags
 from tests.paths import EXAMPLES
 from tests.plans import first_plan
 
-TINY = ["--tasks", "LQR3", "--solvers", "DMD", "--seeds", "1", "--epochs", "1"]
-TINY += ["--episodes", "4", "--eval-episodes", "2", "--jobs", "1", "--quiet"]
+TINY = flags(tasks="LQR3", solvers="DMD", seeds=1, epochs=1, episodes=4, eval_episodes=2, jobs=1)
 
 
 def test_a_rerun_keeps_each_invocations_wall_time_and_shows_the_total(tmp_path):

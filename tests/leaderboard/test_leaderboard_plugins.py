@@ -10,12 +10,14 @@ import pytest
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main
 from ps_solvers import optimize
+from tests.budgets import flags
 from tests.paths import EXAMPLES
 from tests.paths import PLUGINS as FILE  # tests/plugin_solvers.py
 from tests.rowkit import stored_dicts
 
-TINY = ["--tasks", "LQR3", "PendulumFixed", "--solvers", "DMD", "--seeds", "2", "--epochs", "2"]
-TINY += ["--episodes", "6", "--eval-episodes", "3", "--quiet"]
+TINY = flags(
+    tasks=["LQR3", "PendulumFixed"], solvers="DMD", seeds=2, epochs=2, episodes=6, eval_episodes=3
+)
 
 
 @pytest.mark.parametrize("jobs", ["1", "2"])  # 2: spawned workers load the file themselves

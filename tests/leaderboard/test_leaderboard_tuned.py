@@ -16,12 +16,12 @@ from benchmarks.leaderboard.model import Label
 from benchmarks.leaderboard.presets import tuned as tune
 from benchmarks.leaderboard.presets.spaces import RAW_ETA
 from benchmarks.leaderboard.scoring import tuning_score
+from tests.budgets import flags
 from tests.paths import TABLE
 from tests.rowkit import as_rows, untimed_rows
 
 LQR3, PF = "ps_envs/LQR3-v0", "ps_envs/PendulumFixed-v0"
-TINY = ["--episodes", "8", "--eval-episodes", "4", "--epochs", "2", "--tune-epochs", "2"]
-TINY += ["--seeds", "1", "--tune-seeds", "1", "--jobs", "1", "--quiet"]
+TINY = flags(episodes=8, eval_episodes=4, epochs=2, tune_epochs=2, seeds=1, tune_seeds=1, jobs=1)
 
 
 def _reading(label):

@@ -13,10 +13,10 @@ from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.provenance import plugin_origin
 from ps_solvers import optimize
 from ps_solvers.plugins import load_solver
+from tests.budgets import flags
 from tests.paths import PLUGINS as FILE  # tests/plugin_solvers.py
 
-TINY = ["--tasks", "LQR3", "--solvers", "DMD", "--seeds", "2", "--epochs", "2"]
-TINY += ["--episodes", "6", "--eval-episodes", "3", "--quiet", "--jobs", "1"]
+TINY = flags(tasks="LQR3", solvers="DMD", seeds=2, epochs=2, episodes=6, eval_episodes=3, jobs=1)
 
 
 def _sha(path):
