@@ -51,6 +51,7 @@ def _assert_same(a, b):
             np.testing.assert_array_equal(info_a["final_obs"][i], info_b["final_obs"][i])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
 @pytest.mark.parametrize("env_id", IDS)
 def test_native_equals_sync_bit_for_bit(env_id, mode):

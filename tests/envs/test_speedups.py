@@ -20,6 +20,7 @@ def _actions(env, rng):
     return rng.uniform(low, high).astype(space.dtype)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", IDS)
 def test_frozen_subenvs_do_not_change_the_running_ones(env_id):
     """DISABLED mode: each running sub-env gets the bits of its own single env, stepped alone.

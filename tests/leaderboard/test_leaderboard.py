@@ -57,6 +57,7 @@ def test_tiny_run_writes_results_tables_and_plots(tmp_path):
     assert "| rank | solver | final gap, geometric mean (95% CI) | final gap, mean |" in text
 
 
+@pytest.mark.slow
 def test_kill_and_resume_equals_uninterrupted_run(tmp_path):
     args = ["--tasks", "LQR3", "PendulumFixed", "--solvers", "DMD", "REPS", "--seeds", "4"]
     args += ["--seeds-per-job", "1", "--jobs", "1", "--episodes", "20", "--eval-episodes", "20"]
@@ -118,6 +119,7 @@ def cluster_without_benchmarks(tmp_path):
         proc.wait(timeout=60)
 
 
+@pytest.mark.slow
 def test_dask_and_process_pool_equal_in_process(tmp_path, cluster_without_benchmarks):
     args = ["--tasks", "LQR3", "--solvers", "DMD", "ADMD-1", "--seeds", "3", "--seeds-per-job"]
     args += ["2", *TINY]
@@ -131,6 +133,7 @@ def test_dask_and_process_pool_equal_in_process(tmp_path, cluster_without_benchm
     assert untimed_rows(tmp_path / "dask") == reference
 
 
+@pytest.mark.slow
 def test_dask_with_one_seed_per_job_equals_one_batch(tmp_path, cluster_without_benchmarks):
     """A seed's rows do not depend on the seeds batched with it (LQR3: a random start)."""
     args = ["--tasks", "LQR3", "--solvers", "CMA-ES", "--seeds", "3", *TINY]

@@ -5,6 +5,8 @@ import json
 import os
 import shutil
 
+import pytest
+
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import _Results, main
 from benchmarks.leaderboard.presets.registry import PRESETS
@@ -38,6 +40,7 @@ def _killed(out, keep_invocations):
     (out / store.RUN).write_text(json.dumps(doc))
 
 
+@pytest.mark.slow
 def test_an_invocation_killed_after_storing_runs_is_reported_missing(tmp_path):
     for keep in (0, 1):
         out = tmp_path / f"run{keep}"

@@ -20,6 +20,7 @@ TINY = flags(
 )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("jobs", ["1", "2"])  # 2: spawned workers load the file themselves
 def test_a_plugin_is_ranked_with_the_builtins_and_reproduces_optimize(tmp_path, jobs):
     out = tmp_path / "run"
@@ -190,6 +191,7 @@ def _section(report, title):
     return report.split(f"## {title}\n", 1)[1].split("\n## ", 1)[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("jobs", ["1", "2"])  # 2: the failure comes back from a worker
 def test_a_plugin_raising_in_tell_fails_alone_and_resume_retries_it(
     tmp_path, capsys, monkeypatch, jobs

@@ -271,6 +271,7 @@ def _experiment(preset, rows):
 TUNED_REPORT = PRESETS["tuned"].report(None)
 
 
+@pytest.mark.slow
 def test_reports_of_the_tuned_and_crn_presets(tmp_path):
     keep = {PF, LQRS[0]}
     tuned = [r for r in _tuned_rows() if r.task in keep and "ADMD" not in str(r.label)]

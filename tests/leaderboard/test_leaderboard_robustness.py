@@ -134,6 +134,7 @@ def _start_mid_run(tmp_path):
     return proc, out, err, argv
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")
 @pytest.mark.parametrize(
     ("signum", "to_group", "status"),
@@ -161,6 +162,7 @@ def test_a_signal_stops_every_process_and_resume_completes(
     assert len(doc["invocations"]) == 2 and doc["earlier_invocations_unrecorded"] is False
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")
 def test_a_run_killed_outright_resumes_and_its_record_says_an_invocation_is_missing(
     reference, tmp_path
@@ -175,6 +177,7 @@ def test_a_run_killed_outright_resumes_and_its_record_says_an_invocation_is_miss
     assert len(doc["invocations"]) == 1 and doc["earlier_invocations_unrecorded"] is True
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")
 def test_a_killed_worker_stops_the_run_with_an_error_instead_of_a_hang(reference, tmp_path):
     """multiprocessing.Pool loses a dead worker's job for good; the run must not wait forever."""

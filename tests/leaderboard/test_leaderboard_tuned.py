@@ -134,6 +134,7 @@ def _tuned(tmp_path, out, *extra):
     return main([*argv, *extra]), cfg
 
 
+@pytest.mark.slow
 def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     out = tmp_path / "run"
     status, cfg = _tuned(tmp_path, out)

@@ -92,6 +92,7 @@ the segway's reference is a local search that stops at return differences of abo
 policy reads float32 observations); elsewhere rounding of the rows' means (1e-9)."""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", [t for t, i in ps_envs.TASKS.items() if not i.exact_optimum])
 def test_best_seen_is_the_best_final_discounted_mean_policy_return_and_stays_below_one(
     env_id, best_seen

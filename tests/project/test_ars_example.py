@@ -51,6 +51,7 @@ def test_ask_gives_antithetic_pairs_and_refuses_odd_n():
         solver.ask(state, np.random.default_rng(0), 7)
 
 
+@pytest.mark.slow
 def test_ars_is_ranked_with_the_builtins_on_a_two_task_quick_run(tmp_path):
     out = tmp_path / "quick"
     argv = ["--preset", "quick", "--tasks", "LQR3", "PendulumFixed", "--out", str(out)]

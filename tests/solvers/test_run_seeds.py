@@ -35,6 +35,7 @@ def _records(result):
     return [dataclasses.replace(r, wall_time=0.0) for r in result.history]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("crn", [False, True])
 @pytest.mark.parametrize("name", ["CMA-ES", "DMD"])
 @pytest.mark.parametrize("env_id", INDEPENDENT + NATIVE)
@@ -106,6 +107,7 @@ def boards(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("per_job", ["1", "3"])
 @pytest.mark.parametrize("task", ["ps_envs/PendulumFixed-v0", "ps_envs/LQR3-v0"])
 def test_leaderboard_seed_rows_equal_optimize(boards, task, per_job):

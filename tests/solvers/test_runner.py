@@ -107,6 +107,7 @@ def test_evaluate_stops_each_episode_at_termination():
         evaluate(venv, policy, thetas[:2], gamma=1.5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(LQR_HYPER))
 def test_lqr3_gap_shrinks_fourfold(name):
     """Exact expected return of the mean policy (no sampling noise in the check)."""
@@ -303,6 +304,7 @@ def test_mean_policy_return_is_that_of_the_mean(monkeypatch, one_episode):
         assert r.history[0].mean_discounted == pytest.approx(disc, rel=1e-12), name
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", DETERMINISTIC)
 def test_one_mean_episode_equals_the_full_mean_evaluation(monkeypatch, env_id):
     """The deterministic-task lever gives the numbers of eval_episodes mean-policy episodes."""
