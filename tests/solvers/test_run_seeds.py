@@ -14,7 +14,6 @@ import os
 
 import numpy as np
 import pytest
-from recorder import Recorder
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main as leaderboard
@@ -22,6 +21,7 @@ from ps_solvers import make_solver, optimize, optimize_many
 from ps_solvers.cli import main as ps_solve
 from ps_solvers.evaluation import evaluate
 from ps_solvers.protocol import default_discount, default_policy
+from tests.recorder import Recorder
 
 TINY = {"epochs": 2, "episodes": 6, "eval_episodes": 4}
 INDEPENDENT = ["Pendulum-v1", "CartPole-v1"]
@@ -35,6 +35,7 @@ def _records(result):
     return [dataclasses.replace(r, wall_time=0.0) for r in result.history]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("crn", [False, True])
 @pytest.mark.parametrize("name", ["CMA-ES", "DMD"])
 @pytest.mark.parametrize("env_id", INDEPENDENT + NATIVE)
@@ -106,6 +107,7 @@ def boards(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("per_job", ["1", "3"])
 @pytest.mark.parametrize("task", ["ps_envs/PendulumFixed-v0", "ps_envs/LQR3-v0"])
 def test_leaderboard_seed_rows_equal_optimize(boards, task, per_job):

@@ -5,15 +5,17 @@ import json
 import os
 import shutil
 
-from plans import first_plan
+import pytest
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.presets.registry import PRESETS
 from benchmarks.leaderboard.store import Results
+from tests.budgets import flags
+from tests.paths import EXAMPLES
+from tests.plans import first_plan
 
-TINY = ["--tasks", "LQR3", "--solvers", "DMD", "--seeds", "1", "--epochs", "1"]
-TINY += ["--episodes", "4", "--eval-episodes", "2", "--jobs", "1", "--quiet"]
+TINY = flags(tasks="LQR3", solvers="DMD", seeds=1, epochs=1, episodes=4, eval_episodes=2, jobs=1)
 
 
 def test_a_rerun_keeps_each_invocations_wall_time_and_shows_the_total(tmp_path):
@@ -42,6 +44,7 @@ def _killed(out, keep_invocations):
     (out / store.RUN).write_text(json.dumps(doc))
 
 
+@pytest.mark.slow
 def test_an_invocation_killed_after_storing_runs_is_reported_missing(tmp_path):
     for keep in (0, 1):
         out = tmp_path / f"run{keep}"
@@ -134,7 +137,7 @@ def test_published_rows_of_one_line_per_row_still_read(tmp_path):
 
 
 def test_extra_diagnostics_survive_publishing(tmp_path):
-    spec = os.path.join(os.path.dirname(__file__), os.pardir, "docs", "examples", "ars.py")
+    spec = EXAMPLES / "ars.py"
     out = tmp_path / "run"
     argv = ["--out", str(out), *TINY, "--solvers", "ARS", "--solver", f"{spec}:ARS"]
     assert main(argv) == 0

@@ -6,13 +6,14 @@ import re
 
 import numpy as np
 import pytest
-from rowkit import read_dicts
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main
 from ps_solvers.contracts import check_solver
+from tests.paths import EXAMPLES
+from tests.rowkit import read_dicts
 
-PATH = os.path.join(os.path.dirname(__file__), os.pardir, "docs", "examples", "ars.py")
+PATH = str(EXAMPLES / "ars.py")
 
 
 def _ars():
@@ -50,6 +51,7 @@ def test_ask_gives_antithetic_pairs_and_refuses_odd_n():
         solver.ask(state, np.random.default_rng(0), 7)
 
 
+@pytest.mark.slow
 def test_ars_is_ranked_with_the_builtins_on_a_two_task_quick_run(tmp_path):
     out = tmp_path / "quick"
     argv = ["--preset", "quick", "--tasks", "LQR3", "PendulumFixed", "--out", str(out)]

@@ -8,7 +8,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-from rowkit import as_rows, untimed_rows
 
 from benchmarks.leaderboard import store, table
 from benchmarks.leaderboard.cli import main
@@ -18,12 +17,12 @@ from benchmarks.leaderboard.presets import tuned as tune
 from benchmarks.leaderboard.presets import tuning
 from benchmarks.leaderboard.presets.spaces import RAW_ETA
 from benchmarks.leaderboard.scoring import tuning_score
+from tests.budgets import flags
+from tests.paths import TABLE
+from tests.rowkit import as_rows, untimed_rows
 
-ROOT = Path(__file__).resolve().parents[1]
-TABLE = str(ROOT / "benchmarks" / "hyperparameters.json")
 LQR3, PF = "ps_envs/LQR3-v0", "ps_envs/PendulumFixed-v0"
-TINY = ["--episodes", "8", "--eval-episodes", "4", "--epochs", "2", "--tune-epochs", "2"]
-TINY += ["--seeds", "1", "--tune-seeds", "1", "--jobs", "1", "--quiet"]
+TINY = flags(episodes=8, eval_episodes=4, epochs=2, tune_epochs=2, seeds=1, tune_seeds=1, jobs=1)
 
 
 def _reading(label):
@@ -136,6 +135,7 @@ def _tuned(tmp_path, out, *extra):
     return main([*argv, *extra]), cfg
 
 
+@pytest.mark.slow
 def test_tiny_tuned_run_writes_choices_uses_them_and_resumes(tmp_path):
     out = tmp_path / "run"
     status, cfg = _tuned(tmp_path, out)

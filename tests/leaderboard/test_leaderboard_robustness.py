@@ -12,15 +12,15 @@ import time
 from pathlib import Path
 
 import pytest
-from rowkit import as_rows, read_dicts, untimed_rows
 
 from benchmarks.leaderboard import store
 from benchmarks.leaderboard.cli import main
 from benchmarks.leaderboard.model import Label, Run, finished
 from ps_solvers import runner
 from ps_solvers.cli import main as ps_solve
+from tests.paths import ROOT
+from tests.rowkit import as_rows, read_dicts, untimed_rows
 
-ROOT = Path(__file__).resolve().parents[1]
 EPOCHS = 2
 ARGS = ["--tasks", "LQR3", "PendulumFixed", "--solvers", "DMD", "REPS", "--seeds", "6"]
 ARGS += ["--seeds-per-job", "1", "--episodes", "10", "--eval-episodes", "10"]
@@ -134,6 +134,7 @@ def _start_mid_run(tmp_path):
     return proc, out, err, argv
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")
 @pytest.mark.parametrize(
     ("signum", "to_group", "status"),
@@ -161,6 +162,7 @@ def test_a_signal_stops_every_process_and_resume_completes(
     assert len(doc["invocations"]) == 2 and doc["earlier_invocations_unrecorded"] is False
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")
 def test_a_run_killed_outright_resumes_and_its_record_says_an_invocation_is_missing(
     reference, tmp_path
@@ -175,6 +177,7 @@ def test_a_run_killed_outright_resumes_and_its_record_says_an_invocation_is_miss
     assert len(doc["invocations"]) == 1 and doc["earlier_invocations_unrecorded"] is True
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads processes from /proc")
 def test_a_killed_worker_stops_the_run_with_an_error_instead_of_a_hang(reference, tmp_path):
     """multiprocessing.Pool loses a dead worker's job for good; the run must not wait forever."""
