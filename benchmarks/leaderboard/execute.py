@@ -5,16 +5,19 @@ the parent (which stores them), in completion order.
 When anything interrupts the loop (an :class:`.signals.Interrupted`, an error), the local workers
 are terminated and joined (killed if they do not exit within :data:`KILL_AFTER` seconds), or the
 Dask futures cancelled, before the exception goes on: no process started here outlives the call.
+The local pool is ``concurrent.futures.ProcessPoolExecutor``, which reports a dead worker
+(``multiprocessing.Pool`` would wait forever for its job, and its ``terminate`` can block on a
+queue lock the dead worker held).
 """
 
 from __future__ import annotations
 
 import multiprocessing
-import multiprocessing.pool
-import threading
 import time
 import traceback
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from benchmarks.leaderboard.model import Failure, Job, Row
@@ -66,85 +69,63 @@ def run_job(job: Job) -> Outcome:
     return [Row(e.task, e.label, r.seed, rec, wall) for r in results for rec in r.history]
 
 
-def local_pool(workers: int) -> multiprocessing.pool.Pool:
+def local_pool(workers: int) -> ProcessPoolExecutor:
     """A pool of spawned processes: a fresh numpy with one thread each (:mod:`.threads`)."""
-    return multiprocessing.get_context("spawn").Pool(workers, initializer=init_worker)
+    context = multiprocessing.get_context("spawn")
+    return ProcessPoolExecutor(workers, mp_context=context, initializer=init_worker)
 
 
 KILL_AFTER = 5.0
-"""Seconds the workers get to exit on SIGTERM before they are killed (SIGKILL)."""
+"""Seconds the workers get to exit after SIGTERM before they are killed (SIGKILL)."""
 
 
 def _in_pool(workers: int, jobs: Sequence[Job], done: Done) -> None:
-    """The jobs in :func:`local_pool`; the workers are stopped if the loop is interrupted."""
+    """The jobs in :func:`local_pool`; the workers are stopped if the loop is interrupted.
+
+    A worker that dies (killed, or crashed) breaks the pool
+    (``concurrent.futures.process.BrokenProcessPool``): :class:`WorkerDied`, never a wait for
+    a job that will not come back.
+    """
     pool = local_pool(workers)
     try:
-        results = pool.imap_unordered(run_job, jobs)
-        workers_seen = _worker_pids(pool)
-        for _ in jobs:
-            while True:
-                try:
-                    rows = results.next(timeout=POLL)
-                    break
-                except multiprocessing.TimeoutError:
-                    _check_workers(pool, workers_seen)
+        futures = [pool.submit(run_job, job) for job in jobs]
+        for future in as_completed(futures):
+            try:
+                rows = future.result()
+            except BrokenProcessPool as err:
+                raise WorkerDied(
+                    f"a leaderboard worker process died ({err}); the finished runs are stored: "
+                    "rerun with --resume"
+                ) from None
             done(rows)
-        pool.close()
-        pool.join()
+        pool.shutdown()
     except BaseException:
         _stop(pool)
         raise
-
-
-POLL = 1.0
-"""Seconds between checks that no worker died while the results are awaited."""
 
 
 class WorkerDied(RuntimeError):
     """A local worker process ended while jobs were running (killed, or crashed)."""
 
 
-def _worker_pids(pool: multiprocessing.pool.Pool) -> set[int]:
-    # Pool has no public list of its worker processes (multiprocessing.active_children() also
-    # holds other children), and concurrent.futures' executor, which reports dead workers, has
-    # no terminate(): so the pool's own list.
-    return {p.pid for p in pool._pool if p.pid is not None}  # type: ignore[attr-defined]
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Stops the pool: its queued jobs cancelled, SIGTERM to every worker, then SIGKILL.
 
-
-def _check_workers(pool: multiprocessing.pool.Pool, seen: set[int]) -> None:
-    """Raises if a worker died: ``Pool`` replaces it, but its job is lost and would never return.
-
-    (``concurrent.futures`` reports this as ``BrokenProcessPool``; ``multiprocessing.Pool``,
-    used here for its ``terminate``, waits forever.)
+    The workers are this process's children (``multiprocessing.active_children``); any still
+    alive :data:`KILL_AFTER` seconds after SIGTERM is killed, then all are joined, so none
+    outlives the call.
     """
-    dead = [p.exitcode for p in pool._pool if p.exitcode is not None]  # type: ignore[attr-defined]
-    if dead or _worker_pids(pool) != seen:  # workers never exit on their own: any change is a death
-        raise WorkerDied(
-            f"a leaderboard worker process died (exit code {dead or 'unknown'}); the finished runs "
-            "are stored: rerun with --resume"
-        )
-
-
-def _stop(pool: multiprocessing.pool.Pool) -> None:
-    """Terminates the pool (SIGTERM to every worker) and joins it, killing what lingers.
-
-    A worker can block forever on the pool's task-queue lock that a terminated sibling held, and
-    ``Pool.join`` has no timeout; so a timer sends SIGKILL to every child process still alive
-    after :data:`KILL_AFTER` seconds (replacement workers the pool started meanwhile included).
-    """
-    timer = threading.Timer(KILL_AFTER, _kill_children)
-    timer.daemon = True
-    timer.start()
-    try:
-        pool.terminate()
-        pool.join()
-    finally:
-        timer.cancel()
-
-
-def _kill_children() -> None:
-    for child in multiprocessing.active_children():
-        child.kill()
+    pool.shutdown(wait=False, cancel_futures=True)
+    children = multiprocessing.active_children()
+    for child in children:
+        child.terminate()
+    deadline = time.monotonic() + KILL_AFTER
+    for child in children:
+        child.join(max(0.0, deadline - time.monotonic()))
+    for child in children:
+        if child.is_alive():
+            child.kill()
+        child.join()
 
 
 class _ByValue:

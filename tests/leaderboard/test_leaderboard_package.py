@@ -68,7 +68,7 @@ def test_local_workers_run_numpy_on_one_thread_and_leave_ctrl_c_to_the_parent(mo
     for name in THREAD_VARIABLES:
         monkeypatch.delenv(name, raising=False)  # only the workers' initializer sets them
     with local_pool(1) as pool:
-        variables, threads, ignores_sigint = pool.apply(_worker_state)
+        variables, threads, ignores_sigint = pool.submit(_worker_state).result()
     assert variables == dict.fromkeys(THREAD_VARIABLES, "1")
     assert threads in (1, None)  # an OpenBLAS pool would add threads (on a multi-core machine)
     assert ignores_sigint

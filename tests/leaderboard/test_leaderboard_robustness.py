@@ -240,12 +240,13 @@ def test_ps_solve_never_leaves_a_truncated_out(tmp_path, monkeypatch):
 
 def _stubborn(flag):
     """A job that ignores SIGTERM (as a worker stuck on a lock would not exit on it)."""
+    import os
     import pathlib
     import signal
     import time
 
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    pathlib.Path(flag).touch()
+    pathlib.Path(flag).write_text(str(os.getpid()))  # the worker's pid: this job's process
     time.sleep(120)
 
 
@@ -266,12 +267,14 @@ def test_stopping_the_pool_kills_workers_that_ignore_sigterm(monkeypatch, tmp_pa
     monkeypatch.setattr(execute, "KILL_AFTER", 1.0)
     pool = execute.local_pool(2)
     flags = [tmp_path / f"started-{i}" for i in range(2)]
-    pool.map_async(_stubborn, [str(f) for f in flags], chunksize=1)
+    for f in flags:
+        pool.submit(_stubborn, str(f))
+    started = lambda: all(f.exists() and f.read_text() for f in flags)  # noqa: E731
     deadline = time.monotonic() + 60
-    while not all(f.exists() for f in flags) and time.monotonic() < deadline:
+    while not started() and time.monotonic() < deadline:
         time.sleep(0.1)  # both workers are inside the job, SIGTERM ignored
-    assert all(f.exists() for f in flags)
-    pids = [p.pid for p in pool._pool]
+    assert started()
+    pids = [int(f.read_text()) for f in flags]
     stopper = threading.Thread(target=execute._stop, args=(pool,), daemon=True)
     stopper.start()
     stopper.join(8.0)  # without the SIGKILL fallback, Pool.join would wait forever
