@@ -23,8 +23,8 @@ import gymnasium as gym
 import numpy as np
 
 import ps_envs
-from benchmarks.leaderboard import store
-from benchmarks.leaderboard.stats import final_stats
+from benchmarks.leaderboard.analysis.stats import final_stats
+from benchmarks.leaderboard.data import store
 from ps_solvers.evaluation import evaluate
 from ps_solvers.protocol import default_policy
 
@@ -61,7 +61,7 @@ def best_final_mean_returns(dirs: list[str]) -> dict[str, tuple[float, list[tupl
     """Per task: the best seed-mean final ``mean_discounted`` of a label and who reached it.
 
     The discounted counterpart of the tables' "mean-policy return" column
-    (:func:`benchmarks.leaderboard.stats.final_stats`, its ``mean_discounted``); every
+    (:func:`benchmarks.leaderboard.analysis.stats.final_stats`, its ``mean_discounted``); every
     ``(label, directory)`` with exactly the best value, in the order of ``dirs``.
     """
     best: dict[str, tuple[float, list[tuple[str, str]]]] = {}

@@ -1,10 +1,10 @@
 """The experiment of a configuration's first stage, planned as the CLI plans it (for tests)."""
 
-from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.model import Experiment
+from benchmarks.leaderboard.data.config import Config
+from benchmarks.leaderboard.data.model import Experiment
+from benchmarks.leaderboard.data.table import Table
 from benchmarks.leaderboard.presets.base import Context
 from benchmarks.leaderboard.presets.registry import choose
-from benchmarks.leaderboard.table import Table
 
 
 def first_plan(cfg: Config, table: Table) -> Experiment:

@@ -3,7 +3,7 @@
 import os
 
 import ps_envs
-from benchmarks.leaderboard import store
+from benchmarks.leaderboard.data import store
 
 DEFAULTS = {
     "episodes": 0,

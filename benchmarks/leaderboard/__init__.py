@@ -40,15 +40,24 @@ Diverged episodes (e.g. PGPE's mean drifting to an unstable LQR gain until the s
 do not abort a run: their training return is replaced by the worst finite return of the batch
 (``optimize_many(..., nonfinite="worst")``), and evaluation means keep ``-inf``.
 
-Modules, in layers (each imports only the layers below it; ``lint-imports`` checks this in CI,
-see ``[tool.importlinter]`` in ``pyproject.toml`` and ``docs/leaderboard.md``): the data,
-:mod:`.model` (``Label``, ``Entry``, ``Run``, ``Job``, ``Experiment``, ``Row``), :mod:`.config`
-(the options), :mod:`.provenance`, :mod:`.signals`, :mod:`.threads`; the one ranking rule
-:mod:`.scoring`; pure analysis :mod:`.stats`, :mod:`.claims`, :mod:`.readings`; storage
-:mod:`.store` (``results.jsonl``, ``run.json``) and :mod:`.table` (the hyperparameter table);
-the presets :mod:`.presets` (strategy objects and their one registry); reporting :mod:`.text`,
-:mod:`.plots`, :mod:`.report_claims`, :mod:`.report_crn`, :mod:`.report`; then :mod:`.execute`
-(in process, process pool, Dask) and the entry point :mod:`.cli` (``__main__``). This package's
-``__init__`` imports nothing, so that a spawned worker can set its thread variables
-(:mod:`.threads`) before numpy loads.
+Five wings, each importing only the wings below it (``lint-imports`` checks this in CI, see
+``[tool.importlinter]`` in ``pyproject.toml`` and ``docs/leaderboard.md``), and inside each
+wing its modules in layers:
+
+* :mod:`.run`: the entry point :mod:`.run.cli` (``__main__``), :mod:`.run.execute` (in
+  process, a local process pool, Dask), :mod:`.run.plugins` (``--solver`` plug-ins),
+  :mod:`.run.signals`, :mod:`.run.threads`;
+* :mod:`.report`: :mod:`.report.page` (``leaderboard.md``), its across-tasks, claims and CRN
+  sections, :mod:`.report.plots`, :mod:`.report.text`;
+* :mod:`.presets`: strategy objects and their one registry;
+* :mod:`.analysis`: pure functions of rows: :mod:`.analysis.scoring` (the one ranking rule),
+  :mod:`.analysis.stats`, :mod:`.analysis.aggregate`, :mod:`.analysis.across`,
+  :mod:`.analysis.claims`, :mod:`.analysis.readings`;
+* :mod:`.data`: :mod:`.data.model` (``Label``, ``Entry``, ``Run``, ``Job``, ``Experiment``,
+  ``Row``), :mod:`.data.config` (the options), :mod:`.data.provenance`, :mod:`.data.table`
+  (the hyperparameter table), :mod:`.data.store` (``results.jsonl``, ``run.json``).
+
+In docstrings ``.store`` and the like name a module of this package by its own name. This
+package's ``__init__`` imports nothing, so that a spawned worker can set its thread variables
+(:mod:`.run.threads`) before numpy loads.
 """

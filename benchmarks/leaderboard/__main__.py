@@ -2,11 +2,11 @@
 
 import sys
 
-from benchmarks.leaderboard.threads import one_thread_per_process
+from benchmarks.leaderboard.run.threads import one_thread_per_process
 
 one_thread_per_process()  # before numpy loads; spawned workers inherit the environment
 
-from benchmarks.leaderboard.cli import main  # noqa: E402
+from benchmarks.leaderboard.run.cli import main  # noqa: E402
 
 if __name__ == "__main__":
     sys.exit(main())

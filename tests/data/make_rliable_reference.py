@@ -5,7 +5,8 @@ Run in an environment with rliable (it needs arch < 8, and arch 7.2 needs pandas
     python -m venv /tmp/rl && /tmp/rl/bin/pip install "rliable==1.2.0" "pandas<3" "arch<8"
     /tmp/rl/bin/python tests/data/make_rliable_reference.py
 
-tests/leaderboard/test_aggregate.py compares benchmarks.leaderboard.aggregate with these numbers.
+tests/leaderboard/test_aggregate.py compares benchmarks.leaderboard.analysis.aggregate with
+these numbers.
 """
 
 import json

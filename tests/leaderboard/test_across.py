@@ -1,4 +1,4 @@
-"""Normalized scores and the across-tasks verdict (benchmarks.leaderboard.across), by hand."""
+"""Normalized scores and the across-tasks verdict (leaderboard.analysis.across), by hand."""
 
 import math
 
@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import ps_envs
-from benchmarks.leaderboard import across, aggregate, report_across
+from benchmarks.leaderboard.analysis import across, aggregate
+from benchmarks.leaderboard.report import across_section as report_across
 from tests.rowkit import as_rows, scored_rows
 
 LQR3, PF = "ps_envs/LQR3-v0", "ps_envs/PendulumFixed-v0"

@@ -1,4 +1,4 @@
-"""benchmarks.leaderboard.aggregate against rliable 1.2.0's numbers on a fixed score matrix.
+"""benchmarks.leaderboard.analysis.aggregate against rliable 1.2.0's numbers on a fixed matrix.
 
 tests/data/rliable_reference.json holds rliable's point estimates and intervals (computed by
 tests/data/make_rliable_reference.py, which says how). The point estimates are deterministic and
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from benchmarks.leaderboard import aggregate as ag
+from benchmarks.leaderboard.analysis import aggregate as ag
 from tests.paths import DATA
 
 REF = json.loads((DATA / "rliable_reference.json").read_text())

@@ -1,5 +1,6 @@
 """The source's claims as hypotheses: the tests against scipy and hand computations, and tables
-built to hold, to fail and to be inconclusive, judged so (benchmarks/leaderboard/claims.py)."""
+built to hold, to fail and to be inconclusive, judged so
+(benchmarks/leaderboard/analysis/claims.py)."""
 
 import math
 
@@ -7,8 +8,8 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from benchmarks.leaderboard import claims, stats
-from benchmarks.leaderboard.report_claims import plain_section
+from benchmarks.leaderboard.analysis import claims, stats
+from benchmarks.leaderboard.report.claims_section import plain_section
 from tests.rowkit import scored_rows as _rows
 
 LQRS = claims.LQRS

@@ -8,11 +8,11 @@ import os
 import numpy as np
 import pytest
 
-from benchmarks.leaderboard import store, table
-from benchmarks.leaderboard.cli import main
-from benchmarks.leaderboard.config import parse
-from benchmarks.leaderboard.model import Label
+from benchmarks.leaderboard.data import store, table
+from benchmarks.leaderboard.data.config import parse
+from benchmarks.leaderboard.data.model import Label
 from benchmarks.leaderboard.presets import crn, tuning
+from benchmarks.leaderboard.run.cli import main
 from ps_solvers import make_solver, optimize, optimize_many
 from ps_solvers.cli import main as ps_solve
 from ps_solvers.evaluation import evaluate, make_batch_env

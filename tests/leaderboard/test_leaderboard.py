@@ -15,9 +15,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.leaderboard import stats, store, table
-from benchmarks.leaderboard.cli import main
-from benchmarks.leaderboard.model import Label
+from benchmarks.leaderboard.analysis import stats
+from benchmarks.leaderboard.data import store, table
+from benchmarks.leaderboard.data.model import Label
+from benchmarks.leaderboard.run.cli import main
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH
 from tests.budgets import flags
 from tests.paths import ROOT

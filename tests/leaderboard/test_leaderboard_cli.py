@@ -7,10 +7,10 @@ import shutil
 
 import pytest
 
-from benchmarks.leaderboard import store
-from benchmarks.leaderboard.cli import main
+from benchmarks.leaderboard.data import store
+from benchmarks.leaderboard.data.store import Results
 from benchmarks.leaderboard.presets.registry import PRESETS
-from benchmarks.leaderboard.store import Results
+from benchmarks.leaderboard.run.cli import main
 from tests.budgets import flags
 from tests.paths import EXAMPLES
 from tests.plans import first_plan
@@ -85,8 +85,8 @@ def test_out_naming_a_file_is_exit_2_with_one_line(tmp_path, capsys):
 
 
 def test_a_stop_before_any_finished_run_does_not_claim_stored_rows(tmp_path):
-    from benchmarks.leaderboard.config import parse
-    from benchmarks.leaderboard.table import load_table
+    from benchmarks.leaderboard.data.config import parse
+    from benchmarks.leaderboard.data.table import load_table
 
     cfg = parse(["--out", str(tmp_path), *TINY])
     exp = first_plan(cfg, load_table(cfg.config))

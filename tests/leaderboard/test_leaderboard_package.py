@@ -10,10 +10,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-from benchmarks.leaderboard.cli import main
-from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.execute import local_pool
-from benchmarks.leaderboard.threads import THREAD_VARIABLES
+from benchmarks.leaderboard.data.config import Config
+from benchmarks.leaderboard.run.cli import main
+from benchmarks.leaderboard.run.execute import local_pool
+from benchmarks.leaderboard.run.threads import THREAD_VARIABLES
 from tests.paths import ROOT
 
 

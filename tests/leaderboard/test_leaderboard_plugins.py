@@ -7,8 +7,8 @@ import shutil
 
 import pytest
 
-from benchmarks.leaderboard import store
-from benchmarks.leaderboard.cli import main
+from benchmarks.leaderboard.data import store
+from benchmarks.leaderboard.run.cli import main
 from ps_solvers import optimize
 from tests.budgets import flags
 from tests.paths import EXAMPLES
@@ -322,8 +322,8 @@ def test_seeds_per_job_is_not_part_of_a_runs_identity(tmp_path, capsys):
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the overflow of the diverging episodes
 def test_a_batch_whose_every_episode_diverged_is_a_failure_of_its_job():
-    from benchmarks.leaderboard.execute import run_job
-    from benchmarks.leaderboard.model import Entry, Failure, Job, Label
+    from benchmarks.leaderboard.data.model import Entry, Failure, Job, Label
+    from benchmarks.leaderboard.run.execute import run_job
 
     entry = Entry("ps_envs/LQR3-v0", Label("Diverger"), {}, f"{FILE}:Diverger")
     failure = run_job(Job(entry, (3, 4), epochs=2, episodes=4, eval_episodes=2))

@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from benchmarks.leaderboard import readings, report_claims, report_crn
-from benchmarks.leaderboard.model import Entry, Experiment, Label
+from benchmarks.leaderboard.analysis import readings
+from benchmarks.leaderboard.data.model import Entry, Experiment, Label
 from benchmarks.leaderboard.presets.registry import PRESETS
 from benchmarks.leaderboard.presets.standard import CRN_REPORT
-from benchmarks.leaderboard.report import write_report
+from benchmarks.leaderboard.report import claims_section as report_claims
+from benchmarks.leaderboard.report import crn_section as report_crn
+from benchmarks.leaderboard.report.page import write_report
 from ps_solvers.registry import default_hyperparameters
 from tests.rowkit import as_rows
 

@@ -6,9 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.leaderboard import plots, stats
-from benchmarks.leaderboard.model import Entry, Experiment, Label
-from benchmarks.leaderboard.report import write_report
+from benchmarks.leaderboard.analysis import stats
+from benchmarks.leaderboard.data.model import Entry, Experiment, Label
+from benchmarks.leaderboard.report import plots
+from benchmarks.leaderboard.report.page import write_report
 from ps_solvers.registry import default_hyperparameters
 from tests.rowkit import as_rows
 

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.leaderboard import store
-from benchmarks.leaderboard.cli import main
-from benchmarks.leaderboard.model import Label, Run, finished
+from benchmarks.leaderboard.data import store
+from benchmarks.leaderboard.data.model import Label, Run, finished
+from benchmarks.leaderboard.run.cli import main
 from ps_solvers import runner
 from ps_solvers.cli import main as ps_solve
 from tests.paths import ROOT
@@ -262,7 +262,7 @@ def test_stopping_the_pool_kills_workers_that_ignore_sigterm(monkeypatch, tmp_pa
     import threading
     import time
 
-    from benchmarks.leaderboard import execute
+    from benchmarks.leaderboard.run import execute
 
     monkeypatch.setattr(execute, "KILL_AFTER", 1.0)
     pool = execute.local_pool(2)
@@ -288,7 +288,7 @@ def test_a_workers_sigterm_inside_a_finalizer_exits_quietly_a_moment_later():
     """SystemExit raised in a __del__ is printed and swallowed; the handler defers instead."""
     code = (
         "import gc, signal, sys, time\n"
-        "from benchmarks.leaderboard.threads import init_worker\n"
+        "from benchmarks.leaderboard.run.threads import init_worker\n"
         "init_worker()\n"
         "class Slow:\n"
         "    def __del__(self):\n"

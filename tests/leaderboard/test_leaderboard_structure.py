@@ -10,14 +10,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.leaderboard import stats, table
-from benchmarks.leaderboard.cli import main
-from benchmarks.leaderboard.config import TABLE, parse
-from benchmarks.leaderboard.model import Entry, Experiment, Label
+from benchmarks.leaderboard.analysis import stats
+from benchmarks.leaderboard.data import table
+from benchmarks.leaderboard.data.config import TABLE, parse
+from benchmarks.leaderboard.data.model import Entry, Experiment, Label
 from benchmarks.leaderboard.presets import sweep, tuned, tuning
 from benchmarks.leaderboard.presets.base import Context
 from benchmarks.leaderboard.presets.registry import PRESETS, SWEEP
 from benchmarks.leaderboard.presets.spaces import space
+from benchmarks.leaderboard.run.cli import main
 from tests.paths import ROOT
 from tests.rowkit import as_rows
 
@@ -34,26 +35,26 @@ def _lint(cwd):
 def test_the_import_layers_hold():
     res = _lint(ROOT)
     assert res.returncode == 0, res.stdout + res.stderr
-    assert "3 kept, 0 broken" in res.stdout
+    assert "7 kept, 0 broken" in res.stdout
 
 
 @pytest.mark.parametrize(
     "planted",
     [
-        "\n\ndef _planted():\n    from benchmarks.leaderboard import cli  # noqa\n",
+        "\n\ndef _planted():\n    from benchmarks.leaderboard.run import cli  # noqa\n",
         "\nfrom typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n"
-        "    from benchmarks.leaderboard.cli import main  # noqa\n",
+        "    from benchmarks.leaderboard.run.cli import main  # noqa\n",
     ],
     ids=["inside-a-function", "under-TYPE_CHECKING"],
 )
 def test_a_planted_back_import_breaks_the_layers(tmp_path, planted):
     shutil.copytree(ROOT / "benchmarks", tmp_path / "benchmarks")
     shutil.copy(ROOT / "pyproject.toml", tmp_path)
-    with open(tmp_path / "benchmarks" / "leaderboard" / "model.py", "a") as f:
+    with open(tmp_path / "benchmarks" / "leaderboard" / "data" / "model.py", "a") as f:
         f.write(planted)
     res = _lint(tmp_path)
     assert res.returncode == 1, res.stdout + res.stderr
-    assert "benchmarks.leaderboard.model -> benchmarks.leaderboard.cli" in res.stdout
+    assert "benchmarks.leaderboard.data.model -> benchmarks.leaderboard.run.cli" in res.stdout
 
 
 # ---- labels ----------------------------------------------------------------------------------

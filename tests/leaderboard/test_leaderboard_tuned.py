@@ -9,14 +9,14 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.leaderboard import store, table
-from benchmarks.leaderboard.cli import main
-from benchmarks.leaderboard.config import parse
-from benchmarks.leaderboard.model import Label
+from benchmarks.leaderboard.analysis.scoring import tuning_score
+from benchmarks.leaderboard.data import store, table
+from benchmarks.leaderboard.data.config import parse
+from benchmarks.leaderboard.data.model import Label
 from benchmarks.leaderboard.presets import tuned as tune
 from benchmarks.leaderboard.presets import tuning
 from benchmarks.leaderboard.presets.spaces import RAW_ETA
-from benchmarks.leaderboard.scoring import tuning_score
+from benchmarks.leaderboard.run.cli import main
 from tests.budgets import flags
 from tests.paths import TABLE
 from tests.rowkit import as_rows, untimed_rows

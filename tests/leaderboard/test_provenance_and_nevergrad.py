@@ -8,9 +8,9 @@ from importlib import metadata
 import numpy as np
 import pytest
 
-from benchmarks.leaderboard import store
-from benchmarks.leaderboard.cli import main
-from benchmarks.leaderboard.provenance import plugin_origin
+from benchmarks.leaderboard.data import store
+from benchmarks.leaderboard.data.provenance import plugin_origin
+from benchmarks.leaderboard.run.cli import main
 from ps_solvers import optimize
 from ps_solvers.plugins import load_solver
 from tests.budgets import flags

@@ -7,8 +7,8 @@ import re
 import numpy as np
 import pytest
 
-from benchmarks.leaderboard import store
-from benchmarks.leaderboard.cli import main
+from benchmarks.leaderboard.data import store
+from benchmarks.leaderboard.run.cli import main
 from ps_solvers.contracts import check_solver
 from tests.paths import EXAMPLES
 from tests.rowkit import read_dicts

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import ps_envs  # noqa: F401  (registers the IDs)
-from benchmarks.leaderboard import store
-from benchmarks.leaderboard.cli import main as leaderboard
+from benchmarks.leaderboard.data import store
+from benchmarks.leaderboard.run.cli import main as leaderboard
 from ps_solvers import make_solver, optimize
 from ps_solvers.cli import main as ps_solve
 from ps_solvers.policies import DiscretePolicy, LinearPolicy, MLPPolicy, RBFFeatures

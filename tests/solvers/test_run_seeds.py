@@ -15,8 +15,8 @@ import os
 import numpy as np
 import pytest
 
-from benchmarks.leaderboard import store
-from benchmarks.leaderboard.cli import main as leaderboard
+from benchmarks.leaderboard.data import store
+from benchmarks.leaderboard.run.cli import main as leaderboard
 from ps_solvers import make_solver, optimize, optimize_many
 from ps_solvers.cli import main as ps_solve
 from ps_solvers.evaluation import evaluate

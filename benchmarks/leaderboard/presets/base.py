@@ -1,6 +1,6 @@
 """What a preset is: its stages, what it writes back, its report sections, what it refuses.
 
-A :class:`Preset` is a strategy object; :mod:`benchmarks.leaderboard.cli` loops over its
+A :class:`Preset` is a strategy object; :mod:`benchmarks.leaderboard.run.cli` loops over its
 :meth:`Preset.stages`. A stage plans an :class:`.model.Experiment` from the :class:`Context`
 (the options, the hyperparameter table and every earlier stage's rows), the caller runs it, and
 the stage's optional ``after`` returns what to write (files in ``--out``, a new table): the
@@ -15,10 +15,10 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import ps_envs
-from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.model import Entry, Experiment, Row, check_budgets, task_id
-from benchmarks.leaderboard.readings import Reading
-from benchmarks.leaderboard.table import Table
+from benchmarks.leaderboard.analysis.readings import Reading
+from benchmarks.leaderboard.data.config import Config
+from benchmarks.leaderboard.data.model import Entry, Experiment, Row, check_budgets, task_id
+from benchmarks.leaderboard.data.table import Table
 from ps_solvers.protocol import EPISODES_PER_ITERATION
 from ps_solvers.registry import SOLVERS
 from ps_solvers.runner import crn_starts

@@ -16,8 +16,9 @@ import dataclasses
 import math
 from typing import Any
 
-from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.model import Entry, Experiment
+from benchmarks.leaderboard.data.config import Config
+from benchmarks.leaderboard.data.model import Entry, Experiment
+from benchmarks.leaderboard.data.table import Table
 from benchmarks.leaderboard.presets.base import (
     Context,
     Preset,
@@ -29,7 +30,6 @@ from benchmarks.leaderboard.presets.base import (
 )
 from benchmarks.leaderboard.presets.standard import CRN_REPORT
 from benchmarks.leaderboard.presets.tuning import EPOCHS, READINGS, SEEDS, TunedReading
-from benchmarks.leaderboard.table import Table
 
 
 def _score(cell: dict[str, Any]) -> float:

@@ -23,8 +23,10 @@ import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
-from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.model import Entry, Experiment, Label, Row, value_text
+from benchmarks.leaderboard.analysis.scoring import TUNING_CRITERION, best
+from benchmarks.leaderboard.data.config import Config
+from benchmarks.leaderboard.data.model import Entry, Experiment, Label, Row, value_text
+from benchmarks.leaderboard.data.table import Table
 from benchmarks.leaderboard.presets import crn
 from benchmarks.leaderboard.presets.base import (
     Context,
@@ -38,8 +40,6 @@ from benchmarks.leaderboard.presets.base import (
 from benchmarks.leaderboard.presets.spaces import SPACES
 from benchmarks.leaderboard.presets.standard import CRN_REPORT
 from benchmarks.leaderboard.presets.tuning import EPOCHS, SEEDS, finite, scores, tuning_seeds
-from benchmarks.leaderboard.scoring import TUNING_CRITERION, best
-from benchmarks.leaderboard.table import Table
 
 STARTS = (1, 2, 4, 5, 10)
 """The numbers of shared starts tried (divisors of the protocol's 100 episodes)."""

@@ -5,7 +5,7 @@ Adding a preset: one module with its :class:`.base.Preset` object, and one line 
 
 from __future__ import annotations
 
-from benchmarks.leaderboard.config import Config
+from benchmarks.leaderboard.data.config import Config
 from benchmarks.leaderboard.presets.base import Preset
 from benchmarks.leaderboard.presets.crn import CRN
 from benchmarks.leaderboard.presets.crn_starts import CRNStarts

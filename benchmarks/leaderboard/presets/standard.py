@@ -7,8 +7,10 @@ import itertools
 from typing import Any
 
 import ps_envs
-from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.model import Entry, Label
+from benchmarks.leaderboard.analysis.readings import TUNED_CRN
+from benchmarks.leaderboard.data.config import Config
+from benchmarks.leaderboard.data.model import Entry, Label
+from benchmarks.leaderboard.data.table import Table
 from benchmarks.leaderboard.presets.base import (
     Context,
     Preset,
@@ -18,8 +20,6 @@ from benchmarks.leaderboard.presets.base import (
     final_budget,
     selection,
 )
-from benchmarks.leaderboard.readings import TUNED_CRN
-from benchmarks.leaderboard.table import Table
 from ps_solvers.registry import SOLVERS
 
 

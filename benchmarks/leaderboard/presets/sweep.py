@@ -14,8 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.model import Experiment, Label, Row
+from benchmarks.leaderboard.analysis.scoring import TUNING_CRITERION, best, tuning_score
+from benchmarks.leaderboard.analysis.stats import final_stats
+from benchmarks.leaderboard.data.config import Config
+from benchmarks.leaderboard.data.model import Experiment, Label, Row
+from benchmarks.leaderboard.data.provenance import git_commit
+from benchmarks.leaderboard.data.table import Table
 from benchmarks.leaderboard.presets.base import (
     Context,
     Output,
@@ -26,10 +30,6 @@ from benchmarks.leaderboard.presets.base import (
 )
 from benchmarks.leaderboard.presets.spaces import SPACES, copy_note
 from benchmarks.leaderboard.presets.standard import Study, study_entries
-from benchmarks.leaderboard.provenance import git_commit
-from benchmarks.leaderboard.scoring import TUNING_CRITERION, best, tuning_score
-from benchmarks.leaderboard.stats import final_stats
-from benchmarks.leaderboard.table import Table
 
 CHOICE = "hyperparameters.json"
 """The file in ``--out`` with the table and the sweep's choice (the ``--config`` is not changed)."""

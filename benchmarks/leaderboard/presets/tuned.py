@@ -26,8 +26,12 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
-from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.model import Entry, Experiment, Label, Row, value_text
+from benchmarks.leaderboard.analysis.readings import TUNED
+from benchmarks.leaderboard.analysis.scoring import TUNING_CRITERION
+from benchmarks.leaderboard.data.config import Config
+from benchmarks.leaderboard.data.model import Entry, Experiment, Label, Row, value_text
+from benchmarks.leaderboard.data.provenance import git_commit
+from benchmarks.leaderboard.data.table import Table
 from benchmarks.leaderboard.presets.base import (
     Context,
     Output,
@@ -54,10 +58,6 @@ from benchmarks.leaderboard.presets.tuning import (
     tuning_seeds,
     with_source,
 )
-from benchmarks.leaderboard.provenance import git_commit
-from benchmarks.leaderboard.readings import TUNED
-from benchmarks.leaderboard.scoring import TUNING_CRITERION
-from benchmarks.leaderboard.table import Table
 
 TUNING, TUNING_MD = "tuning.json", "tuning.md"
 """The files in ``--out`` with every grid point's score and the choice (JSON, markdown)."""

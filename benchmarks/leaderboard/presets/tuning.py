@@ -11,12 +11,12 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.model import Entry, Experiment, Label, Row, check_budgets
+from benchmarks.leaderboard.analysis.scoring import best, tuning_score
+from benchmarks.leaderboard.data.config import Config
+from benchmarks.leaderboard.data.model import Entry, Experiment, Label, Row, check_budgets
+from benchmarks.leaderboard.data.table import Table
 from benchmarks.leaderboard.presets.base import experiment, final_budget, selection
 from benchmarks.leaderboard.presets.spaces import space
-from benchmarks.leaderboard.scoring import best, tuning_score
-from benchmarks.leaderboard.table import Table
 from ps_solvers.registry import SOLVERS
 
 TUNE_SEED0 = 1000

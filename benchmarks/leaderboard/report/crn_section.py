@@ -15,10 +15,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from benchmarks.leaderboard.model import CRN_SUFFIX, Label, Row
-from benchmarks.leaderboard.scoring import Metric
-from benchmarks.leaderboard.stats import Stats, difference, final_stats
-from benchmarks.leaderboard.text import num
+from benchmarks.leaderboard.analysis.scoring import Metric
+from benchmarks.leaderboard.analysis.stats import Stats, difference, final_stats
+from benchmarks.leaderboard.data.model import CRN_SUFFIX, Label, Row
+from benchmarks.leaderboard.report.text import num
 
 TITLE = "## With and without common random numbers"
 Interval = tuple[float, float, float]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from benchmarks.leaderboard.claims import (
+from benchmarks.leaderboard.analysis.claims import (
     ALPHA,
     DOES_NOT_HOLD,
     HOLDS,
@@ -16,8 +16,14 @@ from benchmarks.leaderboard.claims import (
     Line,
     evaluate_claims,
 )
-from benchmarks.leaderboard.model import Row, task_title
-from benchmarks.leaderboard.readings import AMBIGUOUS, NO_REFERENCE, THESIS, Reading, evaluate
+from benchmarks.leaderboard.analysis.readings import (
+    AMBIGUOUS,
+    NO_REFERENCE,
+    THESIS,
+    Reading,
+    evaluate,
+)
+from benchmarks.leaderboard.data.model import Row, task_title
 
 CLAIMS_INTRO = (
     "Each of the source's conclusions is a hypothesis in the source's own scope (its tasks and "

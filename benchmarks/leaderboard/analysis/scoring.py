@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.leaderboard.model import Row, has_exact_optimum
+from benchmarks.leaderboard.data.model import Row, has_exact_optimum
 from ps_solvers.runner import EpochRecord
 
 GAP_FLOOR = 1e-12

@@ -13,7 +13,7 @@ import tyro
 
 from ps_solvers.protocol import EPISODES_PER_ITERATION
 
-TABLE = str(Path(__file__).resolve().parents[1] / "hyperparameters.json")
+TABLE = str(Path(__file__).resolve().parents[2] / "hyperparameters.json")
 """The hyperparameter table, ``benchmarks/hyperparameters.json``."""
 PROG = "python -m benchmarks.leaderboard"
 

@@ -21,15 +21,16 @@ from collections.abc import Sequence
 
 from tqdm.auto import tqdm
 
-from benchmarks.leaderboard import plugins, store
-from benchmarks.leaderboard.config import PROG, Config, parse
-from benchmarks.leaderboard.execute import WorkerDied, execute
-from benchmarks.leaderboard.model import Experiment, Failure, Row
+from benchmarks.leaderboard.data import store
+from benchmarks.leaderboard.data.config import PROG, Config, parse
+from benchmarks.leaderboard.data.model import Experiment, Failure, Row
+from benchmarks.leaderboard.data.table import load_table, rewrite
 from benchmarks.leaderboard.presets import registry
 from benchmarks.leaderboard.presets.base import Context, Output, Preset, Stage
-from benchmarks.leaderboard.report import write_report
-from benchmarks.leaderboard.signals import Interrupted, StopOnSignals
-from benchmarks.leaderboard.table import load_table, rewrite
+from benchmarks.leaderboard.report.page import write_report
+from benchmarks.leaderboard.run import plugins
+from benchmarks.leaderboard.run.execute import WorkerDied, execute
+from benchmarks.leaderboard.run.signals import Interrupted, StopOnSignals
 
 
 @dataclasses.dataclass

@@ -24,8 +24,8 @@ import os
 import sys
 from typing import Any
 
-from benchmarks.leaderboard.model import Entry, Experiment, Failure, Label, Row, Run, finished
-from benchmarks.leaderboard.provenance import plugin_origins, versions
+from benchmarks.leaderboard.data.model import Entry, Experiment, Failure, Label, Row, Run, finished
+from benchmarks.leaderboard.data.provenance import plugin_origins, versions
 from ps_solvers.io import atomic_open, write_json_atomic
 from ps_solvers.runner import EpochRecord
 

@@ -9,16 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.leaderboard import report_across
-from benchmarks.leaderboard.across import LEVELS, curves, episodes_to, summarize
-from benchmarks.leaderboard.model import Entry, Experiment, Failure, Label, Row, task_title
-from benchmarks.leaderboard.plots import diagnostics_name, plot_all, plot_diagnostics, png_name
-from benchmarks.leaderboard.presets.base import ReportSpec
-from benchmarks.leaderboard.provenance import git_commit, origin_text, versions
-from benchmarks.leaderboard.report_claims import plain_section, readings_section
-from benchmarks.leaderboard.report_crn import crn_section
-from benchmarks.leaderboard.scoring import Metric
-from benchmarks.leaderboard.stats import (
+from benchmarks.leaderboard.analysis.across import LEVELS, curves, episodes_to, summarize
+from benchmarks.leaderboard.analysis.scoring import Metric
+from benchmarks.leaderboard.analysis.stats import (
     BAND_RESAMPLES,
     BOOTSTRAP_SEED,
     RESAMPLES,
@@ -26,8 +19,20 @@ from benchmarks.leaderboard.stats import (
     final_stats,
     task_table,
 )
-from benchmarks.leaderboard.store import recorded_plugins
-from benchmarks.leaderboard.text import num
+from benchmarks.leaderboard.data.model import Entry, Experiment, Failure, Label, Row, task_title
+from benchmarks.leaderboard.data.provenance import git_commit, origin_text, versions
+from benchmarks.leaderboard.data.store import recorded_plugins
+from benchmarks.leaderboard.presets.base import ReportSpec
+from benchmarks.leaderboard.report import across_section as report_across
+from benchmarks.leaderboard.report.claims_section import plain_section, readings_section
+from benchmarks.leaderboard.report.crn_section import crn_section
+from benchmarks.leaderboard.report.plots import (
+    diagnostics_name,
+    plot_all,
+    plot_diagnostics,
+    png_name,
+)
+from benchmarks.leaderboard.report.text import num
 from ps_solvers.registry import default_hyperparameters
 
 REPORT = "leaderboard.md"

@@ -36,8 +36,8 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from benchmarks.leaderboard.model import Label, Row
-from benchmarks.leaderboard.scoring import Metric, log_gaps
+from benchmarks.leaderboard.analysis.scoring import Metric, log_gaps
+from benchmarks.leaderboard.data.model import Label, Row
 
 LEVEL = 0.95
 """Confidence level of every bootstrap interval."""

@@ -9,10 +9,10 @@ import matplotlib
 import numpy as np
 
 import ps_envs
-from benchmarks.leaderboard import aggregate
-from benchmarks.leaderboard.across import SEED, TAUS, Estimate, Summary
-from benchmarks.leaderboard.plots import line_styles
-from benchmarks.leaderboard.text import num
+from benchmarks.leaderboard.analysis import aggregate
+from benchmarks.leaderboard.analysis.across import SEED, TAUS, Estimate, Summary
+from benchmarks.leaderboard.report.plots import line_styles
+from benchmarks.leaderboard.report.text import num
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -78,7 +78,8 @@ def section(summary: Summary | None, tasks: list[str]) -> list[str]:
         f"per-task mean scores; P(X > {ref}): the probability that a run of X scores above a "
         f"run of {ref} on a task, averaged over tasks (0.5: alike). Intervals: 95% stratified "
         f"bootstrap percentile intervals (runs resampled within each task; {aggregate.REPS} "
-        "resamples, 2000 for P; rliable's estimators, `benchmarks/leaderboard/aggregate.py`), "
+        "resamples, 2000 for P; rliable's estimators, "
+        "`benchmarks/leaderboard/analysis/aggregate.py`), "
         f"bootstrap seed {SEED}. Best IQM first.",
         "",
         f"| label | IQM (95% CI) | median (95% CI) | mean (95% CI) | P(X > {ref}) (95% CI) |",

@@ -33,10 +33,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from benchmarks.leaderboard.across import curves
-from benchmarks.leaderboard.model import Row, task_title
-from benchmarks.leaderboard.scoring import log_gaps
-from benchmarks.leaderboard.stats import (
+from benchmarks.leaderboard.analysis.across import curves
+from benchmarks.leaderboard.analysis.scoring import log_gaps
+from benchmarks.leaderboard.analysis.stats import (
     Contrast,
     beyond_margin_p,
     detectable_shift,
@@ -50,6 +49,7 @@ from benchmarks.leaderboard.stats import (
     superiority_probability,
     welch_contrast,
 )
+from benchmarks.leaderboard.data.model import Row, task_title
 from ps_envs import short_name
 
 ALPHA = 0.05

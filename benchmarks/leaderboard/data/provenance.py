@@ -19,7 +19,7 @@ from typing import Any
 from ps_solvers import nevergrad_adapter
 
 PACKAGES = ("numpy", "gymnasium", "scipy", "cma", "policy-search-gym")
-_REPO = str(Path(__file__).resolve().parents[2])
+_REPO = str(Path(__file__).resolve().parents[3])
 
 
 def git_commit(where: str = _REPO) -> str:

@@ -19,9 +19,9 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 import ps_envs
-from benchmarks.leaderboard import aggregate
-from benchmarks.leaderboard.model import Label, Row
-from benchmarks.leaderboard.scoring import Metric
+from benchmarks.leaderboard.analysis import aggregate
+from benchmarks.leaderboard.analysis.scoring import Metric
+from benchmarks.leaderboard.data.model import Label, Row
 
 REFERENCE = "CMA-ES"
 """The solver every other label is compared with (probability of improvement): the label

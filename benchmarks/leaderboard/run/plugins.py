@@ -13,8 +13,8 @@ import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
-from benchmarks.leaderboard.config import Config
-from benchmarks.leaderboard.model import Entry, Experiment, Label
+from benchmarks.leaderboard.data.config import Config
+from benchmarks.leaderboard.data.model import Entry, Experiment, Label
 from ps_solvers.contracts import hyperparameters_of
 from ps_solvers.plugins import load_solver, parse_setting, with_settings
 from ps_solvers.registry import SOLVERS

@@ -20,9 +20,9 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from benchmarks.leaderboard.model import Failure, Job, Row
-from benchmarks.leaderboard.plugins import solver_of
-from benchmarks.leaderboard.threads import init_worker
+from benchmarks.leaderboard.data.model import Failure, Job, Row
+from benchmarks.leaderboard.run.plugins import solver_of
+from benchmarks.leaderboard.run.threads import init_worker
 from ps_solvers.protocol import ITERATIONS_PER_EPOCH
 from ps_solvers.registry import make_solver
 from ps_solvers.runner import EpochRecord, optimize_many

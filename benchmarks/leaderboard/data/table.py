@@ -18,7 +18,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import ps_envs
-from benchmarks.leaderboard.model import Label
+from benchmarks.leaderboard.data.model import Label
 from ps_solvers.io import write_json_atomic
 from ps_solvers.registry import SOLVERS, default_hyperparameters, hyperparameter_types
 

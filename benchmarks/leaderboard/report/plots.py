@@ -19,9 +19,9 @@ from typing import Any
 import matplotlib
 import numpy as np
 
-from benchmarks.leaderboard.model import Label, task_title
-from benchmarks.leaderboard.scoring import Metric
-from benchmarks.leaderboard.stats import BAND_RESAMPLES, Key, Stats, bootstrap_interval
+from benchmarks.leaderboard.analysis.scoring import Metric
+from benchmarks.leaderboard.analysis.stats import BAND_RESAMPLES, Key, Stats, bootstrap_interval
+from benchmarks.leaderboard.data.model import Label, task_title
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

@@ -12,8 +12,8 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Sequence
 
-from benchmarks.leaderboard.claims import Claim, Line, evaluate_claims, untested
-from benchmarks.leaderboard.model import Label, Row, task_title
+from benchmarks.leaderboard.analysis.claims import Claim, Line, evaluate_claims, untested
+from benchmarks.leaderboard.data.model import Label, Row, task_title
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,0 +1,1 @@
+"""Pure functions of result rows: the ranking rule, task statistics, aggregates, the claims."""

@@ -1,0 +1,1 @@
+"""Value objects, the options, provenance, the hyperparameter table and the result store."""
