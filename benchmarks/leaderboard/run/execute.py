@@ -90,15 +90,14 @@ def _in_pool(workers: int, jobs: Sequence[Job], done: Done) -> None:
     try:
         futures = [pool.submit(run_job, job) for job in jobs]
         for future in as_completed(futures):
-            try:
-                rows = future.result()
-            except BrokenProcessPool as err:
-                raise WorkerDied(
-                    f"a leaderboard worker process died ({err}); the finished runs are stored: "
-                    "rerun with --resume"
-                ) from None
-            done(rows)
+            done(future.result())
         pool.shutdown()
+    except BrokenProcessPool as err:  # from submit or from a job's result
+        _stop(pool)
+        raise WorkerDied(
+            f"a leaderboard worker process died ({err}); the finished runs are stored: "
+            "rerun with --resume"
+        ) from None
     except BaseException:
         _stop(pool)
         raise
